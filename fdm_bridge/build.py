@@ -1,0 +1,87 @@
+"""Per-process build copy of a JSBSim aircraft with the inner-loop system added.
+
+A ``<system>`` can only be added at load time, so the bundled aircraft folder is copied
+into a fresh temporary folder (one per :class:`~fdm_bridge.aircraft.Aircraft`, hence per
+process: two processes writing the same patched file corrupt it), the aircraft XML gets a
+``<system file="dnf_inner_loop"/>`` line and the generated system XML is written beside it.
+"""
+
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsbsim
+
+from fdm_bridge.errors import FlightModelError
+from fdm_bridge.inner_loop import SYSTEM_NAME, system_xml
+from fdm_bridge.profile import AircraftProfile
+
+
+@dataclass(frozen=True)
+class Build:
+    """Paths of one build: ``root/aircraft/MODEL/MODEL.xml`` plus the system file."""
+
+    root: Path
+    aircraft_dir: Path
+    engine_dir: Path
+    systems_dir: Path
+
+
+def jsbsim_root() -> Path:
+    """The JSBSim data folder shipped with the Python package."""
+    return Path(jsbsim.get_default_root_dir())
+
+
+def make_build(profile: AircraftProfile) -> Build:
+    """Copy ``profile.model`` into a new temporary folder and add the inner loop.
+
+    Raises
+    ------
+    FlightModelError
+        If the model is not a bundled JSBSim aircraft or has no ``</fdm_config>``.
+    """
+    source = jsbsim_root() / "aircraft" / profile.model
+    xml_name = f"{profile.model}.xml"
+    if not (source / xml_name).is_file():
+        raise FlightModelError(
+            f"{profile.source}: model: no JSBSim aircraft {profile.model!r} in {source.parent}"
+        )
+    root = Path(tempfile.mkdtemp(prefix=f"dnfsim-{profile.model}-"))
+    target = root / "aircraft" / profile.model
+    shutil.copytree(source, target)
+    text = (target / xml_name).read_text(encoding="utf-8")
+    anchor = text.find("<flight_control")
+    if anchor < 0:
+        anchor = text.rfind("</fdm_config>")
+    if anchor < 0:
+        raise FlightModelError(f"{source / xml_name}: no <flight_control> or </fdm_config>")
+    line = f'<system file="{SYSTEM_NAME}"/>\n '
+    (target / xml_name).write_text(text[:anchor] + line + text[anchor:], encoding="utf-8")
+    (target / f"{SYSTEM_NAME}.xml").write_text(system_xml(profile), encoding="utf-8")
+    return Build(
+        root=root,
+        aircraft_dir=root / "aircraft",
+        engine_dir=jsbsim_root() / "engine",
+        systems_dir=jsbsim_root() / "systems",
+    )
+
+
+def load_fdm(profile: AircraftProfile, build: Build, dt_s: float) -> jsbsim.FGFDMExec:
+    """A quiet JSBSim executive with the build's copy of ``profile.model`` loaded."""
+    os.environ["JSBSIM_DEBUG"] = "0"
+    fdm = jsbsim.FGFDMExec(str(jsbsim_root()))
+    fdm.set_debug_level(0)
+    ok = fdm.load_model_with_paths(
+        profile.model, str(build.aircraft_dir), str(build.engine_dir), str(build.systems_dir)
+    )
+    if not ok:
+        raise FlightModelError(f"{profile.source}: JSBSim failed to load model {profile.model!r}")
+    fdm.set_dt(dt_s)
+    return fdm
+
+
+def remove_build(build: Build) -> None:
+    """Delete the build folder."""
+    shutil.rmtree(build.root, ignore_errors=True)

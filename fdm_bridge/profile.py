@@ -1,0 +1,270 @@
+"""Aircraft profiles: the TOML files under ``aircraft/`` parsed into frozen dataclasses.
+
+Angles are written in degrees in the files (keys ending ``_deg``) and held in radians here.
+Validation is strict: unknown keys, missing keys, wrong types and out-of-range values raise a
+one-line :class:`ProfileError` naming the file, the field and the problem.
+"""
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from fdm_bridge.errors import ProfileError
+
+AIRCRAFT_DIR = Path(__file__).resolve().parents[1] / "aircraft"
+"""Folder holding the bundled profiles ``NAME.toml``."""
+
+FCS_KINDS = ("surfaces", "fbw")
+ENGINE_KINDS = ("piston", "turbine")
+
+
+@dataclass(frozen=True)
+class TrimPoint:
+    """Where the aircraft is trimmed before the inner loop takes over."""
+
+    altitude_m: float
+    calibrated_airspeed_kts: float
+    gear_down: bool
+    engine: str
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Closed-loop limits; also the clip limits of the inner loop's references."""
+
+    min_airspeed_mps: float
+    max_airspeed_mps: float
+    cruise_airspeed_mps: float
+    max_bank_rad: float
+    max_climb_gamma_rad: float
+    max_descent_gamma_rad: float
+    max_turn_rate_rps: float
+    max_alpha_rad: float
+    max_load_factor: float
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Inner-loop gains (surface commands are normalised to [-1, 1])."""
+
+    course_to_bank: float
+    bank_kp: float
+    bank_ki: float
+    roll_rate_kd: float
+    gamma_kp: float
+    gamma_ki: float
+    pitch_rate_kd: float
+    turn_compensation: float
+    airspeed_kp: float
+    airspeed_ki: float
+    sideslip_kp: float
+    sideslip_ki: float
+
+
+@dataclass(frozen=True)
+class Actuators:
+    """Rate limits of the loop's commands (normalised units per second) and throttle cap."""
+
+    aileron_rate_per_s: float
+    elevator_rate_per_s: float
+    rudder_rate_per_s: float
+    throttle_rate_per_s: float
+    max_throttle: float
+
+
+@dataclass(frozen=True)
+class AircraftProfile:
+    """Everything ``fdm_bridge`` needs to fly one JSBSim model."""
+
+    name: str
+    model: str
+    fcs_kind: str
+    metres_per_unit: float
+    trim: TrimPoint
+    envelope: Envelope
+    gains: Gains
+    actuators: Actuators
+    source: Path
+
+
+@dataclass(frozen=True)
+class _Field:
+    """Type and allowed range of one TOML key (``None`` bound: unbounded)."""
+
+    kind: type
+    low: float | None = None
+    high: float | None = None
+    low_closed: bool = False
+    high_closed: bool = False
+
+    def range_text(self) -> str:
+        low = "-inf" if self.low is None else f"{self.low:g}"
+        high = "inf" if self.high is None else f"{self.high:g}"
+        return f"{'[' if self.low_closed else '('}{low}, {high}{']' if self.high_closed else ')'}"
+
+    def in_range(self, value: float) -> bool:
+        above = self.low is None or value > self.low or (self.low_closed and value == self.low)
+        below = (
+            self.high is None or value < self.high or (self.high_closed and value == self.high)
+        )
+        return above and below
+
+
+_NUMBER = _Field(float, 0.0)
+_ANGLE = _Field(float, 0.0, 90.0)
+_GAIN = _Field(float, 0.0, low_closed=True)
+
+_Spec = dict[str, _Field]
+_TOP: _Spec = {"model": _Field(str), "fcs_kind": _Field(str), "metres_per_unit": _NUMBER}
+_TRIM: _Spec = {
+    "altitude_m": _Field(float, 0.0, 20000.0),
+    "calibrated_airspeed_kts": _Field(float, 0.0, 1000.0),
+    "gear_down": _Field(bool),
+    "engine": _Field(str),
+}
+_ENVELOPE: _Spec = {
+    "min_airspeed_mps": _NUMBER,
+    "max_airspeed_mps": _NUMBER,
+    "cruise_airspeed_mps": _NUMBER,
+    "max_bank_deg": _ANGLE,
+    "max_climb_gamma_deg": _ANGLE,
+    "max_descent_gamma_deg": _ANGLE,
+    "max_turn_rate_deg_s": _NUMBER,
+    "max_alpha_deg": _ANGLE,
+    "max_load_factor": _Field(float, 1.0),
+}
+_GAINS: _Spec = {name: _GAIN for name in Gains.__dataclass_fields__}
+_ACTUATORS: _Spec = {
+    "aileron_rate_per_s": _NUMBER,
+    "elevator_rate_per_s": _NUMBER,
+    "rudder_rate_per_s": _NUMBER,
+    "throttle_rate_per_s": _NUMBER,
+    "max_throttle": _Field(float, 0.0, 1.0, high_closed=True),
+}
+_SECTIONS = {"trim": _TRIM, "envelope": _ENVELOPE, "gains": _GAINS, "actuators": _ACTUATORS}
+
+
+def list_profiles() -> list[str]:
+    """Names of the bundled profiles (``aircraft/NAME.toml``), sorted."""
+    return sorted(path.stem for path in AIRCRAFT_DIR.glob("*.toml"))
+
+
+def _resolve(name_or_path: str | Path) -> Path:
+    text = str(name_or_path)
+    if text.endswith(".toml") or "/" in text or "\\" in text:
+        path = Path(text)
+        if not path.is_file():
+            raise ProfileError(f"{path}: profile file not found")
+        return path
+    path = AIRCRAFT_DIR / f"{text}.toml"
+    if not path.is_file():
+        available = ", ".join(list_profiles()) or "none"
+        raise ProfileError(f"unknown aircraft {text!r}: available profiles: {available}")
+    return path
+
+
+def _value(table: dict[str, Any], key: str, field: _Field, where: str) -> Any:
+    value = table[key]
+    if field.kind is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ProfileError(f"{where} {key}: must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value) or not field.in_range(value):
+            raise ProfileError(f"{where} {key}: must be in {field.range_text()}, got {value:g}")
+    elif not isinstance(value, field.kind):
+        raise ProfileError(f"{where} {key}: must be a {field.kind.__name__}, got {value!r}")
+    return value
+
+
+def _table(data: dict[str, Any], spec: _Spec, where: str) -> dict[str, Any]:
+    for key in data:
+        if key not in spec:
+            raise ProfileError(f"{where} {key}: unknown key (allowed: {', '.join(spec)})")
+    for key in spec:
+        if key not in data:
+            raise ProfileError(f"{where} {key}: missing required key")
+    return {key: _value(data, key, spec[key], where) for key in spec}
+
+
+def _section(data: dict[str, Any], name: str, src: str) -> dict[str, Any]:
+    if name not in data:
+        raise ProfileError(f"{src}: [{name}]: missing required table")
+    table = data[name]
+    if not isinstance(table, dict):
+        raise ProfileError(f"{src}: [{name}]: must be a table, got {table!r}")
+    return _table(table, _SECTIONS[name], f"{src}: [{name}]")
+
+
+def _choice(value: str, allowed: tuple[str, ...], where: str) -> str:
+    if value not in allowed:
+        raise ProfileError(f"{where}: must be one of {', '.join(allowed)}, got {value!r}")
+    return value
+
+
+def load_profile(name_or_path: str | Path) -> AircraftProfile:
+    """Load and validate an aircraft profile.
+
+    Parameters
+    ----------
+    name_or_path
+        A bundled profile name (see :func:`list_profiles`) or the path of a ``.toml`` file.
+
+    Returns
+    -------
+    AircraftProfile
+        The validated profile, angles in radians.
+
+    Raises
+    ------
+    ProfileError
+        One line naming the file, the field and the problem.
+    """
+    path = _resolve(name_or_path)
+    src = str(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ProfileError(f"{src}: malformed TOML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProfileError(f"{src}: cannot read: {exc}") from None
+    top = {key: value for key, value in data.items() if key not in _SECTIONS}
+    for key in top:
+        if key not in _TOP:
+            allowed = ", ".join([*_TOP, *(f"[{s}]" for s in _SECTIONS)])
+            raise ProfileError(f"{src}: {key}: unknown key (allowed: {allowed})")
+    head = _table(top, _TOP, f"{src}:")
+    trim = _section(data, "trim", src)
+    env = _section(data, "envelope", src)
+    gains = _section(data, "gains", src)
+    actuators = _section(data, "actuators", src)
+    _choice(head["fcs_kind"], FCS_KINDS, f"{src}: fcs_kind")
+    _choice(trim["engine"], ENGINE_KINDS, f"{src}: [trim] engine")
+    if not env["min_airspeed_mps"] < env["cruise_airspeed_mps"] < env["max_airspeed_mps"]:
+        raise ProfileError(
+            f"{src}: [envelope] cruise_airspeed_mps: must lie between min_airspeed_mps and "
+            f"max_airspeed_mps, got {env['cruise_airspeed_mps']:g}"
+        )
+    rad = math.radians
+    return AircraftProfile(
+        name=path.stem,
+        model=head["model"],
+        fcs_kind=head["fcs_kind"],
+        metres_per_unit=head["metres_per_unit"],
+        trim=TrimPoint(**trim),
+        envelope=Envelope(
+            min_airspeed_mps=env["min_airspeed_mps"],
+            max_airspeed_mps=env["max_airspeed_mps"],
+            cruise_airspeed_mps=env["cruise_airspeed_mps"],
+            max_bank_rad=rad(env["max_bank_deg"]),
+            max_climb_gamma_rad=rad(env["max_climb_gamma_deg"]),
+            max_descent_gamma_rad=rad(env["max_descent_gamma_deg"]),
+            max_turn_rate_rps=rad(env["max_turn_rate_deg_s"]),
+            max_alpha_rad=rad(env["max_alpha_deg"]),
+            max_load_factor=env["max_load_factor"],
+        ),
+        gains=Gains(**gains),
+        actuators=Actuators(**actuators),
+        source=path,
+    )

@@ -1,0 +1,144 @@
+"""Every JSBSim property name used by ``fdm_bridge``, declared once.
+
+Names keep JSBSim's own unit suffixes. The ``dnf/...`` properties are declared by the
+generated inner-loop ``<system>`` (see :mod:`fdm_bridge.inner_loop`).
+"""
+
+from collections.abc import Iterable
+from dataclasses import astuple, dataclass
+
+import jsbsim
+
+from fdm_bridge.errors import FlightModelError
+
+
+@dataclass(frozen=True)
+class InitialConditionNames:
+    """``ic/*`` inputs, written before ``run_ic``."""
+
+    lat_geod_deg: str = "ic/lat-geod-deg"
+    long_gc_deg: str = "ic/long-gc-deg"
+    h_sl_ft: str = "ic/h-sl-ft"
+    vc_kts: str = "ic/vc-kts"
+    vt_fps: str = "ic/vt-fps"
+    psi_true_deg: str = "ic/psi-true-deg"
+    gamma_deg: str = "ic/gamma-deg"
+    phi_deg: str = "ic/phi-deg"
+
+
+@dataclass(frozen=True)
+class ControlNames:
+    """Engine, gear and simulation commands; pilot-level FCS inputs."""
+
+    set_running: str = "propulsion/set-running"
+    mixture_cmd_norm: str = "fcs/mixture-cmd-norm"
+    magneto_cmd: str = "propulsion/magneto_cmd"
+    fuel_freeze: str = "propulsion/fuel_freeze"
+    gear_cmd_norm: str = "gear/gear-cmd-norm"
+    do_simple_trim: str = "simulation/do_simple_trim"
+    aileron_cmd_norm: str = "fcs/aileron-cmd-norm"
+    elevator_cmd_norm: str = "fcs/elevator-cmd-norm"
+    rudder_cmd_norm: str = "fcs/rudder-cmd-norm"
+    throttle_cmd_norm: str = "fcs/throttle-cmd-norm"
+
+
+@dataclass(frozen=True)
+class StateNames:
+    """Outputs read back from JSBSim."""
+
+    sim_time_sec: str = "simulation/sim-time-sec"
+    lat_geod_rad: str = "position/lat-geod-rad"
+    long_gc_rad: str = "position/long-gc-rad"
+    h_sl_ft: str = "position/h-sl-ft"
+    h_agl_ft: str = "position/h-agl-ft"
+    phi_rad: str = "attitude/phi-rad"
+    theta_rad: str = "attitude/theta-rad"
+    psi_rad: str = "attitude/psi-rad"
+    psi_gt_rad: str = "flight-path/psi-gt-rad"
+    gamma_rad: str = "flight-path/gamma-rad"
+    v_north_fps: str = "velocities/v-north-fps"
+    v_east_fps: str = "velocities/v-east-fps"
+    v_down_fps: str = "velocities/v-down-fps"
+    vt_fps: str = "velocities/vt-fps"
+    vc_kts: str = "velocities/vc-kts"
+    alpha_rad: str = "aero/alpha-rad"
+    beta_rad: str = "aero/beta-rad"
+    p_rad_sec: str = "velocities/p-rad_sec"
+    q_rad_sec: str = "velocities/q-rad_sec"
+    r_rad_sec: str = "velocities/r-rad_sec"
+    thetadot_rad_sec: str = "velocities/thetadot-rad_sec"
+    nz_g: str = "accelerations/Nz"
+    wow: str = "gear/wow"
+    fbz_gear_lbs: str = "forces/fbz-gear-lbs"
+
+
+@dataclass(frozen=True)
+class ReferenceNames:
+    """Inner-loop references written by Python at the guidance rate (SI units)."""
+
+    enable: str = "dnf/ref/enable"
+    course_enable: str = "dnf/ref/course-enable"
+    course_rad: str = "dnf/ref/course-rad"
+    gamma_rad: str = "dnf/ref/gamma-rad"
+    bank_rad: str = "dnf/ref/bank-rad"
+    airspeed_mps: str = "dnf/ref/airspeed-mps"
+
+
+@dataclass(frozen=True)
+class TrimOffsetNames:
+    """Trimmed commands the inner loop adds its corrections to."""
+
+    aileron: str = "dnf/trim/aileron"
+    elevator: str = "dnf/trim/elevator"
+    rudder: str = "dnf/trim/rudder"
+    throttle: str = "dnf/trim/throttle"
+
+
+@dataclass(frozen=True)
+class LoopOutputNames:
+    """Intermediate inner-loop signals, useful for logging and tests."""
+
+    bank_cmd_rad: str = "dnf/lat/bank-cmd-rad"
+    gamma_cmd_rad: str = "dnf/lon/gamma-cmd-rad"
+
+
+IC = InitialConditionNames()
+CONTROL = ControlNames()
+STATE = StateNames()
+REF = ReferenceNames()
+TRIM = TrimOffsetNames()
+LOOP = LoopOutputNames()
+
+PISTON_ONLY: tuple[str, ...] = (CONTROL.magneto_cmd,)
+"""Properties that exist only on piston-engined models."""
+
+ALL_NAMES: tuple[str, ...] = tuple(
+    name
+    for group in (IC, CONTROL, STATE, REF, TRIM, LOOP)
+    for name in astuple(group)
+    if name not in PISTON_ONLY
+)
+"""Names every supported model must have once the inner loop is loaded."""
+
+
+def check_properties(fdm: jsbsim.FGFDMExec, names: Iterable[str], source: str) -> None:
+    """Raise if any property in ``names`` does not exist in the loaded model.
+
+    Parameters
+    ----------
+    fdm
+        A JSBSim executive with its model loaded.
+    names
+        Property names to check (existence is checked without writing).
+    source
+        Where the model came from, used as the message prefix.
+
+    Raises
+    ------
+    FlightModelError
+        Naming every missing property.
+    """
+    manager = fdm.get_property_manager()
+    missing = [name for name in names if not manager.hasNode(name)]
+    if missing:
+        raise FlightModelError(f"{source}: JSBSim properties missing: {', '.join(missing)}")

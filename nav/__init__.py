@@ -1,0 +1,51 @@
+"""The paper's mathematics: dipolar navigation function, control law, kinematic simulator.
+
+Pure numpy (no JSBSim). Public API::
+
+    scenario = nav.load_scenario("scenarios/paper.toml")
+    nf = nav.DipolarNavigationFunction.from_scenario(scenario)
+    nf.value(points), nf.gradient(points)      # (N, 3) -> (N,), (N, 3)
+    result = nav.simulate(scenario)            # KinematicResult
+    result.status, result.t, result.summary()
+"""
+
+from nav.control import Command, ControlParams, Controller, wrap_angle
+from nav.errors import InputError, ScenarioError
+from nav.kinematics import body_axis, body_rates, propagate
+from nav.navfun import DipolarNavigationFunction
+from nav.result import KinematicResult
+from nav.scenario import (
+    FlightParams,
+    NavigationParams,
+    Scenario,
+    SimulationParams,
+    dump_scenario,
+    load_scenario,
+    scenario_from_dict,
+)
+from nav.simulate import simulate
+from nav.workspace import Obstacle, Workspace
+
+__all__ = [
+    "Command",
+    "ControlParams",
+    "Controller",
+    "DipolarNavigationFunction",
+    "FlightParams",
+    "InputError",
+    "KinematicResult",
+    "NavigationParams",
+    "Obstacle",
+    "Scenario",
+    "ScenarioError",
+    "SimulationParams",
+    "Workspace",
+    "body_axis",
+    "body_rates",
+    "dump_scenario",
+    "load_scenario",
+    "propagate",
+    "scenario_from_dict",
+    "simulate",
+    "wrap_angle",
+]

@@ -1,0 +1,194 @@
+r"""The dipolar navigation function V of eq. (3) and its analytic gradient.
+
+.. math::
+
+    V = \frac{\gamma_d}{(\gamma_d^k + H_{nh}\, G\, \beta_0)^{1/k}}, \quad
+    \gamma_d = \|n_1 - n_{1d}\|^2, \quad G = \prod_i g_i, \quad
+    g_i = \|n_1 - n_{oi}\|^2 - (r + r_i)^2,
+
+    \beta_0 = r_{world}^2 - \|n_1\|^2 - r^2, \quad
+    H_{nh} = \epsilon_{nh} + (J_{Id}^T (n_1 - n_{1d}))^2 .
+
+``J_Id = [cos psi_d, sin psi_d, 0]`` is the target's longitudinal axis (zero bank and
+elevation, azimuth ``psi_d``), so ``x := J_Id^T (n1 - n1d)`` is the coordinate along the
+desired orientation (the paper's x for a target at the origin with zero angles).
+
+Numerics: V as printed loses all precision for k >~ 6 and G overflows for many obstacles,
+so everything is computed in log space. With ``a = k log gamma_d`` and
+``b = log H + sum_i log g_i + log beta_0``, ``L = logaddexp(a, b)``:
+
+.. math::
+
+    \log V = \log\gamma_d - L/k, \qquad
+    \nabla V = w_b\left(2 (n_1 - n_{1d})\, e^{-L/k} - \frac{V}{k}\nabla b\right),
+
+    w_b = \frac{e^b}{e^a + e^b}, \quad
+    \nabla b = \frac{2 x J_{Id}}{H} + \sum_i \frac{2 (n_1 - n_{oi})}{g_i}
+    - \frac{2 n_1}{\beta_0}.
+
+Outside free space (some ``g_i <= 0`` or ``beta_0 <= 0``) V is defined as 1 and the
+gradient as 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from nav.workspace import Workspace
+
+if TYPE_CHECKING:
+    from nav.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class DipolarNavigationFunction:
+    """V of eq. (3) for a workspace, a target pose and the tuning ``k``, ``eps_nh``.
+
+    Parameters
+    ----------
+    workspace : the world, obstacles and vehicle radius.
+    target_ned : (3,) target position n_1d, units.
+    target_azimuth : azimuth psi_d of the target orientation, rad.
+    k : the tuning exponent of eq. (3), > 0.
+    eps_nh : the small positive constant of H_nh.
+    """
+
+    workspace: Workspace
+    target_ned: tuple[float, float, float]
+    target_azimuth: float
+    k: float
+    eps_nh: float
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> DipolarNavigationFunction:
+        """The navigation function a scenario defines."""
+        return cls(
+            workspace=scenario.workspace,
+            target_ned=scenario.target_ned,
+            target_azimuth=scenario.target_azimuth,
+            k=scenario.navigation.k,
+            eps_nh=scenario.navigation.eps_nh,
+        )
+
+    @property
+    def target_axis(self) -> np.ndarray:
+        """J_Id: unit vector of the target orientation (NED)."""
+        return np.array([math.cos(self.target_azimuth), math.sin(self.target_azimuth), 0.0])
+
+    def along_target(self, points: np.ndarray) -> np.ndarray:
+        """x := J_Id^T (n1 - n1d) for (N, 3) points: signed coordinate along the target axis."""
+        d = np.atleast_2d(np.asarray(points, dtype=float)) - np.asarray(self.target_ned)
+        return d @ self.target_axis
+
+    def _log_terms(self, points: np.ndarray):
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        d = p - np.asarray(self.target_ned)
+        gamma = np.einsum("ij,ij->i", d, d)
+        jid = self.target_axis
+        x = d @ jid
+        h = self.eps_nh + x * x
+        beta = self.workspace.radius**2 - np.einsum("ij,ij->i", p, p) - self.workspace.vehicle_radius**2
+        free = beta > 0
+        log_b = np.log(h)
+        grad_b = (2.0 * x / h)[:, None] * jid[None, :]
+        r = self.workspace.vehicle_radius
+        for ob in self.workspace.obstacles:
+            dc = p - np.asarray(ob.center_ned)
+            g = np.einsum("ij,ij->i", dc, dc) - (r + ob.radius) ** 2
+            free &= g > 0
+            g_safe = np.where(g > 0, g, 1.0)
+            log_b += np.log(g_safe)
+            grad_b += 2.0 * dc / g_safe[:, None]
+        beta_safe = np.where(beta > 0, beta, 1.0)
+        log_b += np.log(beta_safe)
+        grad_b -= 2.0 * p / beta_safe[:, None]
+        with np.errstate(divide="ignore"):
+            log_gamma = np.log(gamma)
+        a = self.k * log_gamma
+        big_l = np.logaddexp(a, log_b)
+        log_v = np.where(gamma > 0, log_gamma - big_l / self.k, -np.inf)
+        return d, free, log_v, a, log_b, big_l, grad_b
+
+    def log_value(self, points: np.ndarray) -> np.ndarray:
+        """log V at (N, 3) points (0 outside free space, -inf at the target)."""
+        _, free, log_v, *_ = self._log_terms(points)
+        return np.where(free, log_v, 0.0)
+
+    def value(self, points: np.ndarray) -> np.ndarray:
+        """V at (N, 3) points: in [0, 1) in free space, 1 outside it. Eq. (3)."""
+        return np.exp(self.log_value(points))
+
+    def gradient(self, points: np.ndarray) -> np.ndarray:
+        """Analytic dV/dn1 at (N, 3) points, (N, 3); zero outside free space."""
+        d, free, log_v, a, log_b, big_l, grad_b = self._log_terms(points)
+        w_b = np.exp(log_b - big_l)  # e^b / (e^a + e^b)
+        v = np.exp(log_v)
+        grad = w_b[:, None] * (
+            2.0 * d * np.exp(-big_l / self.k)[:, None] - (v / self.k)[:, None] * grad_b
+        )
+        return np.where(free[:, None], grad, 0.0)
+
+    def scalar_gradient(self):
+        """A plain-float closure ``f(x, y, z) -> (V, Vx, Vy, Vz)`` for the guidance hot path.
+
+        Same mathematics as :meth:`value` / :meth:`gradient`, written on Python floats: one
+        call costs a few microseconds instead of tens for the (1, 3) numpy path.
+        """
+        tx, ty, tz = (float(c) for c in self.target_ned)
+        jx, jy = math.cos(self.target_azimuth), math.sin(self.target_azimuth)
+        k, eps = float(self.k), float(self.eps_nh)
+        inv_k = 1.0 / k
+        rw2 = self.workspace.radius**2 - self.workspace.vehicle_radius**2
+        r = self.workspace.vehicle_radius
+        obs = tuple(
+            (float(o.center_ned[0]), float(o.center_ned[1]), float(o.center_ned[2]),
+             (r + o.radius) ** 2)
+            for o in self.workspace.obstacles
+        )  # fmt: skip
+        log, exp = math.log, math.exp
+
+        def v_and_gradient(px: float, py: float, pz: float) -> tuple[float, float, float, float]:
+            dx, dy, dz = px - tx, py - ty, pz - tz
+            gamma = dx * dx + dy * dy + dz * dz
+            beta = rw2 - px * px - py * py - pz * pz
+            if beta <= 0.0:
+                return 1.0, 0.0, 0.0, 0.0
+            x = dx * jx + dy * jy
+            h = eps + x * x
+            log_b = log(h) + log(beta)
+            c = 2.0 * x / h
+            bx, by, bz = c * jx - 2.0 * px / beta, c * jy - 2.0 * py / beta, -2.0 * pz / beta
+            for ox, oy, oz, rr in obs:
+                ex, ey, ez = px - ox, py - oy, pz - oz
+                g = ex * ex + ey * ey + ez * ez - rr
+                if g <= 0.0:
+                    return 1.0, 0.0, 0.0, 0.0
+                log_b += log(g)
+                c = 2.0 / g
+                bx += c * ex
+                by += c * ey
+                bz += c * ez
+            if gamma == 0.0:
+                return 0.0, 0.0, 0.0, 0.0
+            log_gamma = log(gamma)
+            a = k * log_gamma
+            if a > log_b:
+                big_l = a + math.log1p(exp(log_b - a))
+            else:
+                big_l = log_b + math.log1p(exp(a - log_b))
+            w_b = exp(log_b - big_l)
+            v = exp(log_gamma - big_l * inv_k)
+            e = 2.0 * exp(-big_l * inv_k)
+            s = v * inv_k
+            return (
+                v,
+                w_b * (e * dx - s * bx),
+                w_b * (e * dy - s * by),
+                w_b * (e * dz - s * bz),
+            )
+
+        return v_and_gradient

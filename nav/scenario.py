@@ -1,0 +1,394 @@
+"""Scenario files (TOML): load, validate, and write back.
+
+A scenario is a frozen :class:`Scenario`; every table and key is documented in README.md.
+Unknown keys, wrong types, impossible workspaces and starts or targets outside free space
+raise :class:`~nav.errors.ScenarioError` with one line naming the file and the field.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from nav.control import BANK_LAWS, ControlParams
+from nav.errors import ScenarioError
+from nav.navfun import DipolarNavigationFunction
+from nav.workspace import Obstacle, Workspace
+
+BANK_MODES = ("coordinated", "paper")
+
+
+@dataclass(frozen=True)
+class NavigationParams:
+    """Tuning of eq. (3): exponent ``k`` and the dipole constant ``eps_nh``."""
+
+    k: float = 4.0
+    eps_nh: float = 1e-3
+
+
+@dataclass(frozen=True)
+class SimulationParams:
+    """Kinematic run: ``duration`` (s) and arrival tolerances (units, degrees)."""
+
+    duration: float = 200.0
+    position_tolerance: float = 1e-3
+    angle_tolerance_deg: float = 1.0
+
+
+@dataclass(frozen=True)
+class FlightParams:
+    """JSBSim run options; ``None`` means "take it from the aircraft profile".
+
+    ``capture_radius`` (units) and the heading / flight-path-angle tolerances (deg) define
+    ``arrived`` vs ``captured``; ``bank`` is the bank translation (``coordinated`` or
+    ``paper``); ``duration`` (s) bounds the flight.
+    """
+
+    capture_radius: float = 5.0
+    heading_tolerance_deg: float = 15.0
+    gamma_tolerance_deg: float = 10.0
+    bank: str = "coordinated"
+    metres_per_unit: float | None = None
+    duration: float | None = None
+    guidance_rate_hz: float = 20.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one run needs; positions NED in workspace units, angles in rad.
+
+    ``start_attitude`` is ``[phi1, phi2, phi3]`` (bank, elevation, azimuth).
+    ``k_u_rule`` is the speed (units/s) the k_u term asks for one unit behind the target,
+    when the file gave k_u that way (``control.k_u`` then holds the resolved gain).
+    """
+
+    name: str
+    description: str
+    workspace: Workspace
+    start_ned: tuple[float, float, float]
+    start_attitude: tuple[float, float, float]
+    target_ned: tuple[float, float, float]
+    target_azimuth: float
+    navigation: NavigationParams
+    control: ControlParams
+    simulation: SimulationParams
+    flight: FlightParams = field(default_factory=FlightParams)
+    k_u_rule: float | None = None
+    seed: int | None = None
+    source: str = "<scenario>"
+    text: str = ""
+
+    @property
+    def start_state(self) -> tuple[float, ...]:
+        """n(0) = [x, y, z, phi1, phi2, phi3]."""
+        return (*self.start_ned, *self.start_attitude)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as TOML tables (see :func:`scenario_to_dict`)."""
+        return scenario_to_dict(self)
+
+    def with_overrides(self, **tables: dict[str, Any]) -> Scenario:
+        """A copy with some table keys replaced, e.g. ``navigation={"k": 5}``; re-validated."""
+        data = self.to_dict()
+        for table, values in tables.items():
+            data.setdefault(table, {}).update(values)
+        return scenario_from_dict(data, self.source)
+
+
+# --- the file format -------------------------------------------------------------------
+
+_NUM = (int, float)
+# table -> key -> (accepted types, required)
+_SCHEMA: dict[str, dict[str, tuple[tuple[type, ...], bool]]] = {
+    "": {"name": ((str,), True), "description": ((str,), False), "seed": ((int,), False)},
+    "workspace": {"radius": (_NUM, True), "vehicle_radius": (_NUM, True)},
+    "obstacles": {"center": ((list,), True), "radius": (_NUM, True)},
+    "start": {"position": ((list,), True), "attitude": ((list,), False),
+              "attitude_deg": ((list,), False)},
+    "target": {"position": ((list,), False), "azimuth": (_NUM, False),
+               "azimuth_deg": (_NUM, False)},
+    "navigation": {"k": (_NUM, False), "eps_nh": (_NUM, False)},
+    "control": {"k_u": (_NUM, False), "k_u_speed_one_unit_behind": (_NUM, False),
+                "k_z": (_NUM, False), "k_phi": ((list,), False), "rate_hz": (_NUM, False),
+                "u_max": (_NUM, False), "bank_law": ((str,), False), "bank_fade": (_NUM, False)},
+    "simulation": {"duration": (_NUM, False), "position_tolerance": (_NUM, False),
+                   "angle_tolerance_deg": (_NUM, False)},
+    "flight": {"capture_radius": (_NUM, False), "heading_tolerance_deg": (_NUM, False),
+               "gamma_tolerance_deg": (_NUM, False), "bank": ((str,), False),
+               "metres_per_unit": (_NUM, False), "duration": (_NUM, False),
+               "guidance_rate_hz": (_NUM, False)},
+}  # fmt: skip
+_TABLES = {"workspace", "start", "target", "navigation", "control", "simulation", "flight"}
+
+
+class _Fields:
+    """Typed access to one table of the file, with errors naming file and field."""
+
+    def __init__(self, where: str, table: str, data: Any):
+        self.where, self.table = where, table
+        if not isinstance(data, dict):
+            raise ScenarioError(f"{where}: [{table}]: must be a table")
+        schema = _SCHEMA[table.split("[")[0]]
+        for key in data:
+            if key not in schema:
+                raise ScenarioError(
+                    f"{where}: {self.name(key)}: unknown key (allowed: {', '.join(schema)})"
+                )
+        for key, (types, required) in schema.items():
+            if required and key not in data:
+                raise ScenarioError(f"{where}: {self.name(key)}: missing")
+            value = data.get(key)
+            if value is not None and (not isinstance(value, types) or isinstance(value, bool)):
+                raise ScenarioError(
+                    f"{where}: {self.name(key)}: expected {_type_name(types)}, "
+                    f"got {type(value).__name__} {value!r}"
+                )
+        self.data = data
+
+    def name(self, key: str) -> str:
+        return f"{self.table}.{key}" if self.table else key
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return self.data.get(key, default)
+
+    def number(self, key: str, default: float | None = None, *, lo: float | None = None,
+               hi: float | None = None, open_lo: bool = True) -> float:  # fmt: skip
+        value = self.data.get(key, default)
+        if value is None:
+            raise ScenarioError(f"{self.where}: {self.name(key)}: missing")
+        value = float(value)
+        bad = not math.isfinite(value)
+        if lo is not None:
+            bad |= value <= lo if open_lo else value < lo
+        if hi is not None:
+            bad |= value > hi
+        if bad:
+            bound = f"{'>' if open_lo else '>='} {lo}" if lo is not None else "finite"
+            if hi is not None:
+                bound += f" and <= {hi}"
+            raise ScenarioError(f"{self.where}: {self.name(key)}: must be {bound}, got {value}")
+        return value
+
+    def vector(self, key: str, n: int = 3, default: list | None = None) -> tuple[float, ...]:
+        value = self.data.get(key, default)
+        if (
+            not isinstance(value, list)
+            or len(value) != n
+            or not all(isinstance(v, _NUM) and not isinstance(v, bool) for v in value)
+            or not all(math.isfinite(v) for v in value)
+        ):
+            raise ScenarioError(
+                f"{self.where}: {self.name(key)}: expected {n} finite numbers, got {value!r}"
+            )
+        return tuple(float(v) for v in value)
+
+    def choice(self, key: str, options: tuple[str, ...], default: str) -> str:
+        value = self.data.get(key, default)
+        if value not in options:
+            raise ScenarioError(
+                f"{self.where}: {self.name(key)}: must be one of {', '.join(options)}, "
+                f"got {value!r}"
+            )
+        return value
+
+
+def _type_name(types: tuple[type, ...]) -> str:
+    return {list: "an array", str: "a string", int: "an integer"}.get(types[0], "a number")
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ScenarioError(f"{path}: cannot read: {err.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(f"{path}: malformed TOML: {err}") from None
+    return scenario_from_dict(data, str(path), text)
+
+
+def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: str = "") -> Scenario:
+    """Validate a parsed scenario (the TOML file's tables as dicts)."""
+    top = _Fields(where, "", {k: v for k, v in data.items() if k not in _TABLES | {"obstacles"}})
+    tables = {t: _Fields(where, t, data.get(t, {})) for t in _TABLES}
+    raw_obstacles = data.get("obstacles", [])
+    if not isinstance(raw_obstacles, list):
+        raise ScenarioError(f"{where}: obstacles: must be an array of tables ([[obstacles]])")
+
+    ws = tables["workspace"]
+    obstacles = []
+    for i, raw in enumerate(raw_obstacles):
+        ob = _Fields(where, f"obstacles[{i}]", raw)
+        obstacles.append(Obstacle(ob.vector("center"), ob.number("radius", lo=0.0)))
+    workspace = Workspace(
+        radius=ws.number("radius", lo=0.0),
+        vehicle_radius=ws.number("vehicle_radius", lo=0.0, open_lo=False),
+        obstacles=tuple(obstacles),
+    )
+    workspace.validate(where)
+
+    start = tables["start"]
+    if start.get("attitude") is not None and start.get("attitude_deg") is not None:
+        raise ScenarioError(f"{where}: start.attitude: give attitude or attitude_deg, not both")
+    if start.get("attitude_deg") is not None:
+        attitude = tuple(math.radians(a) for a in start.vector("attitude_deg"))
+    else:
+        attitude = start.vector("attitude", default=[0.0, 0.0, 0.0])
+    if abs(attitude[1]) >= math.pi / 2:
+        raise ScenarioError(f"{where}: start.attitude: elevation must be in (-90, 90) deg")
+    start_ned = start.vector("position")
+    workspace.check_free(start_ned, "start.position", where)
+
+    target = tables["target"]
+    if target.get("azimuth") is not None and target.get("azimuth_deg") is not None:
+        raise ScenarioError(f"{where}: target.azimuth: give azimuth or azimuth_deg, not both")
+    if target.get("azimuth_deg") is not None:
+        azimuth = math.radians(target.number("azimuth_deg"))
+    else:
+        azimuth = target.number("azimuth", 0.0)
+    target_ned = target.vector("position", default=[0.0, 0.0, 0.0])
+    workspace.check_free(target_ned, "target.position", where)
+    if math.dist(start_ned, target_ned) == 0.0:
+        raise ScenarioError(f"{where}: start.position: equals the target position")
+
+    nv = tables["navigation"]
+    navigation = NavigationParams(
+        k=nv.number("k", NavigationParams.k, lo=0.0, hi=50.0),
+        eps_nh=nv.number("eps_nh", NavigationParams.eps_nh, lo=0.0),
+    )
+
+    ct = tables["control"]
+    if (ct.get("k_u") is None) == (ct.get("k_u_speed_one_unit_behind") is None):
+        raise ScenarioError(
+            f"{where}: control.k_u: give exactly one of k_u and k_u_speed_one_unit_behind"
+        )
+    k_u_rule = None
+    if ct.get("k_u") is not None:
+        k_u = ct.number("k_u", lo=0.0)
+    else:
+        k_u_rule = ct.number("k_u_speed_one_unit_behind", lo=0.0)
+        nf = DipolarNavigationFunction(workspace, target_ned, azimuth, navigation.k,
+                                       navigation.eps_nh)  # fmt: skip
+        k_u = k_u_from_speed_one_unit_behind(nf, k_u_rule, where)
+    k_phi = ct.vector("k_phi", default=[1.0, 1.0, 1.0])
+    if min(k_phi) <= 0:
+        raise ScenarioError(f"{where}: control.k_phi: gains must be > 0, got {list(k_phi)}")
+    u_max = ct.get("u_max", ControlParams.u_max)
+    control = ControlParams(
+        k_u=k_u,
+        k_z=ct.number("k_z", 0.0, lo=0.0, open_lo=False),
+        k_phi=k_phi,  # type: ignore[arg-type]
+        rate_hz=ct.number("rate_hz", ControlParams.rate_hz, lo=0.0, hi=10000.0),
+        u_max=None if u_max == 0 else ct.number("u_max", ControlParams.u_max, lo=0.0),
+        bank_law=ct.choice("bank_law", BANK_LAWS, ControlParams.bank_law),
+        bank_fade=ct.number("bank_fade", ControlParams.bank_fade, lo=0.0),
+    )
+
+    sm = tables["simulation"]
+    simulation = SimulationParams(
+        duration=sm.number("duration", SimulationParams.duration, lo=0.0),
+        position_tolerance=sm.number("position_tolerance", SimulationParams.position_tolerance,
+                                     lo=0.0),  # fmt: skip
+        angle_tolerance_deg=sm.number("angle_tolerance_deg", SimulationParams.angle_tolerance_deg,
+                                      lo=0.0, hi=180.0),  # fmt: skip
+    )
+
+    fl = tables["flight"]
+    mpu = fl.get("metres_per_unit")
+    dur = fl.get("duration")
+    flight = FlightParams(
+        capture_radius=fl.number("capture_radius", FlightParams.capture_radius, lo=0.0),
+        heading_tolerance_deg=fl.number("heading_tolerance_deg",
+                                        FlightParams.heading_tolerance_deg, lo=0.0, hi=180.0),
+        gamma_tolerance_deg=fl.number("gamma_tolerance_deg", FlightParams.gamma_tolerance_deg,
+                                      lo=0.0, hi=90.0),
+        bank=fl.choice("bank", BANK_MODES, FlightParams.bank),
+        metres_per_unit=None if mpu is None else fl.number("metres_per_unit", lo=0.0),
+        duration=None if dur is None else fl.number("duration", lo=0.0),
+        guidance_rate_hz=fl.number("guidance_rate_hz", FlightParams.guidance_rate_hz, lo=0.0,
+                                   hi=1000.0),
+    )  # fmt: skip
+
+    return Scenario(
+        name=top.get("name"),
+        description=top.get("description", ""),
+        workspace=workspace,
+        start_ned=start_ned,  # type: ignore[arg-type]
+        start_attitude=attitude,  # type: ignore[arg-type]
+        target_ned=target_ned,  # type: ignore[arg-type]
+        target_azimuth=azimuth,
+        navigation=navigation,
+        control=control,
+        simulation=simulation,
+        flight=flight,
+        k_u_rule=k_u_rule,
+        seed=top.get("seed"),
+        source=where,
+        text=text,
+    )
+
+
+def k_u_from_speed_one_unit_behind(
+    nf: DipolarNavigationFunction, speed: float, where: str = "<scenario>"
+) -> float:
+    """k_u such that ``k_u |grad V|^2 = speed`` one unit behind the target (on its axis)."""
+    axis = nf.target_axis
+    behind = [c - a for c, a in zip(nf.target_ned, axis, strict=True)]
+    grad = nf.gradient(behind)[0]
+    g2 = float(grad @ grad)
+    if not (g2 > 0 and math.isfinite(g2)):
+        raise ScenarioError(
+            f"{where}: control.k_u_speed_one_unit_behind: the point one unit behind the target "
+            f"is not in free space"
+        )
+    return speed / g2
+
+
+def scenario_to_dict(s: Scenario) -> dict[str, Any]:
+    """The TOML tables of a scenario (angles in degrees where the file allows it)."""
+    control: dict[str, Any] = {
+        "k_z": s.control.k_z,
+        "k_phi": list(s.control.k_phi),
+        "rate_hz": s.control.rate_hz,
+        "u_max": 0.0 if s.control.u_max is None else s.control.u_max,
+        "bank_law": s.control.bank_law,
+        "bank_fade": s.control.bank_fade,
+    }
+    if s.k_u_rule is None:
+        control["k_u"] = s.control.k_u
+    else:
+        control["k_u_speed_one_unit_behind"] = s.k_u_rule
+    flight = {k: v for k, v in vars(s.flight).items() if v is not None}
+    data: dict[str, Any] = {"name": s.name, "description": s.description}
+    if s.seed is not None:
+        data["seed"] = s.seed
+    data |= {
+        "workspace": {"radius": s.workspace.radius, "vehicle_radius": s.workspace.vehicle_radius},
+        "obstacles": [
+            {"center": list(o.center_ned), "radius": o.radius} for o in s.workspace.obstacles
+        ],
+        "start": {"position": list(s.start_ned), "attitude": list(s.start_attitude)},
+        "target": {"position": list(s.target_ned), "azimuth": s.target_azimuth},
+        "navigation": vars(s.navigation).copy(),
+        "control": control,
+        "simulation": vars(s.simulation).copy(),
+        "flight": flight,
+    }
+    return data
+
+
+def dump_scenario(s: Scenario, path: str | Path) -> Path:
+    """Write ``s`` as a scenario file that :func:`load_scenario` reads back equal."""
+    path = Path(path)
+    text = tomli_w.dumps(scenario_to_dict(s))
+    path.write_text(text)
+    return path
+

@@ -1,0 +1,132 @@
+"""The sampled-data kinematic simulator: eq. (4) at a fixed rate, eq. (2) between samples.
+
+The law is evaluated every ``1 / rate_hz`` seconds and held (zero-order hold); the model is
+propagated exactly over the hold (:func:`nav.kinematics.propagate`). Collisions are checked
+on every step's chord, not only at the samples (the step is at most ``u_max / rate_hz``
+long, and the arc's sagitta over it is negligible next to that).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from nav.control import Command, Controller
+from nav.navfun import DipolarNavigationFunction
+from nav.result import KinematicResult
+from nav.scenario import Scenario
+from nav.kinematics import propagate
+
+Observer = Callable[[float, tuple[float, ...], Command, tuple[float, ...], float], None]
+
+
+def _segment_clearances(a, b, centers, radii_sum):
+    """Smallest surface clearance from the chord a->b to each obstacle (plain floats)."""
+    ax, ay, az = a[0], a[1], a[2]
+    ux, uy, uz = b[0] - ax, b[1] - ay, b[2] - az
+    uu = ux * ux + uy * uy + uz * uz
+    out = []
+    for (cx, cy, cz), rr in zip(centers, radii_sum, strict=True):
+        wx, wy, wz = cx - ax, cy - ay, cz - az
+        s = (wx * ux + wy * uy + wz * uz) / uu if uu > 0.0 else 0.0
+        s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)
+        ex, ey, ez = wx - s * ux, wy - s * uy, wz - s * uz
+        out.append(math.sqrt(ex * ex + ey * ey + ez * ez) - rr)
+    return tuple(out)
+
+
+def simulate(scenario: Scenario, observer: Observer | None = None) -> KinematicResult:
+    """Run the kinematic model of eq. (2) under the law of eq. (4) from the scenario's start.
+
+    Parameters
+    ----------
+    scenario : what to run.
+    observer : called at every sample as
+        ``observer(t, n, command, clearance_obstacles, clearance_boundary)`` (e.g. a
+        streaming logger); it must not modify anything.
+
+    Returns
+    -------
+    KinematicResult, ending ``arrived`` (position and every angle within tolerance),
+    ``collision`` (an obstacle or the boundary touched during a step), ``timeout`` or
+    ``diverged`` (non-finite state).
+    """
+    nf = DipolarNavigationFunction.from_scenario(scenario)
+    law = Controller(nf, scenario.control)
+    ws = scenario.workspace
+    h = 1.0 / scenario.control.rate_hz
+    n_steps = math.ceil(scenario.simulation.duration * scenario.control.rate_hz - 1e-9)
+    centers = [tuple(o.center_ned) for o in ws.obstacles]
+    radii_sum = [ws.vehicle_radius + o.radius for o in ws.obstacles]
+    r_bound = ws.radius - ws.vehicle_radius
+    tx, ty, tz = scenario.target_ned
+    pos_tol = scenario.simulation.position_tolerance
+    ang_tol = math.radians(scenario.simulation.angle_tolerance_deg)
+    psi_d = scenario.target_azimuth
+
+    def wrapped(a: float) -> float:
+        return abs(math.remainder(a, math.tau))
+
+    n = tuple(float(v) for v in scenario.start_state)
+    clear_obs = _segment_clearances(n, n, centers, radii_sum)
+    clear_bound = r_bound - math.sqrt(n[0] ** 2 + n[1] ** 2 + n[2] ** 2)
+    rows: list[tuple] = []
+    status, detail = "timeout", f"duration {scenario.simulation.duration} s reached"
+    for i in range(n_steps + 1):
+        t = i * h
+        cmd = law(n)
+        rows.append((t, n, cmd, clear_obs, clear_bound))
+        if observer is not None:
+            observer(t, n, cmd, clear_obs, clear_bound)
+        if (
+            math.dist(n[:3], (tx, ty, tz)) <= pos_tol
+            and wrapped(n[3]) <= ang_tol
+            and wrapped(n[4]) <= ang_tol
+            and wrapped(n[5] - psi_d) <= ang_tol
+        ):
+            status, detail = "arrived", "position and attitude within tolerance"
+            break
+        if i == n_steps:
+            break
+        nxt = propagate(n, cmd.u, (cmd.omega1, cmd.omega2, cmd.omega3), h)
+        if not all(math.isfinite(v) for v in nxt) or not math.isfinite(cmd.u):
+            status, detail = "diverged", f"non-finite state after t = {t:.3f} s"
+            break
+        clear_obs = _segment_clearances(n, nxt, centers, radii_sum)
+        clear_bound = r_bound - max(
+            math.sqrt(nxt[0] ** 2 + nxt[1] ** 2 + nxt[2] ** 2), 0.0
+        )  # |p| is convex along the chord: its maximum is at an end
+        n = nxt
+        hit = [j for j, c in enumerate(clear_obs) if c <= 0.0]
+        if hit or clear_bound <= 0.0:
+            cmd = law(n)
+            rows.append(((i + 1) * h, n, cmd, clear_obs, clear_bound))
+            if observer is not None:
+                observer((i + 1) * h, n, cmd, clear_obs, clear_bound)
+            status = "collision"
+            detail = f"obstacles[{hit[0]}]" if hit else "boundary"
+            break
+    return _to_result(scenario, status, detail, rows, len(centers))
+
+
+def _to_result(scenario: Scenario, status: str, detail: str, rows: list, m: int):
+    t = np.array([r[0] for r in rows])
+    state = np.array([r[1] for r in rows])
+    cmds = np.array([r[2] for r in rows])
+    clear_obs = np.array([r[3] for r in rows]).reshape(len(rows), m)
+    return KinematicResult(
+        scenario=scenario,
+        status=status,
+        detail=detail,
+        t=t,
+        state=state,
+        inputs=cmds[:, 0:4],
+        phi_d=cmds[:, 4:7],
+        v=cmds[:, 7],
+        grad_v=cmds[:, 8:11],
+        u_raw=cmds[:, 12],
+        clearance_obstacles=clear_obs,
+        clearance_boundary=np.array([r[4] for r in rows]),
+    )
