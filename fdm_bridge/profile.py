@@ -106,9 +106,7 @@ class _Field:
 
     def in_range(self, value: float) -> bool:
         above = self.low is None or value > self.low or (self.low_closed and value == self.low)
-        below = (
-            self.high is None or value < self.high or (self.high_closed and value == self.high)
-        )
+        below = self.high is None or value < self.high or (self.high_closed and value == self.high)
         return above and below
 
 

@@ -35,6 +35,7 @@ class ControlNames:
     magneto_cmd: str = "propulsion/magneto_cmd"
     fuel_freeze: str = "propulsion/fuel_freeze"
     gear_cmd_norm: str = "gear/gear-cmd-norm"
+    gear_pos_norm: str = "gear/gear-pos-norm"
     do_simple_trim: str = "simulation/do_simple_trim"
     aileron_cmd_norm: str = "fcs/aileron-cmd-norm"
     elevator_cmd_norm: str = "fcs/elevator-cmd-norm"

@@ -1,0 +1,44 @@
+"""JSBSim bridge: aircraft profiles, the in-JSBSim inner loop, trimmed start, state, frames."""
+
+from fdm_bridge.aircraft import (
+    Aircraft,
+    AircraftState,
+    InitialCondition,
+    References,
+    Surfaces,
+)
+from fdm_bridge.errors import BridgeError, FlightModelError, ProfileError, TrimError
+from fdm_bridge.frames import GeoReference, geodetic_to_ned, ned_to_geodetic
+from fdm_bridge.profile import (
+    Actuators,
+    AircraftProfile,
+    Envelope,
+    Gains,
+    TrimPoint,
+    list_profiles,
+    load_profile,
+)
+from fdm_bridge.properties import REF
+
+__all__ = [
+    "REF",
+    "Actuators",
+    "Aircraft",
+    "AircraftProfile",
+    "AircraftState",
+    "BridgeError",
+    "Envelope",
+    "FlightModelError",
+    "Gains",
+    "GeoReference",
+    "InitialCondition",
+    "ProfileError",
+    "References",
+    "Surfaces",
+    "TrimError",
+    "TrimPoint",
+    "geodetic_to_ned",
+    "list_profiles",
+    "load_profile",
+    "ned_to_geodetic",
+]

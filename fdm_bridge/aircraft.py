@@ -1,0 +1,324 @@
+"""One JSBSim aircraft with the inner loop: trimmed start, references, stepping, state."""
+
+import math
+from dataclasses import dataclass, field
+
+import jsbsim
+import numpy as np
+from numpy.typing import NDArray
+
+from fdm_bridge.build import load_fdm, make_build, remove_build
+from fdm_bridge.errors import FlightModelError, TrimError
+from fdm_bridge.frames import GeoReference, geodetic_to_ned, ned_to_geodetic, radii_of_curvature_m
+from fdm_bridge.profile import AircraftProfile
+from fdm_bridge.properties import (
+    ALL_NAMES,
+    CONTROL,
+    IC,
+    LOOP,
+    PISTON_ONLY,
+    REF,
+    STATE,
+    TRIM,
+    check_properties,
+)
+
+FT_TO_M = 0.3048
+KT_TO_MPS = 1852.0 / 3600.0
+LBF_TO_N = 4.4482216152605
+
+
+@dataclass(frozen=True)
+class InitialCondition:
+    """Where and how the aircraft starts (trimmed, wings level).
+
+    Attributes
+    ----------
+    ref
+        Origin of the local NED frame.
+    p_ned_m
+        Start position in that frame, shape (3,).
+    course_rad
+        Initial course over ground (equals the heading in still air).
+    gamma_rad
+        Initial flight-path angle, clipped into the profile's envelope.
+    airspeed_mps
+        True airspeed; ``None`` uses the profile's trim calibrated airspeed.
+    """
+
+    ref: GeoReference
+    p_ned_m: tuple[float, float, float] | NDArray[np.float64] = (0.0, 0.0, 0.0)
+    course_rad: float = 0.0
+    gamma_rad: float = 0.0
+    airspeed_mps: float | None = None
+
+
+@dataclass(frozen=True)
+class References:
+    """Inner-loop references (SI); ``course_gain_enabled`` False flies ``bank_rad`` alone."""
+
+    course_rad: float
+    gamma_rad: float
+    bank_rad: float
+    airspeed_mps: float
+    course_gain_enabled: bool
+
+
+@dataclass(frozen=True)
+class Surfaces:
+    """Normalised pilot commands as sent to the aircraft's FCS."""
+
+    aileron: float
+    elevator: float
+    rudder: float
+    throttle: float
+
+
+@dataclass(frozen=True)
+class AircraftState:
+    """Aircraft state in SI units and radians; positions in the start's NED frame."""
+
+    t_s: float
+    p_ned_m: NDArray[np.float64]
+    lat_rad: float
+    lon_rad: float
+    h_msl_m: float
+    h_agl_m: float
+    euler_rad: NDArray[np.float64]
+    course_rad: float
+    gamma_rad: float
+    v_ned_mps: NDArray[np.float64]
+    airspeed_mps: float
+    calibrated_airspeed_mps: float
+    alpha_rad: float
+    beta_rad: float
+    pqr_rps: NDArray[np.float64]
+    load_factor: float
+    surfaces: Surfaces
+    gear_force_n: float
+    weight_on_wheels: bool
+    references: References
+    bank_cmd_rad: float
+    gamma_cmd_rad: float
+    extra: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def on_ground(self) -> bool:
+        """Ground contact: weight on wheels, gear load or height above ground <= 0."""
+        return self.weight_on_wheels or self.gear_force_n != 0.0 or self.h_agl_m <= 0.0
+
+
+class Aircraft:
+    """A JSBSim executive flying ``profile.model`` with the inner-loop system.
+
+    Parameters
+    ----------
+    profile
+        Validated aircraft profile.
+    dt_s
+        JSBSim integration step.
+    """
+
+    def __init__(self, profile: AircraftProfile, dt_s: float = 1.0 / 120.0) -> None:
+        self.profile = profile
+        self.dt_s = dt_s
+        self._build = make_build(profile)
+        try:
+            self._fdm = load_fdm(profile, self._build, dt_s)
+            names = ALL_NAMES + (PISTON_ONLY if profile.trim.engine == "piston" else ())
+            check_properties(self._fdm, names, f"{profile.source}: model {profile.model}")
+        except BaseException:
+            remove_build(self._build)
+            raise
+        manager = self._fdm.get_property_manager()
+        self._node = {name: manager.get_node(name) for name in names}
+        self._ref: GeoReference | None = None
+        self._north_per_rad = 0.0
+        self._east_per_rad = 0.0
+        self._started = False
+
+    # -- lifecycle ---------------------------------------------------------------------
+    def close(self) -> None:
+        """Release JSBSim and delete the build folder."""
+        self._fdm = None
+        remove_build(self._build)
+
+    def __enter__(self) -> "Aircraft":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _set(self, name: str, value: float) -> None:
+        self._node[name].set_double_value(float(value))
+
+    def _get(self, name: str) -> float:
+        return self._node[name].get_double_value()
+
+    def start(self, initial: InitialCondition) -> AircraftState:
+        """Place the aircraft, trim it and hand it to the inner loop.
+
+        References are set to the trimmed condition (course, gamma, wings level, airspeed).
+
+        Raises
+        ------
+        TrimError
+            If JSBSim cannot trim at the requested condition.
+        """
+        prof, env = self.profile, self.profile.envelope
+        gamma = min(max(initial.gamma_rad, -env.max_descent_gamma_rad), env.max_climb_gamma_rad)
+        lat, lon, h_m = ned_to_geodetic(np.asarray(initial.p_ned_m, dtype=float), initial.ref)
+        self._set(REF.enable, 0.0)
+        if self._started:
+            self._fdm.reset_to_initial_conditions(0)
+        self._set(IC.lat_geod_deg, math.degrees(float(lat)))
+        self._set(IC.long_gc_deg, math.degrees(float(lon)))
+        self._set(IC.h_sl_ft, float(h_m) / FT_TO_M)
+        self._set(IC.psi_true_deg, math.degrees(initial.course_rad))
+        self._set(IC.phi_deg, 0.0)
+        self._set(IC.gamma_deg, math.degrees(gamma))
+        if initial.airspeed_mps is None:
+            self._set(IC.vc_kts, prof.trim.calibrated_airspeed_kts)
+        else:
+            self._set(IC.vt_fps, initial.airspeed_mps / FT_TO_M)
+        if not self._fdm.run_ic():
+            raise FlightModelError(f"{prof.source}: JSBSim run_ic failed")
+        self._set(CONTROL.set_running, -1.0)
+        self._set(CONTROL.mixture_cmd_norm, 1.0)
+        if prof.trim.engine == "piston":
+            self._set(CONTROL.magneto_cmd, 3.0)
+        self._set(CONTROL.fuel_freeze, 1.0)
+        gear = 1.0 if prof.trim.gear_down else 0.0
+        self._set(CONTROL.gear_cmd_norm, gear)
+        self._set(CONTROL.gear_pos_norm, gear)
+        try:
+            self._fdm[CONTROL.do_simple_trim] = 1
+        except jsbsim.TrimFailureError as exc:
+            message = " ".join(str(exc).split()) or "trim did not converge"
+            raise TrimError(
+                f"{prof.source}: trim failed at h={float(h_m):.0f} m, "
+                f"course={math.degrees(initial.course_rad):.1f} deg, "
+                f"gamma={math.degrees(gamma):.1f} deg: {message}"
+            ) from None
+        self._ref = initial.ref
+        r_n, r_e = radii_of_curvature_m(initial.ref.lat_rad)
+        self._north_per_rad = r_n
+        self._east_per_rad = r_e * math.cos(initial.ref.lat_rad)
+        self._set(TRIM.aileron, self._get(CONTROL.aileron_cmd_norm))
+        self._set(TRIM.elevator, self._get(CONTROL.elevator_cmd_norm))
+        self._set(TRIM.rudder, self._get(CONTROL.rudder_cmd_norm))
+        self._set(TRIM.throttle, self._get(CONTROL.throttle_cmd_norm))
+        self.set_references(
+            self._get(STATE.psi_gt_rad),
+            self._get(STATE.gamma_rad),
+            0.0,
+            self._get(STATE.vt_fps) * FT_TO_M,
+        )
+        self._set(REF.enable, 1.0)
+        self._started = True
+        return self.state()
+
+    # -- hot path ----------------------------------------------------------------------
+    def set_references(
+        self,
+        course_rad: float,
+        gamma_rad: float,
+        bank_rad: float,
+        airspeed_mps: float,
+        course_gain_enabled: bool = True,
+    ) -> None:
+        """Write the inner-loop references (radians, true airspeed in m/s)."""
+        node = self._node
+        node[REF.course_rad].set_double_value(course_rad)
+        node[REF.gamma_rad].set_double_value(gamma_rad)
+        node[REF.bank_rad].set_double_value(bank_rad)
+        node[REF.airspeed_mps].set_double_value(airspeed_mps)
+        node[REF.course_enable].set_double_value(1.0 if course_gain_enabled else 0.0)
+
+    def run(self, n_steps: int) -> None:
+        """Advance JSBSim ``n_steps`` steps of ``dt_s``.
+
+        Raises
+        ------
+        FlightModelError
+            If JSBSim stops, throws or produces a non-finite state.
+        """
+        step = self._fdm.run
+        try:
+            for _ in range(n_steps):
+                if not step():
+                    raise FlightModelError(f"{self.profile.source}: JSBSim run() returned False")
+        except jsbsim.BaseError as exc:
+            message = " ".join(str(exc).split())
+            raise FlightModelError(f"{self.profile.source}: JSBSim failed: {message}") from None
+        check = (
+            self._node[STATE.h_sl_ft].get_double_value()
+            + self._node[STATE.vt_fps].get_double_value()
+            + self._node[STATE.phi_rad].get_double_value()
+        )
+        if not math.isfinite(check):
+            raise FlightModelError(f"{self.profile.source}: JSBSim state became non-finite")
+
+    def state_vector(self) -> tuple[float, float, float, float, float, float, float]:
+        """Fast read-out for guidance: ``(n_m, e_m, d_m, bank, gamma, course, airspeed_mps)``."""
+        node, ref = self._node, self._ref
+        lon = node[STATE.long_gc_rad].get_double_value() - ref.lon_rad
+        lon = (lon + math.pi) % (2.0 * math.pi) - math.pi
+        return (
+            (node[STATE.lat_geod_rad].get_double_value() - ref.lat_rad) * self._north_per_rad,
+            lon * self._east_per_rad,
+            ref.h_m - node[STATE.h_sl_ft].get_double_value() * FT_TO_M,
+            node[STATE.phi_rad].get_double_value(),
+            node[STATE.gamma_rad].get_double_value(),
+            node[STATE.psi_gt_rad].get_double_value(),
+            node[STATE.vt_fps].get_double_value() * FT_TO_M,
+        )
+
+    # -- full read-out -----------------------------------------------------------------
+    def references(self) -> References:
+        """The references the inner loop is currently flying."""
+        g = self._get
+        return References(
+            course_rad=g(REF.course_rad),
+            gamma_rad=g(REF.gamma_rad),
+            bank_rad=g(REF.bank_rad),
+            airspeed_mps=g(REF.airspeed_mps),
+            course_gain_enabled=g(REF.course_enable) > 0.5,
+        )
+
+    def state(self) -> AircraftState:
+        """Full state in SI units (slower than :meth:`state_vector`)."""
+        if self._ref is None:
+            raise FlightModelError(f"{self.profile.source}: state() called before start()")
+        g = self._get
+        lat, lon, h_msl = g(STATE.lat_geod_rad), g(STATE.long_gc_rad), g(STATE.h_sl_ft) * FT_TO_M
+        return AircraftState(
+            t_s=g(STATE.sim_time_sec),
+            p_ned_m=geodetic_to_ned(lat, lon, h_msl, self._ref),
+            lat_rad=lat,
+            lon_rad=lon,
+            h_msl_m=h_msl,
+            h_agl_m=g(STATE.h_agl_ft) * FT_TO_M,
+            euler_rad=np.array([g(STATE.phi_rad), g(STATE.theta_rad), g(STATE.psi_rad)]),
+            course_rad=g(STATE.psi_gt_rad),
+            gamma_rad=g(STATE.gamma_rad),
+            v_ned_mps=np.array([g(STATE.v_north_fps), g(STATE.v_east_fps), g(STATE.v_down_fps)])
+            * FT_TO_M,
+            airspeed_mps=g(STATE.vt_fps) * FT_TO_M,
+            calibrated_airspeed_mps=g(STATE.vc_kts) * KT_TO_MPS,
+            alpha_rad=g(STATE.alpha_rad),
+            beta_rad=g(STATE.beta_rad),
+            pqr_rps=np.array([g(STATE.p_rad_sec), g(STATE.q_rad_sec), g(STATE.r_rad_sec)]),
+            load_factor=g(STATE.nz_g),
+            surfaces=Surfaces(
+                aileron=g(CONTROL.aileron_cmd_norm),
+                elevator=g(CONTROL.elevator_cmd_norm),
+                rudder=g(CONTROL.rudder_cmd_norm),
+                throttle=g(CONTROL.throttle_cmd_norm),
+            ),
+            gear_force_n=abs(g(STATE.fbz_gear_lbs)) * LBF_TO_N,
+            weight_on_wheels=g(STATE.wow) > 0.5,
+            references=self.references(),
+            bank_cmd_rad=g(LOOP.bank_cmd_rad),
+            gamma_cmd_rad=g(LOOP.gamma_cmd_rad),
+        )
