@@ -14,12 +14,12 @@ elevation, azimuth ``psi_d``), so ``x := J_Id^T (n1 - n1d)`` is the coordinate a
 desired orientation (the paper's x for a target at the origin with zero angles).
 
 Numerics: V as printed loses all precision for k >~ 6 and G overflows for many obstacles,
-so everything is computed in log space. With ``a = k log gamma_d`` and
-``b = log H + sum_i log g_i + log beta_0``, ``L = logaddexp(a, b)``:
+so everything is computed in log space. With ``a = k log gamma_d``,
+``b = log H + sum_i log g_i + log beta_0`` and ``L = logaddexp(a, b)``:
 
 .. math::
 
-    \log V = \log\gamma_d - L/k, \qquad
+    \log V = -\tfrac{1}{k}\log(1 + e^{b - a}), \qquad
     \nabla V = w_b\left(2 (n_1 - n_{1d})\, e^{-L/k} - \frac{V}{k}\nabla b\right),
 
     w_b = \frac{e^b}{e^a + e^b}, \quad
@@ -107,11 +107,12 @@ class DipolarNavigationFunction:
         log_b += np.log(beta_safe)
         grad_b -= 2.0 * p / beta_safe[:, None]
         with np.errstate(divide="ignore"):
-            log_gamma = np.log(gamma)
-        a = self.k * log_gamma
-        big_l = np.logaddexp(a, log_b)
-        log_v = np.where(gamma > 0, log_gamma - big_l / self.k, -np.inf)
-        return d, free, log_v, a, log_b, big_l, grad_b
+            a = self.k * np.log(gamma)  # -inf at the target
+        z = log_b - a
+        log_v = -np.logaddexp(0.0, z) / self.k  # = log(gamma) - L/k without cancellation
+        w_b = np.exp(-np.logaddexp(0.0, -z))  # e^b / (e^a + e^b)
+        e_l = np.exp(-np.logaddexp(a, log_b) / self.k)  # e^(-L/k)
+        return d, free, log_v, w_b, e_l, grad_b
 
     def log_value(self, points: np.ndarray) -> np.ndarray:
         """log V at (N, 3) points (0 outside free space, -inf at the target)."""
@@ -124,12 +125,9 @@ class DipolarNavigationFunction:
 
     def gradient(self, points: np.ndarray) -> np.ndarray:
         """Analytic dV/dn1 at (N, 3) points, (N, 3); zero outside free space."""
-        d, free, log_v, a, log_b, big_l, grad_b = self._log_terms(points)
-        w_b = np.exp(log_b - big_l)  # e^b / (e^a + e^b)
+        d, free, log_v, w_b, e_l, grad_b = self._log_terms(points)
         v = np.exp(log_v)
-        grad = w_b[:, None] * (
-            2.0 * d * np.exp(-big_l / self.k)[:, None] - (v / self.k)[:, None] * grad_b
-        )
+        grad = w_b[:, None] * (2.0 * d * e_l[:, None] - (v / self.k)[:, None] * grad_b)
         return np.where(free[:, None], grad, 0.0)
 
     def scalar_gradient(self):
@@ -174,15 +172,16 @@ class DipolarNavigationFunction:
                 bz += c * ez
             if gamma == 0.0:
                 return 0.0, 0.0, 0.0, 0.0
-            log_gamma = log(gamma)
-            a = k * log_gamma
-            if a > log_b:
-                big_l = a + math.log1p(exp(log_b - a))
+            a = k * log(gamma)
+            z = log_b - a
+            if z > 0.0:  # softplus(z) = log(1 + e^z), and the weight w_b = e^b / (e^a + e^b)
+                sp = z + math.log1p(exp(-z))
+                w_b = 1.0 / (1.0 + exp(-z))
             else:
-                big_l = log_b + math.log1p(exp(a - log_b))
-            w_b = exp(log_b - big_l)
-            v = exp(log_gamma - big_l * inv_k)
-            e = 2.0 * exp(-big_l * inv_k)
+                sp = math.log1p(exp(z))
+                w_b = exp(z) / (1.0 + exp(z))
+            v = exp(-sp * inv_k)
+            e = 2.0 * exp(-(a + sp) * inv_k)
             s = v * inv_k
             return (
                 v,

@@ -1,0 +1,84 @@
+"""Eq. (2) propagation and the law of eq. (4): closed forms and invariants."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import nav
+from nav.control import wrap_angle
+
+
+def test_zoh_propagation_matches_numerical_integration():
+    n0 = (1.0, -2.0, 3.0, 0.3, 0.4, -2.0)
+    u, w = 7.0, (0.5, -0.8, 1.3)
+
+    def rhs(_t, n):
+        return [*(u * np.array(nav.body_axis(n[4], n[5]))), *w]  # eq. (2)
+
+    sol = solve_ivp(rhs, (0, 0.5), n0, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(nav.propagate(n0, u, w, 0.5), sol.y[:, -1], atol=1e-9)
+    # straight flight: no rates
+    x, y, z, *_ = nav.propagate((0, 0, 0, 0, math.radians(30), math.pi / 2), 2.0, (0, 0, 0), 1.0)
+    assert (x, y, z) == pytest.approx((0.0, math.sqrt(3), -1.0), abs=1e-12)
+
+
+def test_paper_bank_makes_body_yaw_rate_zero():
+    """Section IV-A: with phi1 = phi1d = atan2(c(phi2) w3, w2), r = 0."""
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        phi2 = rng.uniform(-1.4, 1.4)
+        w2, w3 = rng.normal(size=2)
+        phi1 = math.atan2(math.cos(phi2) * w3, w2)
+        r = nav.body_rates([phi1, phi2, 0.0], [0.0, w2, w3])[2]
+        assert abs(r) < 1e-12
+
+
+def test_wrap_angle_range():
+    assert wrap_angle(-math.pi) == math.pi
+    assert wrap_angle(3 * math.pi) == math.pi
+    assert wrap_angle(-3 * math.pi / 2) == pytest.approx(math.pi / 2)
+    assert -math.pi < wrap_angle(-math.pi - 1e-9) <= math.pi
+
+
+def _controller(paper, **control):
+    """The law on the paper's world without obstacles (so that closed forms hold)."""
+    data = paper.to_dict()
+    data["obstacles"] = []
+    data["control"].update(control)
+    s = nav.scenario_from_dict(data)
+    return nav.Controller(nav.DipolarNavigationFunction.from_scenario(s), s.control), s
+
+
+def test_law_closed_form_signs(paper):
+    law, s = _controller(paper)
+    # heading straight at the target from -x: gradient points away from the target, so
+    # J_I^T grad V < 0 and u > 0 (forward); phi3d = 0, phi2d = 0.
+    cmd = law((-10.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+    assert cmd.u > 0 and cmd.v_x < 0
+    assert cmd.phi3_d == pytest.approx(0.0, abs=1e-12)
+    assert cmd.phi2_d == pytest.approx(0.0, abs=1e-12)
+    # facing away: the law reverses (u < 0) rather than turning first
+    cmd = law((-10.0, 0.0, 0.0, 0.0, 0.0, math.pi))
+    assert cmd.u < 0
+    # eq. (4a): |u| = F1 = k_u |grad V|^2 + k_z |n1|^2 below the cap
+    g2 = cmd.v_x**2 + cmd.v_y**2 + cmd.v_z**2
+    assert abs(cmd.u_raw) == pytest.approx(s.control.k_u * g2 + s.control.k_z * 100.0)
+
+
+def test_speed_cap_keeps_the_sign(paper):
+    law, _ = _controller(paper, u_max=0.5)
+    for n in [(-10.0, 1.0, 0.0, 0, 0, 0), (-10.0, 1.0, 0.0, 0, 0, math.pi), (5.0, 5, 5, 0, 0, 1)]:
+        cmd = law(n)
+        assert abs(cmd.u) <= 0.5
+        assert math.copysign(1, cmd.u) == math.copysign(1, cmd.u_raw)
+
+
+def test_bank_fade_removes_the_inverted_roll_on_the_axis(paper):
+    """atan2(-0, -0) = -pi: as printed, a vehicle exactly on the -x axis banks inverted."""
+    n = (-10.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    printed, _ = _controller(paper, bank_law="paper")
+    faded, _ = _controller(paper)
+    assert abs(printed(n).phi1_d) == pytest.approx(math.pi)
+    assert faded(n).phi1_d == 0.0

@@ -1,0 +1,142 @@
+"""The dipolar navigation function, eq. (3): closed forms, invariants, numerics."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import nav
+
+
+def _nf(obstacles=(), k=4.0, eps=1e-3, target=(0.0, 0.0, 0.0), azimuth=0.0, radius=150.0):
+    ws = nav.Workspace(radius, 2.0, tuple(nav.Obstacle(c, r) for c, r in obstacles))
+    return nav.DipolarNavigationFunction(ws, target, azimuth, k, eps)
+
+
+def test_closed_form_without_obstacles():
+    nf = _nf(k=2.0, eps=0.5)
+    p = np.array([[3.0, 4.0, 12.0]])
+    gamma = 169.0
+    h = 0.5 + 9.0
+    beta = 150.0**2 - 169.0 - 4.0
+    expected = gamma / (gamma**2 + h * beta) ** 0.5  # eq. (3) as printed, k = 2
+    assert nf.value(p)[0] == pytest.approx(expected, rel=1e-14)
+
+
+def test_target_azimuth_rotates_the_dipole():
+    # with azimuth 90 deg the target axis is East: H uses the y coordinate
+    east = _nf(azimuth=math.pi / 2, k=2.0, eps=0.5)
+    north = _nf(azimuth=0.0, k=2.0, eps=0.5)
+    assert east.value([[0.0, 3.0, 4.0]])[0] == pytest.approx(north.value([[3.0, 0.0, 4.0]])[0])
+    assert east.along_target([[1.0, 2.0, 3.0]])[0] == pytest.approx(2.0)
+
+
+def test_zero_at_target_and_one_on_surfaces():
+    nf = _nf([((-50.0, 0.0, 0.0), 10.0)])
+    assert nf.value([[0.0, 0.0, 0.0]])[0] == 0.0
+    assert np.all(nf.gradient([[0.0, 0.0, 0.0]]) == 0.0)
+    # just outside the obstacle (surface at |p - c| = r + r_i = 12) and the boundary
+    near_obstacle = [[-50.0 + 12.0 + 1e-9, 0.0, 0.0]]
+    near_boundary = [[0.0, math.sqrt(150.0**2 - 4.0) - 1e-9, 0.0]]
+    assert nf.value(near_obstacle)[0] > 1 - 1e-6
+    assert nf.value(near_boundary)[0] > 1 - 1e-6
+    # inside: defined as 1 with zero gradient
+    assert nf.value([[-50.0, 0.0, 0.0]])[0] == 1.0
+    assert np.all(nf.gradient([[-50.0, 0.0, 0.0]]) == 0.0)
+
+
+def _random_free_points(nf: nav.DipolarNavigationFunction, rng, n: int) -> np.ndarray:
+    p = rng.uniform(-nf.workspace.radius, nf.workspace.radius, size=(4 * n, 3))
+    obstacles, boundary = nf.workspace.clearances(p)
+    ok = (boundary > 1.0) & np.all(obstacles > 1.0, axis=1)
+    return p[ok][:n]
+
+
+workspaces = st.builds(
+    lambda seed, m, k, eps: (seed, m, k, eps),
+    st.integers(0, 2**31),
+    st.integers(0, 8),
+    st.floats(1.0, 12.0),
+    st.sampled_from([1e-6, 1e-3, 1e-1]),
+)
+
+
+def _random_nf(seed, m, k, eps):
+    rng = np.random.default_rng(seed)
+    obstacles = []
+    while len(obstacles) < m:
+        c = rng.uniform(-100, 100, 3)
+        r = rng.uniform(3, 15)
+        if (
+            np.linalg.norm(c) + r < 140
+            and np.linalg.norm(c) > r + 5
+            and all(np.linalg.norm(c - np.asarray(o)) > r + ro for o, ro in obstacles)
+        ):
+            obstacles.append((tuple(c), r))
+    azimuth = rng.uniform(-math.pi, math.pi)
+    return _nf(obstacles, k=k, eps=eps, azimuth=azimuth), rng
+
+
+@settings(max_examples=40, deadline=None)
+@given(workspaces)
+def test_gradient_matches_central_differences(params):
+    """Analytic grad V / V vs central differences of log V (1e-5 relative)."""
+    nf, rng = _random_nf(*params)
+    p = _random_free_points(nf, rng, 20)
+    grad = nf.gradient(p) / nf.value(p)[:, None]  # grad log V
+    h = 1e-5
+    fd = np.empty_like(p)
+    for j in range(3):
+        e = np.zeros(3)
+        e[j] = h
+        fd[:, j] = (nf.log_value(p + e) - nf.log_value(p - e)) / (2 * h)
+    err = np.linalg.norm(grad - fd, axis=1) / np.maximum(np.linalg.norm(grad, axis=1), 1e-300)
+    assert np.all(err < 1e-5), err.max()
+
+
+@settings(max_examples=40, deadline=None)
+@given(workspaces)
+def test_value_in_unit_interval_and_scalar_path_agrees(params):
+    nf, rng = _random_nf(*params)
+    p = _random_free_points(nf, rng, 30)
+    v = nf.value(p)
+    # V < 1 strictly; within 1e-16 of 1 (near the dipole plane for tiny eps_nh) double
+    # precision rounds V to 1.0, but log V keeps the strict inequality
+    assert np.all((v >= 0) & (v <= 1))
+    assert np.all(nf.log_value(p) < 0)
+    grad = nf.gradient(p)
+    f = nf.scalar_gradient()
+    for i in range(len(p)):
+        sv, *sg = f(*p[i])
+        assert sv == pytest.approx(v[i], rel=1e-12, abs=1e-300)
+        np.testing.assert_allclose(sg, grad[i], rtol=1e-10, atol=1e-300)
+
+
+def test_no_overflow_or_precision_loss_for_k50_and_200_obstacles():
+    rng = np.random.default_rng(7)
+    obstacles = []
+    while len(obstacles) < 200:
+        c = rng.uniform(-130, 130, 3)
+        if (
+            np.linalg.norm(c) + 2 < 148
+            and np.linalg.norm(c) > 10
+            and all(np.linalg.norm(c - np.asarray(o)) > 4.5 for o, _ in obstacles)
+        ):
+            obstacles.append((tuple(c), 1.0))
+    nf = _nf(obstacles, k=50.0, eps=1e-3)
+    p = _random_free_points(nf, rng, 500)
+    v, grad = nf.value(p), nf.gradient(p)
+    assert np.all(np.isfinite(v)) and np.all(np.isfinite(grad))
+    # log V keeps the information V itself cannot hold (1 - V below machine epsilon)
+    log_v = nf.log_value(p)
+    assert np.all(log_v < 0)
+    assert np.all(np.linalg.norm(grad, axis=1) > 0)
+
+
+def test_vectorised_over_a_million_points():
+    nf = _nf([((-60.0, 60.0, 20.0), 15.0)] * 1, k=4.0)
+    p = np.random.default_rng(1).uniform(-100, 100, size=(1_000_000, 3))
+    assert nf.value(p).shape == (1_000_000,)
+    assert nf.gradient(p).shape == (1_000_000, 3)

@@ -1,0 +1,103 @@
+"""Kinematic runs: the paper's result, its failure as printed, invariants, determinism."""
+
+import numpy as np
+import pytest
+
+import nav
+from tests.conftest import SCENARIOS
+
+
+def test_paper_scenario_arrives_clear_of_everything(paper_result):
+    s = paper_result.summary()
+    assert s["status"] == "arrived"
+    assert s["final_position_error"] <= 1e-3
+    assert max(abs(a) for a in s["final_attitude_error_deg"]) <= 1.0
+    assert min(s["min_clearance"]["obstacles"]) > 0 and s["min_clearance"]["boundary"] > 0
+    # reference result (NOTES.md: 75.9 s with a fading bank): 75.66 s here, within 1 s
+    assert s["t_end"] == pytest.approx(75.66, abs=1.0)
+
+
+def test_v_non_increasing_along_the_paper_run(paper_result):
+    v = paper_result.v
+    # eq. (4) gives dV/dt <= 0 in continuous time; sampled at 50 Hz with a zero-order hold
+    # V may rise where sgn(J_I^T grad V) flips inside a step: at most 1 sample of 3783, by
+    # at most 1e-4 relative (measured: 1 sample, 1.4e-5 at t = 0.26 s while reversing)
+    rises = (v[1:] - v[:-1]) / v[:-1]
+    assert np.count_nonzero(rises > 1e-9) <= 1
+    assert rises.max() <= 1e-4
+
+
+def test_paper_as_printed_does_not_converge_in_bank():
+    """The finding: phi1d = atan2(c phi2 w3, w2) is a ratio of two vanishing rates."""
+    r = nav.simulate(nav.load_scenario(SCENARIOS / "paper-as-printed.toml"))
+    s = r.summary()
+    assert s["status"] == "timeout"
+    assert s["final_position_error"] < 1e-3  # position converged ...
+    bank, elevation, azimuth = s["final_attitude_error_deg"]
+    assert abs(elevation) < 1 and abs(azimuth) < 1  # ... elevation and azimuth too ...
+    assert abs(bank) > 45  # ... but the bank stays far off (about 90 deg)
+
+
+def test_start_in_front_of_the_target_arrives_backwards():
+    s = nav.simulate(nav.load_scenario(SCENARIOS / "behind-target.toml")).summary()
+    assert s["status"] == "arrived"
+    assert s["time_reversing"] > 0.9 * s["t_end"]
+
+
+@pytest.mark.parametrize("name", ["cluttered", "offset-target"])
+def test_shipped_scenarios_arrive(name):
+    assert nav.simulate(nav.load_scenario(SCENARIOS / f"{name}.toml")).status == "arrived"
+
+
+def _random_scenarios(paper: nav.Scenario, count: int, seed: int):
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        obstacles = []
+        for _ in range(rng.integers(3, 9)):
+            c = rng.uniform(-110, 110, 3) * [1, 1, 0.4]
+            r = rng.uniform(5, 15)
+            obstacles.append({"center": c.tolist(), "radius": float(r)})
+        start = [rng.uniform(-130, -60), rng.uniform(-60, 60), rng.uniform(-30, 30)]
+        data = paper.to_dict()
+        data["obstacles"] = obstacles
+        data["start"] = {"position": start, "attitude": [0.0, 0.0, rng.uniform(-3, 3)]}
+        data["simulation"]["duration"] = 60.0
+        try:
+            out.append(nav.scenario_from_dict(data, f"random[{len(out)}]"))
+        except nav.ScenarioError:
+            continue  # overlapping draw: draw again
+    return out
+
+
+def test_seeded_random_batch_has_no_collision_with_the_speed_cap(paper):
+    results = [nav.simulate(s) for s in _random_scenarios(paper, 30, seed=11)]
+    statuses = [r.status for r in results]
+    assert "collision" not in statuses and "diverged" not in statuses
+    for r in results:  # and every sampled clearance is positive
+        assert r.clearance_obstacles.min() > 0 and r.clearance_boundary.min() > 0
+
+
+def test_unsaturated_speed_jumps_level_sets(paper):
+    """Without the cap, u ~ |grad V|^2 is huge near surfaces: V rises between samples."""
+    s = paper.with_overrides(control={"u_max": 0.0}, simulation={"duration": 30.0})
+    capped = nav.simulate(paper.with_overrides(simulation={"duration": 30.0}))
+    assert s.control.u_max is None
+    assert nav.simulate(s).summary()["lyapunov_increases"] >= capped.summary()["lyapunov_increases"]
+
+
+def test_determinism(paper):
+    a, b = nav.simulate(paper), nav.simulate(paper)
+    assert a.summary() == b.summary()
+    assert np.array_equal(a.state, b.state) and np.array_equal(a.inputs, b.inputs)
+
+
+def test_collision_check_covers_the_chord_between_samples():
+    """Both ends of a 20-unit step are clear of a thin obstacle that its chord crosses."""
+    from nav.simulate import _segment_clearances
+
+    a, b = (-100.0, 0.0, 0.0), (-80.0, 0.0, 0.0)
+    centers, radii_sum = [(-90.0, 0.0, 2.0)], [2.3]  # vehicle 2.0 + obstacle 0.3
+    assert _segment_clearances(a, a, centers, radii_sum)[0] > 0
+    assert _segment_clearances(b, b, centers, radii_sum)[0] > 0
+    assert _segment_clearances(a, b, centers, radii_sum)[0] == pytest.approx(2.0 - 2.3)
