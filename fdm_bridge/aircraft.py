@@ -1,7 +1,8 @@
 """One JSBSim aircraft with the inner loop: trimmed start, references, stepping, state."""
 
 import math
-from dataclasses import dataclass, field
+import weakref
+from dataclasses import dataclass
 
 import jsbsim
 import numpy as np
@@ -100,7 +101,6 @@ class AircraftState:
     references: References
     bank_cmd_rad: float
     gamma_cmd_rad: float
-    extra: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def on_ground(self) -> bool:
@@ -130,6 +130,7 @@ class Aircraft:
         except BaseException:
             remove_build(self._build)
             raise
+        self._finalizer = weakref.finalize(self, remove_build, self._build)
         manager = self._fdm.get_property_manager()
         self._node = {name: manager.get_node(name) for name in names}
         self._ref: GeoReference | None = None
@@ -139,9 +140,9 @@ class Aircraft:
 
     # -- lifecycle ---------------------------------------------------------------------
     def close(self) -> None:
-        """Release JSBSim and delete the build folder."""
+        """Release JSBSim and delete the build folder (also done at garbage collection)."""
         self._fdm = None
-        remove_build(self._build)
+        self._finalizer()
 
     def __enter__(self) -> "Aircraft":
         return self

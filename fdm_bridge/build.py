@@ -52,11 +52,11 @@ def make_build(profile: AircraftProfile) -> Build:
     target = root / "aircraft" / profile.model
     shutil.copytree(source, target)
     text = (target / xml_name).read_text(encoding="utf-8")
-    anchor = text.find("<flight_control")
-    if anchor < 0:
-        anchor = text.rfind("</fdm_config>")
-    if anchor < 0:
-        raise FlightModelError(f"{source / xml_name}: no <flight_control> or </fdm_config>")
+    # Before the model's own systems and FCS, so they see this step's commands.
+    found = [text.find(tag) for tag in ("<system", "<flight_control", "</fdm_config>")]
+    if max(found) < 0:
+        raise FlightModelError(f"{source / xml_name}: no <system>, <flight_control> or end tag")
+    anchor = min(i for i in found if i >= 0)
     line = f'<system file="{SYSTEM_NAME}"/>\n '
     (target / xml_name).write_text(text[:anchor] + line + text[anchor:], encoding="utf-8")
     (target / f"{SYSTEM_NAME}.xml").write_text(system_xml(profile), encoding="utf-8")

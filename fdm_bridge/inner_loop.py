@@ -4,7 +4,8 @@ Four channels run at the simulation rate inside JSBSim (before the aircraft's ow
 
 * lateral: ``bank_cmd = clip(bank_ref + course_enable * K_chi * wrap(course_ref - course),
   +-max_bank)``; aileron = PI on the bank error with roll-rate damping;
-* pitch: ``gamma_cmd = clip(gamma_ref, -max_descent, max_climb)``; elevator = PI on the
+* pitch: ``gamma_cmd = clip(gamma_ref, -max_descent, max_climb)``, slew-rate limited;
+  elevator = PI on the
   flight-path-angle error, pitch-attitude-rate damping and a turn feed-forward
   ``K_turn * (1 / cos(phi) - 1)``;
 * speed: throttle = PI on the true-airspeed error, capped at ``max_throttle``;
@@ -95,9 +96,12 @@ def system_xml(profile: AircraftProfile) -> str:
         clip=(-env.max_bank_rad, env.max_bank_rad),
     )
     gamma_cmd = _function(
-        LOOP.gamma_cmd_rad,
+        "dnf/lon/gamma-clipped-rad",
         _prop(REF.gamma_rad),
         clip=(-env.max_descent_gamma_rad, env.max_climb_gamma_rad),
+    ) + (
+        f'<actuator name="{LOOP.gamma_cmd_rad}"><input>dnf/lon/gamma-clipped-rad</input>'
+        f"<rate_limit>{act.gamma_ref_rate_rps!r}</rate_limit></actuator>"
     )
     cos_bank = f"<max><cos>{_prop(STATE.phi_rad)}</cos>{_v(MIN_COS_BANK)}</max>"
     turn_ff = f"<quotient>{_v(1.0)}{cos_bank}</quotient>"

@@ -65,13 +65,15 @@ class Gains:
 
 @dataclass(frozen=True)
 class Actuators:
-    """Rate limits of the loop's commands (normalised units per second) and throttle cap."""
+    """Rate limits of the loop's commands (normalised units per second), throttle cap and
+    slew limit of the flight-path-angle reference (a climb step otherwise pulls several g)."""
 
     aileron_rate_per_s: float
     elevator_rate_per_s: float
     rudder_rate_per_s: float
     throttle_rate_per_s: float
     max_throttle: float
+    gamma_ref_rate_rps: float
 
 
 @dataclass(frozen=True)
@@ -140,6 +142,7 @@ _ACTUATORS: _Spec = {
     "rudder_rate_per_s": _NUMBER,
     "throttle_rate_per_s": _NUMBER,
     "max_throttle": _Field(float, 0.0, 1.0, high_closed=True),
+    "gamma_ref_rate_deg_s": _NUMBER,
 }
 _SECTIONS = {"trim": _TRIM, "envelope": _ENVELOPE, "gains": _GAINS, "actuators": _ACTUATORS}
 
@@ -263,6 +266,9 @@ def load_profile(name_or_path: str | Path) -> AircraftProfile:
             max_load_factor=env["max_load_factor"],
         ),
         gains=Gains(**gains),
-        actuators=Actuators(**actuators),
+        actuators=Actuators(
+            **{k: v for k, v in actuators.items() if k != "gamma_ref_rate_deg_s"},
+            gamma_ref_rate_rps=rad(actuators["gamma_ref_rate_deg_s"]),
+        ),
         source=path,
     )

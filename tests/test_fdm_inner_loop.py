@@ -19,11 +19,11 @@ GUIDANCE_STEPS = 6  # 20 Hz references on a 120 Hz JSBSim
 
 # (aircraft, step) -> (window s, max rise s, max overshoot %, max steady error in step units)
 # Measured (rise s / overshoot % / steady error):
-#   c172p  bank 30 deg 1.50/10.2/0.14 deg, gamma 5 deg 0.75/15/0.02 deg,
-#          course 90 deg 7.0/0/0.27 deg, +10 kt 4.9/10/0.02 m/s, -10 kt 3.5/20/0.01 m/s
-#   J3Cub  bank 1.27/8.5/0.07 deg, gamma -5 deg 1.42/6/0.03 deg
-#   t6texan2 bank 1.29/9.8/0.21 deg, gamma 5 deg 1.99/9.8/0.01 deg
-#   f16    bank 0.61/0/0.51 deg, gamma 5 deg 1.83/14.4/0.02 deg
+#   c172p  bank 30 deg 1.50/10.2/0.49 deg, gamma 5 deg 1.02/12.5/0.004 deg,
+#          course 90 deg 7.0/0/0.26 deg, +10 kt 4.9/9.5/0.008 m/s, -10 kt 3.5/20/0.011 m/s
+#   J3Cub  bank 1.28/8.5/0.36 deg, gamma 4 deg (climb clip) -> -5 deg 1.64/4.2/0.10 deg
+#   t6texan2 bank 1.29/9.8/0.57 deg, gamma 5 deg 2.16/9.5/0.10 deg
+#   f16    bank 0.61/0/0.50 deg, gamma 5 deg 1.93/13.9/0.11 deg
 BOUNDS = {
     ("c172p", "bank"): (20.0, 2.5, 20.0, math.radians(1.0)),
     ("c172p", "gamma"): (20.0, 1.5, 25.0, math.radians(0.3)),

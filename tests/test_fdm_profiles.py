@@ -113,20 +113,36 @@ BASE = (AIRCRAFT_DIR / "c172p.toml").read_text(encoding="utf-8")
 @pytest.mark.parametrize(
     ("old", "new", "message"),
     [
-        ("max_bank_deg = 45.0", "max_bank_deg = 120.0",
-         r"\[envelope\] max_bank_deg: must be in \(0, 90\), got 120$"),
+        (
+            "max_bank_deg = 45.0",
+            "max_bank_deg = 120.0",
+            r"\[envelope\] max_bank_deg: must be in \(0, 90\), got 120$",
+        ),
         ("bank_kp = 1.5", "bank_kp = 1.5\nbank_kpp = 2.0", r"\[gains\] bank_kpp: unknown key"),
-        ("gear_down = true", 'gear_down = "yes"', r"\[trim\] gear_down: must be a bool, got 'yes'$"),
-        ("altitude_m = 1500.0", 'altitude_m = "high"',
-         r"\[trim\] altitude_m: must be a number, got 'high'$"),
+        (
+            "gear_down = true",
+            'gear_down = "yes"',
+            r"\[trim\] gear_down: must be a bool, got 'yes'$",
+        ),
+        (
+            "altitude_m = 1500.0",
+            'altitude_m = "high"',
+            r"\[trim\] altitude_m: must be a number, got 'high'$",
+        ),
         ("bank_ki = 0.2", "bank_ki = -0.2", r"\[gains\] bank_ki: must be in \[0, inf\), got -0.2$"),
         ("max_throttle = 1.0", "", r"\[actuators\] max_throttle: missing required key$"),
         ('model = "c172p"', 'model = "c172p"\ncolour = "red"', r": colour: unknown key"),
-        ('fcs_kind = "surfaces"', 'fcs_kind = "magic"',
-         r": fcs_kind: must be one of surfaces, fbw, got 'magic'$"),
+        (
+            'fcs_kind = "surfaces"',
+            'fcs_kind = "magic"',
+            r": fcs_kind: must be one of surfaces, fbw, got 'magic'$",
+        ),
         ("[envelope]", "[envelope\n", r": malformed TOML: "),
-        ("cruise_airspeed_mps = 55.0", "cruise_airspeed_mps = 80.0",
-         r"\[envelope\] cruise_airspeed_mps: must lie between"),
+        (
+            "cruise_airspeed_mps = 55.0",
+            "cruise_airspeed_mps = 80.0",
+            r"\[envelope\] cruise_airspeed_mps: must lie between",
+        ),
     ],
 )
 def test_malformed_profile_gives_one_line_error(tmp_path, old, new, message):
