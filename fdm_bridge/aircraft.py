@@ -28,6 +28,38 @@ FT_TO_M = 0.3048
 KT_TO_MPS = 1852.0 / 3600.0
 LBF_TO_N = 4.4482216152605
 
+# What record_vector() returns: (field, property, scale to SI)
+_RECORD: tuple[tuple[str, str, float], ...] = (
+    ("t_s", STATE.sim_time_sec, 1.0),
+    ("lat_rad", STATE.lat_geod_rad, 1.0),
+    ("lon_rad", STATE.long_gc_rad, 1.0),
+    ("h_msl_m", STATE.h_sl_ft, FT_TO_M),
+    ("h_agl_m", STATE.h_agl_ft, FT_TO_M),
+    ("phi_rad", STATE.phi_rad, 1.0),
+    ("theta_rad", STATE.theta_rad, 1.0),
+    ("psi_rad", STATE.psi_rad, 1.0),
+    ("course_rad", STATE.psi_gt_rad, 1.0),
+    ("gamma_rad", STATE.gamma_rad, 1.0),
+    ("v_north_mps", STATE.v_north_fps, FT_TO_M),
+    ("v_east_mps", STATE.v_east_fps, FT_TO_M),
+    ("v_down_mps", STATE.v_down_fps, FT_TO_M),
+    ("airspeed_mps", STATE.vt_fps, FT_TO_M),
+    ("calibrated_airspeed_mps", STATE.vc_kts, KT_TO_MPS),
+    ("alpha_rad", STATE.alpha_rad, 1.0),
+    ("beta_rad", STATE.beta_rad, 1.0),
+    ("p_rps", STATE.p_rad_sec, 1.0),
+    ("q_rps", STATE.q_rad_sec, 1.0),
+    ("r_rps", STATE.r_rad_sec, 1.0),
+    ("load_factor", STATE.nz_g, 1.0),
+    ("aileron", CONTROL.aileron_cmd_norm, 1.0),
+    ("elevator", CONTROL.elevator_cmd_norm, 1.0),
+    ("rudder", CONTROL.rudder_cmd_norm, 1.0),
+    ("throttle", CONTROL.throttle_cmd_norm, 1.0),
+    ("gear_force_n", STATE.fbz_gear_lbs, -LBF_TO_N),
+    ("weight_on_wheels", STATE.wow, 1.0),
+)
+RECORD_FIELDS: tuple[str, ...] = tuple(f for f, _, _ in _RECORD)
+
 
 @dataclass(frozen=True)
 class InitialCondition:
@@ -133,6 +165,9 @@ class Aircraft:
         self._finalizer = weakref.finalize(self, remove_build, self._build)
         manager = self._fdm.get_property_manager()
         self._node = {name: manager.get_node(name) for name in names}
+        self._record_getters = tuple(
+            (self._node[name].get_double_value, scale) for _, name, scale in _RECORD
+        )
         self._ref: GeoReference | None = None
         self._north_per_rad = 0.0
         self._east_per_rad = 0.0
@@ -274,6 +309,13 @@ class Aircraft:
             node[STATE.psi_gt_rad].get_double_value(),
             node[STATE.vt_fps].get_double_value() * FT_TO_M,
         )
+
+    def record_vector(self) -> tuple[float, ...]:
+        """Everything a flight records, as one flat tuple in :data:`RECORD_FIELDS` order (SI).
+
+        Reads property handles only: cheap enough for every guidance step.
+        """
+        return tuple([get() * scale for get, scale in self._record_getters])
 
     # -- full read-out -----------------------------------------------------------------
     def references(self) -> References:

@@ -9,7 +9,7 @@ Pure numpy (no JSBSim). Public API::
     result.status, result.t, result.summary()
 """
 
-from nav.control import Command, ControlParams, Controller, wrap_angle
+from nav.control import Command, Controller, ControlParams, wrap_angle
 from nav.errors import InputError, ScenarioError
 from nav.kinematics import body_axis, body_rates, propagate
 from nav.navfun import DipolarNavigationFunction

@@ -91,7 +91,11 @@ class DipolarNavigationFunction:
         jid = self.target_axis
         x = d @ jid
         h = self.eps_nh + x * x
-        beta = self.workspace.radius**2 - np.einsum("ij,ij->i", p, p) - self.workspace.vehicle_radius**2
+        beta = (
+            self.workspace.radius**2
+            - np.einsum("ij,ij->i", p, p)
+            - self.workspace.vehicle_radius**2
+        )
         free = beta > 0
         log_b = np.log(h)
         grad_b = (2.0 * x / h)[:, None] * jid[None, :]

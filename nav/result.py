@@ -111,4 +111,3 @@ class KinematicResult:
                 "rate_hz": self.scenario.control.rate_hz,
             },
         }
-

@@ -295,10 +295,12 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
     sm = tables["simulation"]
     simulation = SimulationParams(
         duration=sm.number("duration", SimulationParams.duration, lo=0.0),
-        position_tolerance=sm.number("position_tolerance", SimulationParams.position_tolerance,
-                                     lo=0.0),  # fmt: skip
-        angle_tolerance_deg=sm.number("angle_tolerance_deg", SimulationParams.angle_tolerance_deg,
-                                      lo=0.0, hi=180.0),  # fmt: skip
+        position_tolerance=sm.number(
+            "position_tolerance", SimulationParams.position_tolerance, lo=0.0
+        ),  # fmt: skip
+        angle_tolerance_deg=sm.number(
+            "angle_tolerance_deg", SimulationParams.angle_tolerance_deg, lo=0.0, hi=180.0
+        ),  # fmt: skip
     )
 
     fl = tables["flight"]
@@ -391,4 +393,3 @@ def dump_scenario(s: Scenario, path: str | Path) -> Path:
     text = tomli_w.dumps(scenario_to_dict(s))
     path.write_text(text)
     return path
-

@@ -14,15 +14,15 @@ from collections.abc import Callable
 import numpy as np
 
 from nav.control import Command, Controller
+from nav.kinematics import propagate
 from nav.navfun import DipolarNavigationFunction
 from nav.result import KinematicResult
 from nav.scenario import Scenario
-from nav.kinematics import propagate
 
 Observer = Callable[[float, tuple[float, ...], Command, tuple[float, ...], float], None]
 
 
-def _segment_clearances(a, b, centers, radii_sum):
+def segment_clearances(a, b, centers, radii_sum):
     """Smallest surface clearance from the chord a->b to each obstacle (plain floats)."""
     ax, ay, az = a[0], a[1], a[2]
     ux, uy, uz = b[0] - ax, b[1] - ay, b[2] - az
@@ -70,7 +70,7 @@ def simulate(scenario: Scenario, observer: Observer | None = None) -> KinematicR
         return abs(math.remainder(a, math.tau))
 
     n = tuple(float(v) for v in scenario.start_state)
-    clear_obs = _segment_clearances(n, n, centers, radii_sum)
+    clear_obs = segment_clearances(n, n, centers, radii_sum)
     clear_bound = r_bound - math.sqrt(n[0] ** 2 + n[1] ** 2 + n[2] ** 2)
     rows: list[tuple] = []
     status, detail = "timeout", f"duration {scenario.simulation.duration} s reached"
@@ -94,7 +94,7 @@ def simulate(scenario: Scenario, observer: Observer | None = None) -> KinematicR
         if not all(math.isfinite(v) for v in nxt) or not math.isfinite(cmd.u):
             status, detail = "diverged", f"non-finite state after t = {t:.3f} s"
             break
-        clear_obs = _segment_clearances(n, nxt, centers, radii_sum)
+        clear_obs = segment_clearances(n, nxt, centers, radii_sum)
         clear_bound = r_bound - max(
             math.sqrt(nxt[0] ** 2 + nxt[1] ** 2 + nxt[2] ** 2), 0.0
         )  # |p| is convex along the chord: its maximum is at an end

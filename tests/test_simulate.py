@@ -94,10 +94,10 @@ def test_determinism(paper):
 
 def test_collision_check_covers_the_chord_between_samples():
     """Both ends of a 20-unit step are clear of a thin obstacle that its chord crosses."""
-    from nav.simulate import _segment_clearances
+    from nav.simulate import segment_clearances
 
     a, b = (-100.0, 0.0, 0.0), (-80.0, 0.0, 0.0)
     centers, radii_sum = [(-90.0, 0.0, 2.0)], [2.3]  # vehicle 2.0 + obstacle 0.3
-    assert _segment_clearances(a, a, centers, radii_sum)[0] > 0
-    assert _segment_clearances(b, b, centers, radii_sum)[0] > 0
-    assert _segment_clearances(a, b, centers, radii_sum)[0] == pytest.approx(2.0 - 2.3)
+    assert segment_clearances(a, a, centers, radii_sum)[0] > 0
+    assert segment_clearances(b, b, centers, radii_sum)[0] > 0
+    assert segment_clearances(a, b, centers, radii_sum)[0] == pytest.approx(2.0 - 2.3)

@@ -1,0 +1,122 @@
+r"""The guidance adapter: the kinematic law's command translated into references an aircraft
+can fly. Pure functions on floats; no JSBSim here.
+
+The law (:class:`nav.Controller`) is evaluated on the aircraft's own state in workspace
+units: ``n = [p_ned_m / metres_per_unit, bank, flight-path angle gamma, course chi]``
+(the aircraft's orientation for the law is its velocity direction and its bank).
+Each translation is explicit, switchable where a choice exists, and flagged per sample:
+
+* **speed** — ``airspeed = clip(u * metres_per_unit, v_floor, v_max)`` with
+  ``v_floor = speed_margin * min_airspeed / sqrt(cos(max_bank))``, the level stall speed
+  at the largest bank plus a margin (``speed_clipped`` when the clip binds).
+* **reversing** — u < 0 cannot be flown. The aircraft keeps flying forward at ``v_floor``
+  (the tightest turn it has) and keeps turning to the law's heading (``reversing``).
+  Where ``x > 0`` the law points the nose along +grad V and backs up; the aircraft flies
+  the direction the law moves the vehicle instead, -grad V: course ``phi3_d + pi`` and
+  flight-path angle ``-phi2_d`` (``front_side``).
+* **turn rate** — ``chi_dot = k_phi3 wrap(chi_d - chi)`` capped at
+  ``min(g tan(phi_max) / V, max_turn_rate)`` (``rate_capped``).
+* **flight-path angle** — ``gamma_d`` clipped to the sustained climb/descent range
+  (``gamma_clipped``). Speed before climb (a slow climbing turn stalls the aircraft): with
+  ``e = (V - v_floor) / (v_floor - min_airspeed)`` the climb limit falls linearly from the
+  sustained climb at ``e = 0.3`` to the sustained descent at ``e = -0.7``.
+* **bank** — ``coordinated``: :math:`\tan\phi = V \dot\chi \cos\gamma / g`, the bank a real
+  turn needs; ``paper``: phi1_d of eq. (4b) clipped to ``+-phi_max`` (NOTES.md: it spirals a
+  c172p into the ground). Both fly the bank directly (the inner loop's course term off).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from nav import Command, wrap_angle
+
+G0_MPS2 = 9.80665
+
+
+@dataclass(frozen=True)
+class GuidanceLimits:
+    """Envelope numbers the adapter clips to (SI, rad)."""
+
+    min_airspeed_mps: float
+    max_airspeed_mps: float
+    max_bank_rad: float
+    max_climb_gamma_rad: float
+    max_descent_gamma_rad: float
+    max_turn_rate_rps: float
+    speed_margin: float = 1.2
+
+
+class Reference(NamedTuple):
+    """References for the inner loop and the flags of the translations that were active."""
+
+    course_rad: float
+    gamma_rad: float
+    bank_rad: float
+    airspeed_mps: float
+    turn_rate_rps: float
+    speed_clipped: bool
+    reversing: bool
+    rate_capped: bool
+    gamma_clipped: bool
+    front_side: bool
+
+
+FLAGS = ("speed_clipped", "reversing", "rate_capped", "gamma_clipped", "front_side")
+
+
+def translate(
+    cmd: Command,
+    course_rad: float,
+    airspeed_mps: float,
+    metres_per_unit: float,
+    k_phi3: float,
+    limits: GuidanceLimits,
+    bank_mode: str = "coordinated",
+) -> Reference:
+    """Turn one law command into inner-loop references (see the module docstring)."""
+    v_floor = (
+        limits.speed_margin * limits.min_airspeed_mps / math.sqrt(math.cos(limits.max_bank_rad))
+    )
+    front_side = cmd.x_along >= 0.0
+    chi_d = cmd.phi3_d + math.pi if front_side else cmd.phi3_d
+    gamma_d = -cmd.phi2_d if front_side else cmd.phi2_d
+    reversing = cmd.u < 0.0
+    speed = v_floor if reversing else cmd.u * metres_per_unit
+    airspeed = min(max(speed, v_floor), limits.max_airspeed_mps)
+    speed_clipped = not reversing and airspeed != speed
+    energy = (airspeed_mps - v_floor) / (v_floor - limits.min_airspeed_mps)
+    w = min(1.0, max(0.0, energy + 0.7))
+    climb = w * limits.max_climb_gamma_rad - (1.0 - w) * limits.max_descent_gamma_rad
+    gamma = min(max(gamma_d, -limits.max_descent_gamma_rad), climb)
+    v = max(airspeed_mps, 1.0)
+    rate_cap = min(G0_MPS2 * math.tan(limits.max_bank_rad) / v, limits.max_turn_rate_rps)
+    rate = k_phi3 * wrap_angle(chi_d - course_rad)
+    rate_capped = abs(rate) > rate_cap
+    rate = max(-rate_cap, min(rate_cap, rate))
+    if bank_mode == "coordinated":
+        bank = math.atan(v * rate * math.cos(gamma) / G0_MPS2)
+    else:
+        bank = cmd.phi1_d
+    bank = max(-limits.max_bank_rad, min(limits.max_bank_rad, bank))
+    return Reference(
+        course_rad=wrap_angle(chi_d),
+        gamma_rad=gamma,
+        bank_rad=bank,
+        airspeed_mps=airspeed,
+        turn_rate_rps=rate,
+        speed_clipped=speed_clipped,
+        reversing=reversing,
+        rate_capped=rate_capped,
+        gamma_clipped=gamma != gamma_d,
+        front_side=front_side,
+    )
+
+
+def law_state(
+    p_ned_m: tuple[float, float, float], bank: float, gamma: float, course: float, mpu: float
+) -> tuple[float, ...]:
+    """The law's state n for an aircraft: position in units, then [bank, gamma, course]."""
+    return (p_ned_m[0] / mpu, p_ned_m[1] / mpu, p_ned_m[2] / mpu, bank, gamma, course)
