@@ -182,3 +182,129 @@ def kinematic_figures(result: nav.KinematicResult, out_dir: str | Path) -> list[
         save(kinematic_rates(result), out / "fig6_rates.png"),
         save(kinematic_diagnostics(result), out / "kinematic_diagnostics.png"),
     ]  # fmt: skip
+
+
+FLAG_COLORS = {
+    "speed_clipped": "tab:orange",
+    "reversing": "tab:red",
+    "rate_capped": "tab:purple",
+    "gamma_clipped": "tab:green",
+    "front_side": "tab:gray",
+}
+
+
+def _shade_flags(ax, t: np.ndarray, flags: np.ndarray, names: Sequence[str]) -> None:
+    """Translation flags as shaded spans (a flag holds until the next sample)."""
+    for j, name in enumerate(names):
+        on = flags[:, j]
+        edges = np.flatnonzero(np.diff(np.r_[0, on.astype(int), 0]))
+        for start, stop in zip(edges[::2], edges[1::2], strict=True):
+            ax.axvspan(t[start], t[min(stop, len(t) - 1)], color=FLAG_COLORS[name], alpha=0.12,
+                       lw=0)  # fmt: skip
+
+
+def flight_tracking(flight) -> plt.Figure:
+    """References vs flown: bank, flight-path angle, course, airspeed; flags shaded."""
+    from fdm_bridge.guidance import FLAGS
+
+    fig, axs = plt.subplots(4, 1, figsize=(12, 11), sharex=True)
+    t, ref = flight.t, flight.references
+    series = (
+        ("bank [deg]", np.degrees(flight.euler_rad[:, 0]), np.degrees(ref[:, 2])),
+        ("flight-path angle gamma [deg]", np.degrees(flight.gamma_rad), np.degrees(ref[:, 1])),
+        (
+            "course chi [deg]",
+            np.degrees(nav.result.wrap(flight.course_rad)),
+            np.degrees(nav.result.wrap(ref[:, 0])),
+        ),
+        ("true airspeed [m/s]", flight.airspeed_mps[:, 0], ref[:, 3]),
+    )
+    for ax, (label, flown, wanted) in zip(axs, series, strict=True):
+        _shade_flags(ax, t, flight.flags, FLAGS)
+        ax.plot(t, wanted, "k--", lw=1.0, label="reference")
+        ax.plot(t, flown, lw=1.4, label="flown")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=FLAG_COLORS[n], alpha=0.3) for n in FLAGS]
+    axs[0].legend(loc="upper right", fontsize=8)
+    axs[-1].legend(handles, FLAGS, loc="lower right", fontsize=8, ncol=5,
+                   title="translation active")  # fmt: skip
+    axs[-1].set_xlabel("t [s]")
+    fig.suptitle(f"{flight.scenario.name} on {flight.profile.name}: references vs flown "
+                 f"({flight.status})")  # fmt: skip
+    fig.tight_layout()
+    return fig
+
+
+def flight_surfaces(flight) -> plt.Figure:
+    """Normalised surface and throttle commands, and the load factor."""
+    fig, axs = plt.subplots(2, 1, figsize=(12, 6.5), sharex=True)
+    for j, name in enumerate(("aileron", "elevator", "rudder", "throttle")):
+        axs[0].plot(flight.t, flight.surfaces[:, j], label=name)
+    axs[0].set_ylabel("command [-1..1]")
+    axs[0].legend(fontsize=8, ncol=4)
+    axs[1].plot(flight.t, flight.load_factor, label="n_z [g]")
+    axs[1].plot(flight.t, np.degrees(flight.alpha_rad), label="alpha [deg]")
+    axs[1].plot(flight.t, np.degrees(flight.beta_rad), label="beta [deg]")
+    axs[1].legend(fontsize=8, ncol=3)
+    axs[1].set_xlabel("t [s]")
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{flight.profile.name}: inner-loop commands and aerodynamic state")
+    fig.tight_layout()
+    return fig
+
+
+def comparison(kin: nav.KinematicResult, flight) -> plt.Figure:
+    """V(t) for both, clearances of both, and the deviation of the flown path over time."""
+    from dnfsim.compare import deviation
+
+    fig, axs = plt.subplots(3, 1, figsize=(12, 10), sharex=True)
+    axs[0].semilogy(kin.t, np.maximum(kin.v, 1e-300), label="kinematic")
+    axs[0].semilogy(flight.t, np.maximum(flight.law[:, 7], 1e-300), label="JSBSim")
+    axs[0].set_ylabel("V [-]")
+    axs[0].legend(fontsize=8)
+    kc = np.column_stack([kin.clearance_obstacles.min(axis=1, initial=np.inf),
+                          kin.clearance_boundary])  # fmt: skip
+    fc = np.column_stack([flight.clearance_obstacles.min(axis=1, initial=np.inf),
+                          flight.clearance_boundary])  # fmt: skip
+    axs[1].plot(kin.t, kc[:, 0], "C0", label="kinematic: nearest obstacle")
+    axs[1].plot(kin.t, kc[:, 1], "C0--", label="kinematic: boundary")
+    axs[1].plot(flight.t, fc[:, 0], "C1", label="JSBSim: nearest obstacle")
+    axs[1].plot(flight.t, fc[:, 1], "C1--", label="JSBSim: boundary")
+    axs[1].axhline(0.0, color="r", lw=0.8)
+    axs[1].set_ylabel("clearance [units]")
+    axs[1].legend(fontsize=8, ncol=2)
+    dist, below_m = deviation(kin, flight)
+    axs[2].plot(flight.t, dist, label="cross-track deviation [units]")
+    axs[2].plot(
+        flight.t, below_m / flight.metres_per_unit, label="below the kinematic path [units]"
+    )
+    axs[2].set_ylabel("[units]")
+    axs[2].set_xlabel("t [s]")
+    axs[2].legend(fontsize=8)
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{flight.scenario.name}: kinematic twin vs {flight.profile.name} "
+                 f"({kin.status} / {flight.status})")  # fmt: skip
+    fig.tight_layout()
+    return fig
+
+
+def flight_figures(kin: nav.KinematicResult, flight, out_dir: str | Path) -> list[Path]:
+    """All figures of a closed-loop run (the kinematic twin's too); returns the paths."""
+    out = Path(out_dir)
+    s = flight.scenario
+    v = flight.v_ned_mps
+    axis = v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-9)
+    paths = [
+        ("kinematic", kin.state[:, :3], body_axes(kin.state)),
+        (f"JSBSim {flight.profile.name}", flight.p_units, axis),
+    ]
+    title = f"{s.name}: kinematic ({kin.status}) vs {flight.profile.name} ({flight.status})"
+    return kinematic_figures(kin, out) + [
+        save(trajectory_views(s.workspace, s.target_ned, paths, title), out / "compare_trajectory.png"),
+        save(flight_tracking(flight), out / "flight_tracking.png"),
+        save(flight_surfaces(flight), out / "flight_surfaces.png"),
+        save(comparison(kin, flight), out / "compare_timeseries.png"),
+    ]  # fmt: skip

@@ -5,7 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import nav
+from dnfsim.compare import compare
 from dnfsim.jsonio import write_json
+from fdm_bridge import FlightModelError, load_profile
+from fdm_bridge.flight import fly
+from fdm_bridge.flight_result import FlightResult
 
 MODELS_HELP = '"kinematic" or "jsbsim:AIRCRAFT" (e.g. "jsbsim:c172p")'
 
@@ -42,7 +46,30 @@ def run_case(
             from dnfsim import plots
 
             plots.kinematic_figures(result, out)
+    elif model.startswith("jsbsim:"):
+        kin, flight = fly_both(scenario, model.removeprefix("jsbsim:"))
+        summary = {
+            "scenario": scenario.name,
+            "kinematic": kin.summary(),
+            "jsbsim": flight.summary(),
+            "comparison": compare(kin, flight),
+        }
+        if figures:
+            from dnfsim import plots
+
+            plots.flight_figures(kin, flight, out)
     else:
         raise nav.InputError(f"model: unknown model {model!r} (expected {MODELS_HELP})")
     write_json(out / "summary.json", summary)
     return summary
+
+
+def fly_both(scenario: nav.Scenario, aircraft: str) -> tuple[nav.KinematicResult, FlightResult]:
+    """The kinematic twin and the JSBSim flight of ``aircraft`` from the same start."""
+    profile = load_profile(aircraft)
+    kin = nav.simulate(scenario)
+    try:
+        flight = fly(scenario, profile)
+    except FlightModelError as err:
+        raise FlightModelError(f"{scenario.source}: flying {aircraft}: {err}") from None
+    return kin, flight

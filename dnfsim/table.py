@@ -35,3 +35,31 @@ def kinematic_rows(summary: dict) -> list[tuple[str, object]]:
         ("max |body yaw rate r| [rad/s]", summary["max_abs_body_yaw_rate"]),
         ("time reversing (u < 0) [s]", summary["time_reversing"]),
     ]
+
+
+def flight_rows(flight: dict, comparison: dict) -> list[tuple[str, object]]:
+    """The rows shown for a JSBSim flight and its comparison with the kinematic twin."""
+    ca = flight["closest_approach"]
+    tt = flight["translation_time"]
+    tr = flight["tracking_rms"]
+    return [
+        ("status", f"{flight['status']} ({flight['detail']})"),
+        ("t_end [s]", flight["t_end"]),
+        ("metres per unit", flight["metres_per_unit"]),
+        ("closest approach [units]", f"{ca['distance']:.3g} at t = {ca['t']:.1f} s"),
+        ("  heading / gamma error there [deg]", [ca["heading_error_deg"], ca["gamma_error_deg"]]),
+        ("min clearance obstacles [m]", flight["min_clearance_m"]["obstacles"]),
+        ("min clearance boundary [m]", flight["min_clearance_m"]["boundary"]),
+        ("V increases (samples)", flight["lyapunov_increases"]),
+        ("tracking RMS bank/gamma/course [deg]",
+         [tr["bank_deg"], tr["gamma_deg"], tr["course_deg"]]),
+        ("tracking RMS airspeed [m/s]", tr["airspeed_mps"]),
+        ("time reversing demanded [s]", tt["reversing"]),
+        ("time speed / rate / gamma clipped [s]",
+         [tt["speed_clipped"], tt["rate_capped"], tt["gamma_clipped"]]),
+        ("max |beta| [deg], max n_z [g]", [flight["max_abs_beta_deg"], flight["max_load_factor"]]),
+        ("cross-track max / RMS [m]",
+         [comparison["cross_track_max_m"], comparison["cross_track_rms_m"]]),
+        ("arrival time ratio (flown / kinematic)", comparison["arrival_time_ratio"]),
+        ("max altitude below kinematic path [m]", comparison["max_altitude_below_kinematic_m"]),
+    ]  # fmt: skip

@@ -1,7 +1,9 @@
 """Exceptions raised by the JSBSim bridge; every message is one line."""
 
+from nav.errors import InputError
 
-class BridgeError(Exception):
+
+class BridgeError(InputError):
     """Base class of every error raised by ``fdm_bridge``."""
 
 

@@ -1,0 +1,70 @@
+"""Kinematic twin vs JSBSim flight: where and how the two differ (pure numpy)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fdm_bridge.flight_result import FlightResult
+from nav import KinematicResult
+
+
+def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 2048) -> tuple:
+    """For each point, the distance to a polyline and the index of its nearest segment start.
+
+    Parameters
+    ----------
+    points : (N, 3); path : (M, 3) with M >= 1.
+    """
+    a = path[:-1] if len(path) > 1 else path
+    ab = (path[1:] - path[:-1]) if len(path) > 1 else np.zeros_like(path)
+    ab2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    dist = np.empty(len(points))
+    index = np.empty(len(points), dtype=int)
+    for lo in range(0, len(points), chunk):
+        p = points[lo : lo + chunk, None, :]
+        s = np.clip(np.einsum("nmj,mj->nm", p - a[None], ab) / ab2[None], 0.0, 1.0)
+        d = np.linalg.norm(p - (a[None] + s[..., None] * ab[None]), axis=2)
+        index[lo : lo + chunk] = np.argmin(d, axis=1)
+        dist[lo : lo + chunk] = d[np.arange(len(d)), index[lo : lo + chunk]]
+    return dist, index
+
+
+def deviation(kin: KinematicResult, flight: FlightResult) -> tuple[np.ndarray, np.ndarray]:
+    """Cross-track deviation (units) of the flown path from the kinematic path, and the
+    height (m) the aircraft flew below the nearest kinematic point (negative: above)."""
+    p_flown = flight.p_units
+    dist, index = distance_to_path(p_flown, kin.state[:, :3])
+    below_m = (p_flown[:, 2] - kin.state[index, 2]) * flight.metres_per_unit
+    return dist, below_m
+
+
+def compare(kin: KinematicResult, flight: FlightResult) -> dict:
+    """The ``comparison`` section of ``summary.json``."""
+    dist, below_m = deviation(kin, flight)
+    mpu = flight.metres_per_unit
+    ks, fs = kin.summary(), flight.summary()
+    ended = {"arrived", "captured"}
+    ratio = (
+        fs["t_end"] / ks["t_end"] if kin.status == "arrived" and flight.status in ended else None
+    )
+    return {
+        "status": {"kinematic": kin.status, "jsbsim": flight.status},
+        "cross_track_max": float(dist.max()),
+        "cross_track_rms": float(np.sqrt(np.mean(dist**2))),
+        "cross_track_max_m": float(dist.max() * mpu),
+        "cross_track_rms_m": float(np.sqrt(np.mean(dist**2)) * mpu),
+        "arrival_time_ratio": ratio,
+        "min_clearance": {
+            "kinematic": min(ks["min_clearance"]["obstacles"] + [ks["min_clearance"]["boundary"]]),
+            "jsbsim": min(fs["min_clearance"]["obstacles"] + [fs["min_clearance"]["boundary"]]),
+        },
+        "lyapunov_increases": {
+            "kinematic": ks["lyapunov_increases"],
+            "jsbsim": fs["lyapunov_increases"],
+        },
+        "tracking_rms": fs["tracking_rms"],
+        "translation_time": fs["translation_time"],
+        "max_abs_beta_deg": fs["max_abs_beta_deg"],
+        "max_load_factor": fs["max_load_factor"],
+        "max_altitude_below_kinematic_m": float(max(below_m.max(), 0.0)),
+    }
