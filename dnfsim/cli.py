@@ -36,6 +36,64 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from dnfsim import plots
+    from dnfsim.logreader import load_run
+
+    run = load_run(args.log)
+    args.out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for result in run.results.values():
+        written += plots.kinematic_figures(result, args.out)
+    for path in written:
+        print(path)
+    if not run.complete:
+        print(f"{args.log}: incomplete log (the run was killed): figures up to the last flush")
+    return 0
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    from dnfsim.logreader import load_run
+
+    run = load_run(args.log)
+    summary = run.summary or {}
+    status = summary.get("status") or {
+        k: v.get("status") for k, v in summary.items() if isinstance(v, dict) and "status" in v
+    }
+    rows = [
+        ("file", str(args.log)),
+        ("scenario", f"{run.scenario.name} ({run.scenario.source})"),
+        ("aircraft", (run.aircraft_profile or "none").splitlines()[0][:60]),
+        ("complete", run.complete),
+        ("status", status),
+        (
+            "versions",
+            ", ".join(f"{k} {v}" for k, v in run.metadata.get("dnfsim.versions", {}).items()),
+        ),
+    ]
+    for model, result in run.results.items():
+        r = result.summary()
+        rows.append((f"{model}: t_end [s]", r["t_end"]))
+        rows.append((f"{model}: final position error", r["final_position_error"]))
+    rows += [(f"channel {t}", f"{run.schemas[t]}, {len(c['t'])} messages")
+             for t, c in sorted(run.channels.items())]  # fmt: skip
+    print(result_table(rows, f"{args.log}"))
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from dnfsim.export import export_acmi, export_csv
+
+    if args.csv is None and args.acmi is None:
+        raise nav.InputError("export: give --csv DIR and/or --acmi FILE")
+    if args.csv is not None:
+        for path in export_csv(args.log, args.csv):
+            print(path)
+    if args.acmi is not None:
+        print(export_acmi(args.log, args.acmi))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="dnfsim", description=__doc__.splitlines()[0])
@@ -54,6 +112,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("out/run"), help="output folder")
     p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("plot", help="draw the figures of a run from its run.mcap")
+    p.add_argument("log", type=Path, help="run.mcap")
+    p.add_argument("--out", type=Path, default=Path("out/plot"), help="output folder")
+    p.set_defaults(func=_cmd_plot)
+
+    p = sub.add_parser("info", help="scenario, status, metrics and channels of a run.mcap")
+    p.add_argument("log", type=Path, help="run.mcap")
+    p.set_defaults(func=_cmd_info)
+
+    p = sub.add_parser("export", help="export a run.mcap as CSV files or a Tacview ACMI track")
+    p.add_argument("log", type=Path, help="run.mcap")
+    p.add_argument("--csv", type=Path, help="folder for one CSV per channel")
+    p.add_argument("--acmi", type=Path, help="Tacview ACMI text file to write")
+    p.set_defaults(func=_cmd_export)
     return parser
 
 

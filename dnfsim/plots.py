@@ -303,7 +303,8 @@ def flight_figures(kin: nav.KinematicResult, flight, out_dir: str | Path) -> lis
     ]
     title = f"{s.name}: kinematic ({kin.status}) vs {flight.profile.name} ({flight.status})"
     return kinematic_figures(kin, out) + [
-        save(trajectory_views(s.workspace, s.target_ned, paths, title), out / "compare_trajectory.png"),
+        save(trajectory_views(s.workspace, s.target_ned, paths, title),
+             out / "compare_trajectory.png"),
         save(flight_tracking(flight), out / "flight_tracking.png"),
         save(flight_surfaces(flight), out / "flight_surfaces.png"),
         save(comparison(kin, flight), out / "compare_timeseries.png"),

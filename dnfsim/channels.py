@@ -1,0 +1,291 @@
+"""The mapping between result objects and MCAP channels: one table per model.
+
+A model's table (:class:`ModelSpec`) lists its channels; each channel lists its fields, and
+each field names the result array (and the column of it) it carries. The same table drives
+both directions:
+
+* writing: a *sample row* (a mapping from result attribute to that attribute's value at one
+  sample, e.g. ``{"state": n, "v": cmd.v, ...}``) becomes one JSON message per channel
+  (:func:`messages_for_sample`);
+* reading: the channel columns (:func:`dnfsim.logreader.load_channels`) become the result
+  arrays again (:func:`result_from_channels`), bit-equal to the live ones (orjson writes the
+  shortest repr of every float64, which parses back to the same float).
+
+Every message carries ``t`` (simulation time, s). Non-finite floats are written as JSON
+``null`` (orjson's rule) and read back as NaN.
+
+Adding a model is adding one :class:`ModelSpec` to :data:`MODELS`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import orjson
+
+import nav
+
+_JSON_OPTS = orjson.OPT_SERIALIZE_NUMPY
+
+
+@dataclass(frozen=True)
+class Field:
+    """One JSON key of a channel and the result array it belongs to.
+
+    Attributes
+    ----------
+    key : JSON key in the message (and column name in :func:`load_channels`).
+    attr : attribute of the result object (a numpy array, one row per sample).
+    col : column of a 2-D ``attr``; ``None`` for a 1-D ``attr`` (a scalar per sample);
+        ``-1`` for "the whole row as a JSON array" (e.g. one clearance per obstacle).
+    unit : unit, for the schema's description.
+    description : what the value is.
+    """
+
+    key: str
+    attr: str
+    col: int | None
+    unit: str
+    description: str
+
+    @property
+    def is_array(self) -> bool:
+        """True when the field is a JSON array (the whole row of ``attr``)."""
+        return self.col == -1
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    """One MCAP channel of a model: topic, schema name and fields (``t`` is implicit)."""
+
+    topic: str
+    schema_name: str
+    description: str
+    fields: tuple[Field, ...]
+
+    def schema(self) -> dict[str, Any]:
+        """The JSON Schema (draft 2020-12) of this channel's messages."""
+        number = {"type": ["number", "null"]}
+        props: dict[str, Any] = {
+            "t": {"type": "number", "description": "simulation time, s"},
+        }
+        for f in self.fields:
+            desc = f"{f.description} ({f.unit})" if f.unit else f.description
+            if f.is_array:
+                props[f.key] = {"type": "array", "items": number, "description": desc}
+            else:
+                props[f.key] = {**number, "description": desc}
+        return {
+            "$schema": "https://json-schema.org/draft/2020-12/schema",
+            "title": self.schema_name,
+            "description": self.description,
+            "type": "object",
+            "properties": props,
+            "required": list(props),
+            "additionalProperties": False,
+        }
+
+    def schema_bytes(self) -> bytes:
+        """:meth:`schema` encoded for the MCAP schema record."""
+        return orjson.dumps(self.schema())
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Where a model keeps its pose in a sample row (for frames, scenes and ACMI tracks).
+
+    Attributes
+    ----------
+    position : (attr, first column) of the NED position x, y, z.
+    attitude : (attr, first column) of roll (bank), pitch (elevation), yaw (azimuth), rad.
+    in_units : True when the position is in workspace units, False when in metres.
+    geodetic : (attr, first column) of latitude (deg), longitude (deg), altitude (m), when
+        the model has them.
+    """
+
+    position: tuple[str, int]
+    attitude: tuple[str, int]
+    in_units: bool
+    geodetic: tuple[str, int] | None = None
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """All channels of one model and how to rebuild its result object.
+
+    ``build(scenario=..., status=..., detail=..., **arrays)`` makes the result; every
+    attribute named by a field is passed as an array. ``body_frame`` and ``color`` are the
+    Foxglove frame and the colour of the vehicle and its path.
+    """
+
+    name: str
+    channels: tuple[ChannelSpec, ...]
+    build: Callable[..., Any]
+    pose: Pose
+    body_frame: str
+    color: tuple[float, float, float, float] = (0.2, 0.5, 1.0, 1.0)
+
+    @property
+    def topics(self) -> tuple[str, ...]:
+        """The topics of this model, in table order."""
+        return tuple(c.topic for c in self.channels)
+
+
+def _fields(attr: str, unit: str, *names_descriptions: tuple[str, str]) -> tuple[Field, ...]:
+    """Fields for the consecutive columns 0, 1, ... of ``attr``."""
+    return tuple(
+        Field(key, attr, i, unit, desc) for i, (key, desc) in enumerate(names_descriptions)
+    )
+
+
+KINEMATIC = ModelSpec(
+    name="kinematic",
+    channels=(
+        ChannelSpec(
+            "/kinematic/state",
+            "dnfsim.KinematicState",
+            "Kinematic vehicle state n = [x, y, z, phi1, phi2, phi3] (eq. 2), angles unwrapped",
+            _fields("state", "units", ("x", "NED north"), ("y", "NED east"), ("z", "NED down"))
+            + tuple(
+                Field(k, "state", 3 + i, "rad", d)
+                for i, (k, d) in enumerate(
+                    (("phi1", "bank"), ("phi2", "elevation"), ("phi3", "azimuth"))
+                )
+            ),
+        ),
+        ChannelSpec(
+            "/kinematic/command",
+            "dnfsim.KinematicCommand",
+            "Control law of eq. (4) at the sample, held until the next sample",
+            (
+                Field("u", "inputs", 0, "units/s", "forward speed after the cap"),
+                Field("omega1", "inputs", 1, "rad/s", "bank rate"),
+                Field("omega2", "inputs", 2, "rad/s", "elevation rate"),
+                Field("omega3", "inputs", 3, "rad/s", "azimuth rate"),
+            )
+            + _fields(
+                "phi_d",
+                "rad",
+                ("phi1_d", "desired bank"),
+                ("phi2_d", "desired elevation"),
+                ("phi3_d", "desired azimuth"),
+            )
+            + (Field("V", "v", None, "", "navigation function V, eq. (3)"),)
+            + _fields(
+                "grad_v",
+                "1/units",
+                ("dV_dx", "dV/dx (NED north)"),
+                ("dV_dy", "dV/dy (NED east)"),
+                ("dV_dz", "dV/dz (NED down)"),
+            )
+            + (Field("u_raw", "u_raw", None, "units/s", "u of eq. (4a) before the cap"),),
+        ),
+        ChannelSpec(
+            "/kinematic/clearance",
+            "dnfsim.KinematicClearance",
+            "Smallest surface clearance over the step ending at the sample",
+            (
+                Field("obstacles", "clearance_obstacles", -1, "units", "per obstacle"),
+                Field("boundary", "clearance_boundary", None, "units", "world boundary"),
+            ),
+        ),
+    ),
+    build=nav.KinematicResult,
+    pose=Pose(position=("state", 0), attitude=("state", 3), in_units=True),
+    body_frame="kinematic_body",
+)
+
+MODELS: dict[str, ModelSpec] = {KINEMATIC.name: KINEMATIC}
+
+
+def kinematic_row(
+    n: Sequence[float],
+    cmd: nav.Command,
+    clear_obs: Sequence[float],
+    clear_bound: float,
+) -> dict[str, Any]:
+    """The sample row of one ``nav.simulate`` observer call (see the module docstring)."""
+    return {
+        "state": n,
+        "inputs": cmd[0:4],
+        "phi_d": cmd[4:7],
+        "v": cmd.v,
+        "grad_v": cmd[8:11],
+        "u_raw": cmd.u_raw,
+        "clearance_obstacles": clear_obs,
+        "clearance_boundary": clear_bound,
+    }
+
+
+def messages_for_sample(
+    model: ModelSpec, t: float, row: Mapping[str, Any]
+) -> list[tuple[str, bytes]]:
+    """Encode one sample row as ``[(topic, JSON bytes), ...]``, one per channel of ``model``."""
+    out = []
+    for ch in model.channels:
+        msg: dict[str, Any] = {"t": t}
+        for f in ch.fields:
+            value = row[f.attr]
+            if f.col is None:
+                msg[f.key] = value
+            elif f.col == -1:
+                msg[f.key] = list(value)
+            else:
+                msg[f.key] = value[f.col]
+        out.append((ch.topic, orjson.dumps(msg, option=_JSON_OPTS)))
+    return out
+
+
+def arrays_from_channels(
+    model: ModelSpec, channels: Mapping[str, Mapping[str, np.ndarray]]
+) -> dict[str, np.ndarray]:
+    """The result arrays of ``model`` (``t`` included) from the columns of its channels.
+
+    Channels of different lengths (a log cut between two messages of one sample) are cut to
+    the shortest.
+    """
+    n = min(len(channels[ch.topic]["t"]) for ch in model.channels)
+    arrays: dict[str, np.ndarray] = {"t": channels[model.channels[0].topic]["t"][:n]}
+    columns: dict[str, dict[int, np.ndarray]] = {}
+    for ch in model.channels:
+        cols = channels[ch.topic]
+        for f in ch.fields:
+            if f.col is None or f.col == -1:
+                arrays[f.attr] = np.asarray(cols[f.key][:n], dtype=float)
+            else:
+                columns.setdefault(f.attr, {})[f.col] = cols[f.key][:n]
+    for attr, by_col in columns.items():
+        arrays[attr] = np.stack([by_col[i] for i in range(len(by_col))], axis=1).astype(float)
+    return arrays
+
+
+def result_from_channels(
+    model: ModelSpec,
+    scenario: nav.Scenario,
+    status: str,
+    detail: str,
+    channels: Mapping[str, Mapping[str, np.ndarray]],
+) -> Any:
+    """Rebuild the result object of ``model`` from its channels."""
+    arrays = arrays_from_channels(model, channels)
+    return model.build(scenario=scenario, status=status, detail=detail, **arrays)
+
+
+def kinematic_result_from_channels(
+    scenario: nav.Scenario,
+    status: str,
+    detail: str,
+    channels: Mapping[str, Mapping[str, np.ndarray]],
+) -> nav.KinematicResult:
+    """Rebuild the :class:`nav.KinematicResult` of a run from its logged channels."""
+    return result_from_channels(KINEMATIC, scenario, status, detail, channels)
+
+
+def regenerated_summary(results: Mapping[str, Any]) -> dict[str, Any]:
+    """The summary of a run rebuilt from its results: one model's summary, else by model."""
+    if len(results) == 1:
+        return next(iter(results.values())).summary()
+    return {name: result.summary() for name, result in results.items()}

@@ -1,0 +1,155 @@
+"""Export a dnfsim log: one CSV per channel, or a Tacview ACMI 2.1 text file.
+
+ACMI placement: a model with geodetic position (an aircraft) is written as logged. A model
+without one (the kinematic vehicle) is placed by a flat-earth conversion of its NED position
+(workspace units x ``metres_per_unit``, default the scenario's ``flight.metres_per_unit``,
+else :data:`DEFAULT_METRES_PER_UNIT`) about a reference point: the NED origin of the
+aircraft when the log has one, else :data:`DEFAULT_REFERENCE` at an altitude that puts the
+bottom of the workspace sphere at sea level.
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime as _dt
+import math
+from pathlib import Path
+
+import numpy as np
+import orjson
+
+from dnfsim import channels as ch
+from dnfsim.logreader import LoadedRun, load_channels, load_run
+
+DEFAULT_METRES_PER_UNIT = 36.0
+DEFAULT_REFERENCE = (0.0, 0.0)  # latitude, longitude, deg
+EARTH_RADIUS_M = 6_378_137.0
+
+
+def _csv_columns(cols: dict[str, np.ndarray]) -> tuple[list[str], list[list]]:
+    """Header and per-column value lists; 2-D columns become ``key[i]``; objects JSON."""
+    header: list[str] = []
+    columns: list[list] = []
+    for key, arr in cols.items():
+        if arr.dtype == object:
+            header.append(key)
+            columns.append([orjson.dumps(v).decode() for v in arr])
+        elif arr.ndim == 2:
+            for i in range(arr.shape[1]):
+                header.append(f"{key}[{i}]")
+                columns.append(arr[:, i].tolist())
+        else:
+            header.append(key)
+            columns.append(arr.tolist())
+    return header, columns
+
+
+def export_csv(path: str | Path, out_dir: str | Path) -> list[Path]:
+    """Write ``out_dir/<topic>.csv`` (``/kinematic/state`` -> ``kinematic_state.csv``).
+
+    One header row of column names (see :func:`dnfsim.logreader.load_channels`), then one row
+    per message; floats are written with ``repr`` (they read back exactly).
+
+    Returns
+    -------
+    The files written.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for topic, cols in load_channels(path).items():
+        header, columns = _csv_columns(cols)
+        file = out / (topic.strip("/").replace("/", "_") + ".csv")
+        with file.open("w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(header)
+            writer.writerows(zip(*columns, strict=True))
+        written.append(file)
+    return written
+
+
+def _track(
+    spec: ch.ModelSpec,
+    result: object,
+    metres_per_unit: float,
+    origin: tuple[float, float, float],
+) -> np.ndarray:
+    """(N, 6) lon, lat, alt (m), roll, pitch, yaw (deg) of one model's result."""
+    a_attr, a_col = spec.pose.attitude
+    att = np.degrees(getattr(result, a_attr)[:, a_col : a_col + 3])
+    if spec.pose.geodetic is not None:
+        g_attr, g_col = spec.pose.geodetic
+        lat, lon, alt = getattr(result, g_attr)[:, g_col : g_col + 3].T
+    else:
+        p_attr, p_col = spec.pose.position
+        scale = metres_per_unit if spec.pose.in_units else 1.0
+        north, east, down = (getattr(result, p_attr)[:, p_col : p_col + 3] * scale).T
+        lat0, lon0, alt0 = origin
+        lat = lat0 + np.degrees(north / EARTH_RADIUS_M)
+        lon = lon0 + np.degrees(east / (EARTH_RADIUS_M * math.cos(math.radians(lat0))))
+        alt = alt0 - down
+    return np.column_stack([lon, lat, alt, att[:, 0], att[:, 1], np.mod(att[:, 2], 360.0)])
+
+
+def _origin(run: LoadedRun, metres_per_unit: float) -> tuple[float, float, float]:
+    """Geodetic position of the NED origin: from a geodetic model's first sample, else the
+    default reference with the workspace bottom at sea level."""
+    for name, result in run.results.items():
+        spec = ch.MODELS[name]
+        if spec.pose.geodetic is None:
+            continue
+        g_attr, g_col = spec.pose.geodetic
+        p_attr, p_col = spec.pose.position
+        lat, lon, alt = getattr(result, g_attr)[0, g_col : g_col + 3]
+        scale = metres_per_unit if spec.pose.in_units else 1.0
+        north, east, down = getattr(result, p_attr)[0, p_col : p_col + 3] * scale
+        lat0 = lat - math.degrees(north / EARTH_RADIUS_M)
+        lon0 = lon - math.degrees(east / (EARTH_RADIUS_M * math.cos(math.radians(lat))))
+        return float(lat0), float(lon0), float(alt + down)
+    return (*DEFAULT_REFERENCE, run.scenario.workspace.radius * metres_per_unit)
+
+
+def export_acmi(
+    path: str | Path, file: str | Path, *, metres_per_unit: float | None = None
+) -> Path:
+    """Write the vehicles of a log as a Tacview ACMI 2.1 text file.
+
+    Each model is one object (``Type=Air+FixedWing``) with ``T=lon|lat|alt|roll|pitch|yaw``
+    (deg, m) at every logged sample; the reference time is the run's wall-clock start.
+
+    Parameters
+    ----------
+    path : the ``run.mcap``.
+    file : the ``.acmi`` file to write.
+    metres_per_unit : scale of the workspace (default: see the module docstring).
+    """
+    run = load_run(path)
+    mpu = metres_per_unit or run.scenario.flight.metres_per_unit or DEFAULT_METRES_PER_UNIT
+    origin = _origin(run, mpu)
+    start = _dt.datetime.fromtimestamp(run.start_time_ns / 1e9, _dt.UTC)
+    lines = [
+        "FileType=text/acmi/tacview",
+        "FileVersion=2.1",
+        f"0,ReferenceTime={start.strftime('%Y-%m-%dT%H:%M:%S')}Z",
+        f"0,Title=dnfsim {run.scenario.name}",
+        "0,DataSource=dnfsim",
+    ]
+    samples: list[tuple[float, int, str]] = []
+    for k, (name, result) in enumerate(run.results.items()):
+        track = _track(ch.MODELS[name], result, mpu, origin)
+        for i, (t, row) in enumerate(zip(result.t, track, strict=True)):
+            fields = "|".join(f"{v:.7f}" if j < 2 else f"{v:.2f}" for j, v in enumerate(row))
+            color = "Blue" if name == "kinematic" else "Red"
+            extra = f",Name={name},Type=Air+FixedWing,Color={color}"
+            samples.append((float(t), k, f"{k + 1:x},T={fields}{extra if i == 0 else ''}"))
+    samples.sort(key=lambda s: (s[0], s[1]))
+    last_stamp = ""
+    for t, _, line in samples:
+        stamp = f"#{t:.3f}"
+        if stamp != last_stamp:
+            lines.append(stamp)
+            last_stamp = stamp
+        lines.append(line)
+    out = Path(file)
+    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return out

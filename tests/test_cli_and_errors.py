@@ -1,0 +1,100 @@
+"""End-to-end CLI runs and every class of bad input: one line, exit 2, no traceback."""
+
+import subprocess
+import sys
+
+import orjson
+import pytest
+
+from tests.conftest import ROOT, SCENARIOS
+
+
+def dnfsim(*args, cwd=ROOT):
+    return subprocess.run([sys.executable, "-m", "dnfsim.cli", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)  # fmt: skip
+
+
+def test_kinematic_cli_writes_summary_figures_and_log(tmp_path):
+    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "arrived" in p.stdout
+    s = orjson.loads((tmp_path / "summary.json").read_bytes())
+    for key in ("scenario", "model", "status", "t_end", "final_position_error",
+                "final_attitude_error_deg", "min_clearance", "lyapunov_increases",
+                "max_abs_body_yaw_rate", "time_reversing"):  # fmt: skip
+        assert key in s
+    assert s["model"] == "kinematic" and s["status"] == "arrived"
+    for name in ("fig3-5_trajectory.png", "fig6_rates.png", "run.mcap"):
+        assert (tmp_path / name).stat().st_size > 0
+    info = dnfsim("info", tmp_path / "run.mcap")
+    assert info.returncode == 0 and "/kinematic/state" in info.stdout
+
+
+def test_run_cli_flies_the_c172p(tmp_path):
+    p = dnfsim("run", SCENARIOS / "c172p-approach.toml", "--aircraft", "c172p", "--out", tmp_path)
+    assert p.returncode == 0, p.stderr
+    s = orjson.loads((tmp_path / "summary.json").read_bytes())
+    assert set(s) >= {"kinematic", "jsbsim", "comparison"}
+    assert s["jsbsim"]["status"] == "arrived"
+    assert (tmp_path / "flight_tracking.png").stat().st_size > 0
+
+
+BAD_SCENARIOS = {
+    "malformed TOML": ("name = ", "malformed TOML"),
+    "unknown key": ("name='x'\nspeed=3\n", "speed: unknown key"),
+    "missing table key": (
+        "name='x'\n[workspace]\nradius=10.0\n",
+        "workspace.vehicle_radius: missing",
+    ),
+    "wrong type": (
+        "name='x'\n[workspace]\nradius='big'\nvehicle_radius=1.0\n",
+        "workspace.radius: expected",
+    ),
+    "obstacle outside world": (
+        "name='x'\n[workspace]\nradius=10.0\nvehicle_radius=1.0\n"
+        "[[obstacles]]\ncenter=[9.0,0.0,0.0]\nradius=3.0\n[start]\nposition=[1.0,0.0,0.0]\n",
+        "does not lie inside the world",
+    ),
+    "overlapping obstacles": (
+        "name='x'\n[workspace]\nradius=100.0\nvehicle_radius=1.0\n"
+        "[[obstacles]]\ncenter=[9.0,0.0,0.0]\nradius=3.0\n"
+        "[[obstacles]]\ncenter=[11.0,0.0,0.0]\nradius=3.0\n[start]\nposition=[1.0,0.0,0.0]\n",
+        "overlaps obstacles[0]",
+    ),
+    "start not free": (
+        "name='x'\n[workspace]\nradius=100.0\nvehicle_radius=1.0\n"
+        "[[obstacles]]\ncenter=[-50.0,0.0,0.0]\nradius=5.0\n"
+        "[start]\nposition=[-50.0,1.0,0.0]\n[control]\nk_u=1.0\n",
+        "start.position",
+    ),
+    "bad choice": (
+        "name='x'\n[workspace]\nradius=100.0\nvehicle_radius=1.0\n"
+        "[start]\nposition=[-50.0,1.0,0.0]\n[control]\nk_u=1.0\nbank_law='wild'\n",
+        "control.bank_law: must be one of",
+    ),
+    "both k_u forms": (
+        "name='x'\n[workspace]\nradius=100.0\nvehicle_radius=1.0\n"
+        "[start]\nposition=[-50.0,1.0,0.0]\n[control]\nk_u=1.0\nk_u_speed_one_unit_behind=1.0\n",
+        "control.k_u: give exactly one",
+    ),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SCENARIOS))
+def test_bad_scenarios_give_one_line_errors(tmp_path, case):
+    text, expected = BAD_SCENARIOS[case]
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    p = dnfsim("kinematic", path, "--out", tmp_path / "out")
+    assert p.returncode == 2
+    assert "Traceback" not in p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and expected in lines[0], lines
+
+
+def test_unknown_aircraft_and_missing_files(tmp_path):
+    p = dnfsim("run", SCENARIOS / "paper.toml", "--aircraft", "concorde", "--out", tmp_path)
+    assert p.returncode == 2 and "Traceback" not in p.stderr and "concorde" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
+    p = dnfsim("kinematic", tmp_path / "nope.toml")
+    assert p.returncode == 2 and "cannot read" in p.stderr

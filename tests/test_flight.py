@@ -1,0 +1,111 @@
+"""The DNF law flown on JSBSim: guidance translations, closed-loop runs, determinism."""
+
+import math
+
+import numpy as np
+import pytest
+
+import nav
+from dnfsim.compare import compare, distance_to_path
+from fdm_bridge import load_profile
+from fdm_bridge.flight import fly, limits_of
+from fdm_bridge.guidance import G0_MPS2, translate
+from tests.conftest import SCENARIOS
+
+
+@pytest.fixture(scope="module")
+def c172p():
+    return load_profile("c172p")
+
+
+@pytest.fixture(scope="module")
+def approach_flight(c172p):
+    return fly(nav.load_scenario(SCENARIOS / "c172p-approach.toml"), c172p)
+
+
+def _cmd(**kw):
+    base = dict(u=1.0, omega1=0.0, omega2=0.0, omega3=0.0, phi1_d=0.0, phi2_d=0.0, phi3_d=0.0,
+                v=0.5, v_x=-1.0, v_y=0.0, v_z=0.0, x_along=-10.0, u_raw=1.0)  # fmt: skip
+    base.update(kw)
+    return nav.Command(**base)
+
+
+def test_translation_closed_forms(c172p):
+    lim = limits_of(c172p)
+    env = c172p.envelope
+    v_floor = 1.2 * env.min_airspeed_mps / math.sqrt(math.cos(env.max_bank_rad))
+    # speed: u * mpu inside the envelope passes, above it clips
+    r = translate(_cmd(u=1.5), 0.0, 55.0, 36.0, 1.0, lim)
+    assert r.airspeed_mps == pytest.approx(54.0) and not r.speed_clipped
+    r = translate(_cmd(u=20.0), 0.0, 55.0, 36.0, 1.0, lim)
+    assert r.airspeed_mps == env.max_airspeed_mps and r.speed_clipped
+    # reversing demanded: fly forward at the floor speed
+    r = translate(_cmd(u=-3.0), 0.0, 55.0, 36.0, 1.0, lim)
+    assert r.reversing and r.airspeed_mps == pytest.approx(v_floor)
+    # a 0.05 rad course error with k = 1: 0.05 rad/s, coordinated bank tan(phi) = V w / g
+    r = translate(_cmd(phi3_d=0.05), 0.0, 55.0, 36.0, 1.0, lim)
+    assert not r.rate_capped
+    assert r.bank_rad == pytest.approx(math.atan(55.0 * 0.05 / G0_MPS2))
+    # a large error: turn rate capped at g tan(max bank) / V, bank at the limit
+    r = translate(_cmd(phi3_d=2.0), 0.0, 55.0, 36.0, 1.0, lim)
+    assert r.rate_capped
+    assert r.turn_rate_rps == pytest.approx(
+        min(G0_MPS2 * math.tan(env.max_bank_rad) / 55.0, env.max_turn_rate_rps)
+    )
+    # gamma: a 30 deg climb demand clips to the sustained climb
+    r = translate(_cmd(phi2_d=math.radians(30)), 0.0, 55.0, 36.0, 1.0, lim)
+    assert r.gamma_clipped and r.gamma_rad == pytest.approx(env.max_climb_gamma_rad)
+    # ... and below the floor speed the aircraft may not climb at all
+    r = translate(_cmd(phi2_d=math.radians(30)), 0.0, env.min_airspeed_mps, 36.0, 1.0, lim)
+    assert r.gamma_rad < 0
+    # front side (x > 0): fly -grad V instead of backing up along +grad V
+    r = translate(_cmd(x_along=5.0, phi3_d=0.0, phi2_d=0.1), math.pi, 55.0, 36.0, 1.0, lim)
+    assert r.front_side and abs(r.course_rad) == pytest.approx(math.pi)
+    assert r.gamma_rad == pytest.approx(-0.1)
+    # paper bank mode flies phi1_d (clipped)
+    r = translate(_cmd(phi1_d=2.0), 0.0, 55.0, 36.0, 1.0, lim, "paper")
+    assert r.bank_rad == pytest.approx(env.max_bank_rad)
+
+
+def test_c172p_arrives_aligned_on_the_approach_scenario(approach_flight):
+    s = approach_flight.summary()
+    assert s["status"] == "arrived", s["detail"]
+    assert abs(s["closest_approach"]["heading_error_deg"]) <= 15.0
+    assert min(s["min_clearance"]["obstacles"]) > 0 and s["min_clearance"]["boundary"] > 0
+    assert s["max_load_factor"] < 3.0 and s["max_alpha_deg"] < 15.0
+
+
+def test_comparison_on_the_approach_scenario(approach_flight):
+    kin = nav.simulate(approach_flight.scenario)
+    c = compare(kin, approach_flight)
+    assert c["status"] == {"kinematic": "arrived", "jsbsim": "arrived"}
+    # measured: the flown path stays within ~10 units of the kinematic one
+    assert 0 < c["cross_track_rms"] < c["cross_track_max"] < 20.0
+    assert c["arrival_time_ratio"] > 1.0  # an aircraft at ~1.5 units/s is slower here
+    assert c["translation_time"]["gamma_clipped"] >= 0
+
+
+def test_distance_to_path_closed_form():
+    path = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [10.0, 10.0, 0.0]])
+    d, i = distance_to_path(np.array([[5.0, 3.0, 0.0], [12.0, 5.0, 4.0], [-3.0, 4.0, 0.0]]), path)
+    np.testing.assert_allclose(d, [3.0, math.hypot(2, 4), 5.0])
+    np.testing.assert_array_equal(i, [0, 1, 0])
+
+
+def test_flight_is_deterministic(c172p):
+    s = nav.load_scenario(SCENARIOS / "c172p-approach.toml").with_overrides(
+        flight={"duration": 20.0}
+    )
+    a, b = fly(s, c172p), fly(s, c172p)
+    assert np.array_equal(a.p_ned_m, b.p_ned_m) and np.array_equal(a.law, b.law)
+    assert a.summary() == b.summary()
+
+
+def test_paper_bank_mode_loses_the_aircraft(c172p):
+    """The finding as a closed loop: phi1_d of eq. (4b) banks away from the turn."""
+    s = nav.load_scenario(SCENARIOS / "paper.toml")
+    coordinated = fly(s.with_overrides(flight={"duration": 60.0}), c172p).summary()
+    paper = fly(s.with_overrides(flight={"duration": 60.0, "bank": "paper"}), c172p).summary()
+    assert coordinated["status"] == "timeout"  # still flying after 60 s
+    lost = paper["altitude_change_m"] < coordinated["altitude_change_m"] - 50
+    assert paper["status"] != "timeout" or lost or paper["tracking_rms"]["course_deg"] > 60

@@ -1,0 +1,271 @@
+"""The MCAP log: exact round trip, schemas, crash safety (SIGKILL, Ctrl-C), bad files."""
+
+from __future__ import annotations
+
+import dataclasses
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import orjson
+import pytest
+from mcap.reader import make_reader
+from mcap.writer import Writer
+
+import nav
+from dnfsim import channels as ch
+from dnfsim import foxglove as fx
+from dnfsim.export import export_acmi, export_csv
+from dnfsim.logreader import LogError, load_channels, load_run
+from dnfsim.logwriter import RunLog
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER = REPO / "scenarios" / "paper.toml"
+FOXGLOVE_SCHEMAS = Path(__file__).resolve().parents[2] / "shared" / "foxglove-schemas"
+ARRAYS = [f.name for f in dataclasses.fields(nav.KinematicResult) if f.type == "np.ndarray"]
+# A long run that does not arrive: slow k_u, long duration.
+SLOW = {"control": {"k_u_speed_one_unit_behind": 1e-6}, "simulation": {"duration": 10000.0}}
+
+
+def logged_run(path: Path, scenario: nav.Scenario, **kwargs) -> nav.KinematicResult:
+    with RunLog(path, scenario, parameters={"test": True}, **kwargs) as log:
+        result = nav.simulate(scenario, observer=log.kinematic_observer())
+        log.end("kinematic", result.status, result.detail)
+        log.finish(result.summary())
+    return result
+
+
+@pytest.fixture(scope="module")
+def paper_log(tmp_path_factory) -> tuple[Path, nav.KinematicResult]:
+    path = tmp_path_factory.mktemp("log") / "run.mcap"
+    return path, logged_run(path, nav.load_scenario(PAPER))
+
+
+def assert_same_arrays(a: nav.KinematicResult, b: nav.KinematicResult, rows: int | None = None):
+    for name in ARRAYS:
+        x, y = getattr(a, name)[:rows], getattr(b, name)[:rows]
+        assert x.dtype == y.dtype and x.shape == y.shape, name
+        assert np.array_equal(x, y), name
+
+
+def test_round_trip_is_exact(paper_log):
+    path, live = paper_log
+    run = load_run(path)
+    assert run.complete
+    assert run.scenario == live.scenario
+    rebuilt = run.results["kinematic"]
+    assert (rebuilt.status, rebuilt.detail) == (live.status, live.detail)
+    assert_same_arrays(rebuilt, live)
+    assert rebuilt.summary() == live.summary() == run.summary
+    assert run.metadata["dnfsim.versions"]["numpy"] == np.__version__
+    assert run.parameters["test"] is True
+    assert run.start_time_ns > 1_500_000_000 * 10**9
+
+
+def test_load_channels_columns(paper_log):
+    path, live = paper_log
+    cols = load_channels(path)
+    assert np.array_equal(cols["/kinematic/state"]["t"], live.t)
+    assert np.array_equal(cols["/kinematic/state"]["phi1"], live.state[:, 3])
+    assert np.array_equal(cols["/kinematic/command"]["V"], live.v)
+    assert cols["/kinematic/clearance"]["obstacles"].shape == live.clearance_obstacles.shape
+    tf = cols["/tf"]
+    body = tf["child_frame_id"] == "kinematic_body"
+    assert np.array_equal(tf["translation.x"][body], live.state[:, 0])
+
+
+def test_messages_validate_against_schemas(paper_log):
+    if not FOXGLOVE_SCHEMAS.is_dir():
+        pytest.skip(f"Foxglove schemas not found at {FOXGLOVE_SCHEMAS}")
+    path, _ = paper_log
+    own = {c.schema_name: c.schema() for m in ch.MODELS.values() for c in m.channels}
+    validators: dict[str, jsonschema.Validator] = {}
+    seen: set[str] = set()
+    with path.open("rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
+            if schema.name not in validators:
+                if schema.name.startswith("foxglove."):
+                    reference = (FOXGLOVE_SCHEMAS / f"{schema.name[9:]}.json").read_bytes()
+                    assert schema.data == reference, schema.name
+                    schema_dict = orjson.loads(reference)
+                else:
+                    schema_dict = own[schema.name]
+                    assert orjson.loads(schema.data) == schema_dict
+                cls = jsonschema.validators.validator_for(schema_dict)
+                validators[schema.name] = cls(schema_dict)
+            validators[schema.name].validate(orjson.loads(message.data))
+            seen.add(channel.topic)
+    assert {"/scene", "/tf", "/events", *ch.KINEMATIC.topics} <= seen
+
+
+def test_frames_and_quaternions():
+    # world (ENU) <- ned: north maps to +y, east to +x, down to -z.
+    x, y, z, w = fx.WORLD_FROM_NED
+    rot = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    assert np.allclose(rot @ [1, 0, 0], [0, 1, 0])
+    assert np.allclose(rot @ [0, 1, 0], [1, 0, 0])
+    assert np.allclose(rot @ [0, 0, 1], [0, 0, -1])
+    # body x axis of the quaternion = J_I of eq. (2)
+    qx, qy, qz, qw = fx.quaternion_from_euler(0.3, 0.4, 1.1)
+    nose = [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qz * qw), 2 * (qx * qz - qy * qw)]
+    assert np.allclose(nose, nav.body_axis(0.4, 1.1))
+
+
+def test_decimation_keeps_last_sample(tmp_path):
+    path = tmp_path / "run.mcap"
+    live = logged_run(path, nav.load_scenario(PAPER), decimation=7)
+    rebuilt = load_run(path).results["kinematic"]
+    keep = np.unique(np.r_[np.arange(0, live.t.size, 7), live.t.size - 1])
+    assert np.array_equal(rebuilt.t, live.t[keep])
+    assert np.array_equal(rebuilt.state, live.state[keep])
+
+
+def test_exports(paper_log, tmp_path):
+    path, live = paper_log
+    files = {p.name: p for p in export_csv(path, tmp_path / "csv")}
+    rows = files["kinematic_state.csv"].read_text().splitlines()
+    assert rows[0] == "t,x,y,z,phi1,phi2,phi3"
+    assert len(rows) == live.t.size + 1
+    assert float(rows[-1].split(",")[4]) == live.state[-1, 3]
+    acmi = export_acmi(path, tmp_path / "run.acmi").read_text().splitlines()
+    assert acmi[:2] == ["FileType=text/acmi/tacview", "FileVersion=2.1"]
+    assert acmi[2].startswith("0,ReferenceTime=")
+    assert sum(line.startswith("1,T=") for line in acmi) == live.t.size
+
+
+# --- crash safety with real subprocesses ------------------------------------------------
+
+WRITER_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    import nav
+    from dnfsim.logwriter import RunLog
+
+    scenario = nav.load_scenario(sys.argv[1]).with_overrides(**{overrides!r})
+    log = RunLog(sys.argv[2], scenario)
+    try:
+        result = nav.simulate(scenario, observer=log.kinematic_observer())
+    except KeyboardInterrupt:
+        log.close(status="interrupted")
+        sys.exit(130)
+    log.end("kinematic", result.status, result.detail)
+    log.finish(result.summary())
+    """
+)
+
+
+def start_writer(path: Path) -> subprocess.Popen:
+    script = WRITER_SCRIPT.format(overrides=SLOW)
+    return subprocess.Popen([sys.executable, "-c", script, str(PAPER), str(path)], cwd=REPO)
+
+
+def wait_for_logged_time(proc: subprocess.Popen, path: Path, seconds: float) -> float:
+    """Poll the growing file until it holds ``seconds`` of simulated time (>= 2 flushes)."""
+    while proc.poll() is None:
+        try:
+            t = load_channels(path)["/kinematic/state"]["t"]
+        except (LogError, KeyError):
+            t = np.empty(0)
+        if t.size and t[-1] >= seconds:
+            return float(t[-1])
+        time.sleep(0.05)
+    raise AssertionError(f"writer exited early with code {proc.returncode}")
+
+
+def test_sigkill_leaves_a_readable_log(tmp_path):
+    path = tmp_path / "run.mcap"
+    proc = start_writer(path)
+    try:
+        seen = wait_for_logged_time(proc, path, 2.0)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    run = load_run(path)
+    assert not run.complete
+    rebuilt = run.results["kinematic"]
+    assert rebuilt.status == "incomplete"
+    assert run.summary is not None and run.summary["status"] == "incomplete"
+    assert rebuilt.t[-1] >= seen
+    scenario = nav.load_scenario(PAPER).with_overrides(**SLOW)
+    prefix = nav.simulate(scenario.with_overrides(simulation={"duration": float(rebuilt.t[-1])}))
+    assert_same_arrays(rebuilt, prefix, rows=rebuilt.t.size)
+    assert prefix.t.size == rebuilt.t.size
+
+
+def test_ctrl_c_finishes_the_file(tmp_path):
+    path = tmp_path / "run.mcap"
+    proc = start_writer(path)
+    try:
+        wait_for_logged_time(proc, path, 1.0)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=60) == 130
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    run = load_run(path)
+    assert run.complete
+    assert run.results["kinematic"].status == "interrupted"
+    assert run.summary["status"] == "interrupted"
+    assert run.summary["samples"] == run.results["kinematic"].t.size
+    with path.open("rb") as f:  # the official reader accepts it too (footer, summary)
+        assert make_reader(f).get_summary() is not None
+
+
+# --- bad input --------------------------------------------------------------------------
+
+
+def one_line_error(path: Path) -> str:
+    with pytest.raises(LogError) as info:
+        load_run(path)
+    message = str(info.value)
+    assert "\n" not in message and str(path) in message
+    return message
+
+
+def test_foreign_mcap(tmp_path):
+    path = tmp_path / "foreign.mcap"
+    with path.open("wb") as f:
+        writer = Writer(f)
+        writer.start(profile="", library="someone-else")
+        schema = writer.register_schema("x", "jsonschema", b"{}")
+        channel = writer.register_channel("/x", "json", schema)
+        writer.add_message(channel, 10**18, b"{}", 10**18)
+        writer.finish()
+    assert "not a dnfsim log" in one_line_error(path)
+    with pytest.raises(LogError):
+        load_channels(path)
+
+
+def test_garbage_empty_truncated_missing(paper_log, tmp_path):
+    garbage = tmp_path / "garbage.mcap"
+    garbage.write_bytes(b"PK\x03\x04 this is a zip file, not MCAP" * 10)
+    assert "not an MCAP file" in one_line_error(garbage)
+    empty = tmp_path / "empty.mcap"
+    empty.write_bytes(b"")
+    assert "empty file" in one_line_error(empty)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(paper_log[0].read_bytes()[:40])
+    assert "truncated" in one_line_error(cut)
+    assert "cannot read" in one_line_error(tmp_path / "missing.mcap")
+
+
+def test_foxglove_layout_paths_exist():
+    layout = orjson.loads((REPO / "docs" / "foxglove-layout.json").read_bytes())
+    fields = {c.topic: {"t", *(f.key for f in c.fields)} for c in ch.KINEMATIC.channels}
+    paths = [p["value"] for cfg in layout["configById"].values() for p in cfg.get("paths", [])]
+    assert paths
+    for path in paths:
+        topic, key = path.split(".", 1)
+        assert key in fields[topic], path
