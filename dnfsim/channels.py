@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -102,7 +103,7 @@ class Pose:
     position : (attr, first column) of the NED position x, y, z.
     attitude : (attr, first column) of roll (bank), pitch (elevation), yaw (azimuth), rad.
     in_units : True when the position is in workspace units, False when in metres.
-    geodetic : (attr, first column) of latitude (deg), longitude (deg), altitude (m), when
+    geodetic : (attr, first column) of latitude (rad), longitude (rad), altitude (m), when
         the model has them.
     """
 
@@ -116,9 +117,9 @@ class Pose:
 class ModelSpec:
     """All channels of one model and how to rebuild its result object.
 
-    ``build(scenario=..., status=..., detail=..., **arrays)`` makes the result; every
-    attribute named by a field is passed as an array. ``body_frame`` and ``color`` are the
-    Foxglove frame and the colour of the vehicle and its path.
+    ``build(scenario, status, detail, metadata, **arrays)`` makes the result from the log's
+    metadata records and every attribute named by a field, as an array. ``body_frame`` and
+    ``color`` are the Foxglove frame and the colour of the vehicle and its path.
     """
 
     name: str
@@ -139,6 +140,10 @@ def _fields(attr: str, unit: str, *names_descriptions: tuple[str, str]) -> tuple
     return tuple(
         Field(key, attr, i, unit, desc) for i, (key, desc) in enumerate(names_descriptions)
     )
+
+
+def _build_kinematic(scenario, status, detail, metadata, **arrays):
+    return nav.KinematicResult(scenario=scenario, status=status, detail=detail, **arrays)
 
 
 KINEMATIC = ModelSpec(
@@ -193,12 +198,147 @@ KINEMATIC = ModelSpec(
             ),
         ),
     ),
-    build=nav.KinematicResult,
+    build=_build_kinematic,
     pose=Pose(position=("state", 0), attitude=("state", 3), in_units=True),
     body_frame="kinematic_body",
 )
 
-MODELS: dict[str, ModelSpec] = {KINEMATIC.name: KINEMATIC}
+
+def _build_flight(scenario, status, detail, metadata, **arrays):
+    """A FlightResult from its arrays, the stored profile text and the run's parameters."""
+    from fdm_bridge.flight_result import FlightResult
+    from fdm_bridge.profile import profile_from_text
+
+    params = {k: orjson.loads(v) for k, v in metadata.get("dnfsim.parameters", {}).items()}
+    name = params.get("aircraft", "aircraft")
+    profile = profile_from_text(metadata["dnfsim.aircraft"]["text"], Path(f"{name}.toml"))
+    arrays["flags"] = arrays["flags"].astype(bool)
+    return FlightResult(scenario=scenario, profile=profile,
+                        metres_per_unit=float(params["metres_per_unit"]), status=status,
+                        detail=detail, **arrays)  # fmt: skip
+
+
+JSBSIM = ModelSpec(
+    name="jsbsim",
+    channels=(
+        ChannelSpec(
+            "/jsbsim/state",
+            "dnfsim.AircraftState",
+            "JSBSim aircraft state at the guidance sample (SI, rad; NED about the workspace "
+            "centre)",
+            _fields(
+                "p_ned_m", "m", ("north", "NED north"), ("east", "NED east"), ("down", "NED down")
+            )
+            + _fields(
+                "geodetic",
+                "rad, rad, m",
+                ("lat", "geodetic latitude"),
+                ("lon", "longitude"),
+                ("alt", "altitude above sea level"),
+            )
+            + (Field("h_agl", "h_agl_m", None, "m", "height above ground"),)
+            + _fields(
+                "euler_rad",
+                "rad",
+                ("roll", "roll phi"),
+                ("pitch", "pitch theta"),
+                ("yaw", "yaw psi"),
+            )
+            + (
+                Field("course", "course_rad", None, "rad", "course over ground chi"),
+                Field("gamma", "gamma_rad", None, "rad", "flight-path angle"),
+            )
+            + _fields(
+                "v_ned_mps",
+                "m/s",
+                ("v_north", "velocity north"),
+                ("v_east", "velocity east"),
+                ("v_down", "velocity down"),
+            )
+            + _fields(
+                "airspeed_mps", "m/s", ("tas", "true airspeed"), ("cas", "calibrated airspeed")
+            )
+            + (
+                Field("alpha", "alpha_rad", None, "rad", "angle of attack"),
+                Field("beta", "beta_rad", None, "rad", "sideslip"),
+            )
+            + _fields(
+                "pqr_rps", "rad/s", ("p", "roll rate"), ("q", "pitch rate"), ("r", "yaw rate")
+            )
+            + (Field("n_z", "load_factor", None, "g", "normal load factor"),),
+        ),
+        ChannelSpec(
+            "/jsbsim/command",
+            "dnfsim.GuidanceCommand",
+            "The law of eq. (4) evaluated on the aircraft's state (workspace units)",
+            _fields(
+                "law",
+                "",
+                ("u", "forward speed after the cap, units/s"),
+                ("omega1", "bank rate, rad/s"),
+                ("omega2", "elevation rate, rad/s"),
+                ("omega3", "azimuth rate, rad/s"),
+                ("phi1_d", "desired bank, rad"),
+                ("phi2_d", "desired elevation, rad"),
+                ("phi3_d", "desired azimuth, rad"),
+                ("V", "navigation function V"),
+                ("dV_dx", "dV/dx, 1/units"),
+                ("dV_dy", "dV/dy, 1/units"),
+                ("dV_dz", "dV/dz, 1/units"),
+                ("x_along", "coordinate along the target axis, units"),
+                ("u_raw", "u of eq. (4a) before the cap, units/s"),
+            ),
+        ),
+        ChannelSpec(
+            "/jsbsim/reference",
+            "dnfsim.InnerLoopReference",
+            "Inner-loop references, surface commands and the active translations (1 = on)",
+            _fields(
+                "references",
+                "",
+                ("course_ref", "course, rad"),
+                ("gamma_ref", "flight-path angle, rad"),
+                ("bank_ref", "bank, rad"),
+                ("airspeed_ref", "true airspeed, m/s"),
+                ("turn_rate_ref", "turn rate, rad/s"),
+            )
+            + _fields(
+                "surfaces",
+                "normalised",
+                ("aileron", "aileron command"),
+                ("elevator", "elevator command"),
+                ("rudder", "rudder command"),
+                ("throttle", "throttle command"),
+            )
+            + _fields(
+                "flags",
+                "0/1",
+                ("speed_clipped", "speed clipped to the envelope"),
+                ("reversing", "u < 0 demanded"),
+                ("rate_capped", "turn rate capped"),
+                ("gamma_clipped", "flight-path angle clipped"),
+                ("front_side", "x > 0: flying -grad V"),
+            ),
+        ),
+        ChannelSpec(
+            "/jsbsim/clearance",
+            "dnfsim.FlightClearance",
+            "Smallest clearance over the guidance step ending at the sample (workspace units)",
+            (
+                Field("obstacles", "clearance_obstacles", -1, "units", "per obstacle"),
+                Field("boundary", "clearance_boundary", None, "units", "world boundary"),
+            ),
+        ),
+    ),
+    build=_build_flight,
+    pose=Pose(
+        position=("p_ned_m", 0), attitude=("euler_rad", 0), in_units=False, geodetic=("geodetic", 0)
+    ),  # fmt: skip
+    body_frame="aircraft_body",
+    color=(1.0, 0.5, 0.1, 1.0),
+)
+
+MODELS: dict[str, ModelSpec] = {KINEMATIC.name: KINEMATIC, JSBSIM.name: JSBSIM}
 
 
 def kinematic_row(
@@ -268,10 +408,11 @@ def result_from_channels(
     status: str,
     detail: str,
     channels: Mapping[str, Mapping[str, np.ndarray]],
+    metadata: Mapping[str, Mapping[str, str]] | None = None,
 ) -> Any:
-    """Rebuild the result object of ``model`` from its channels."""
+    """Rebuild the result object of ``model`` from its channels (and the log's metadata)."""
     arrays = arrays_from_channels(model, channels)
-    return model.build(scenario=scenario, status=status, detail=detail, **arrays)
+    return model.build(scenario, status, detail, metadata or {}, **arrays)
 
 
 def kinematic_result_from_channels(
@@ -285,7 +426,12 @@ def kinematic_result_from_channels(
 
 
 def regenerated_summary(results: Mapping[str, Any]) -> dict[str, Any]:
-    """The summary of a run rebuilt from its results: one model's summary, else by model."""
+    """The summary of a run rebuilt from its results, as the live run wrote it: one model's
+    summary, or for a JSBSim run the kinematic, jsbsim and comparison sections."""
+    if set(results) == {"kinematic", "jsbsim"}:
+        from dnfsim.compare import closed_loop_summary
+
+        return closed_loop_summary(results["kinematic"], results["jsbsim"])
     if len(results) == 1:
         return next(iter(results.values())).summary()
     return {name: result.summary() for name, result in results.items()}

@@ -42,9 +42,13 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
     run = load_run(args.log)
     args.out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for result in run.results.values():
-        written += plots.kinematic_figures(result, args.out)
+    kin, flight = run.results.get("kinematic"), run.results.get("jsbsim")
+    if kin is None:
+        raise nav.InputError(f"{args.log}: no kinematic samples to plot")
+    if flight is None:
+        written = plots.kinematic_figures(kin, args.out)
+    else:
+        written = plots.flight_figures(kin, flight, args.out)
     for path in written:
         print(path)
     if not run.complete:
@@ -58,7 +62,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
     run = load_run(args.log)
     summary = run.summary or {}
     status = summary.get("status") or {
-        k: v.get("status") for k, v in summary.items() if isinstance(v, dict) and "status" in v
+        k: summary[k]["status"] for k in ("kinematic", "jsbsim") if k in summary
     }
     rows = [
         ("file", str(args.log)),
@@ -73,8 +77,15 @@ def _cmd_info(args: argparse.Namespace) -> int:
     ]
     for model, result in run.results.items():
         r = result.summary()
+        rows.append((f"{model}: status", f"{r['status']} ({r['detail']})"))
         rows.append((f"{model}: t_end [s]", r["t_end"]))
-        rows.append((f"{model}: final position error", r["final_position_error"]))
+        if "final_position_error" in r:
+            rows.append((f"{model}: final position error [units]", r["final_position_error"]))
+        else:
+            ca = r["closest_approach"]
+            rows.append((f"{model}: closest approach [units]",
+                         f"{ca['distance']:.3g} at t = {ca['t']:.1f} s, heading error "
+                         f"{ca['heading_error_deg']:.1f} deg"))  # fmt: skip
     rows += [(f"channel {t}", f"{run.schemas[t]}, {len(c['t'])} messages")
              for t, c in sorted(run.channels.items())]  # fmt: skip
     print(result_table(rows, f"{args.log}"))

@@ -68,3 +68,13 @@ def compare(kin: KinematicResult, flight: FlightResult) -> dict:
         "max_load_factor": fs["max_load_factor"],
         "max_altitude_below_kinematic_m": float(max(below_m.max(), 0.0)),
     }
+
+
+def closed_loop_summary(kin: KinematicResult, flight: FlightResult) -> dict:
+    """``summary.json`` of a JSBSim run: the twin's, the flight's and the comparison."""
+    return {
+        "scenario": flight.scenario.name,
+        "kinematic": kin.summary(),
+        "jsbsim": flight.summary(),
+        "comparison": compare(kin, flight),
+    }

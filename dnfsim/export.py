@@ -80,6 +80,7 @@ def _track(
     if spec.pose.geodetic is not None:
         g_attr, g_col = spec.pose.geodetic
         lat, lon, alt = getattr(result, g_attr)[:, g_col : g_col + 3].T
+        lat, lon = np.degrees(lat), np.degrees(lon)
     else:
         p_attr, p_col = spec.pose.position
         scale = metres_per_unit if spec.pose.in_units else 1.0
@@ -101,6 +102,7 @@ def _origin(run: LoadedRun, metres_per_unit: float) -> tuple[float, float, float
         g_attr, g_col = spec.pose.geodetic
         p_attr, p_col = spec.pose.position
         lat, lon, alt = getattr(result, g_attr)[0, g_col : g_col + 3]
+        lat, lon = math.degrees(lat), math.degrees(lon)
         scale = metres_per_unit if spec.pose.in_units else 1.0
         north, east, down = getattr(result, p_attr)[0, p_col : p_col + 3] * scale
         lat0 = lat - math.degrees(north / EARTH_RADIUS_M)

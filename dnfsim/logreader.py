@@ -304,7 +304,9 @@ def load_run(path: str | Path) -> LoadedRun:
         else:
             t_last = channels[spec.topics[0]]["t"][-1]
             status, detail = "incomplete", f"log ends at t = {t_last:.3f} s (no end record)"
-        results[name] = ch.result_from_channels(spec, scenario, status, detail, channels)
+        results[name] = ch.result_from_channels(
+            spec, scenario, status, detail, channels, raw.metadata
+        )
     if "dnfsim.summary" in raw.metadata:
         summary = orjson.loads(raw.metadata["dnfsim.summary"]["json"])
     else:

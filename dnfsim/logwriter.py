@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import math
 import platform
 import signal
 import subprocess
@@ -148,7 +149,8 @@ class ModelStream:
         if self._fix is not None and spec.pose.geodetic is not None:
             g_attr, g_col = spec.pose.geodetic
             g = row[g_attr]
-            fix = fx.location_fix(ns, spec.body_frame, g[g_col], g[g_col + 1], g[g_col + 2])
+            lat, lon = math.degrees(g[g_col]), math.degrees(g[g_col + 1])
+            fix = fx.location_fix(ns, spec.body_frame, lat, lon, g[g_col + 2])
             add(self._fix, ns, _json(fix), ns)
         self._path.append(point)
         self.last_t = t

@@ -5,11 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import nav
-from dnfsim.compare import compare
+from dnfsim.compare import closed_loop_summary
 from dnfsim.jsonio import write_json
 from dnfsim.logwriter import RunLog
-from fdm_bridge import FlightModelError, load_profile
-from fdm_bridge.flight import fly
+from fdm_bridge import AircraftProfile, FlightModelError, load_profile
+from fdm_bridge.flight import flight_row, fly
 from fdm_bridge.flight_result import FlightResult
 
 MODELS_HELP = '"kinematic" or "jsbsim:AIRCRAFT" (e.g. "jsbsim:c172p")'
@@ -28,10 +28,9 @@ def run_case(
     Parameters
     ----------
     scenario : the scenario (already validated).
-    model : ``"kinematic"`` or ``"jsbsim:AIRCRAFT"``.
+    model : ``"kinematic"`` or ``"jsbsim:AIRCRAFT"`` (a profile name or a .toml path).
     out_dir : created if missing.
-    log : write ``run.mcap`` (for a JSBSim model: the kinematic twin's channels and the
-        whole summary; the flight's own channels are not logged yet).
+    log : stream every sample of every model to ``run.mcap``.
     figures : draw the PNG figures too.
 
     Returns
@@ -41,54 +40,67 @@ def run_case(
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    if not (model == "kinematic" or model.startswith("jsbsim:")):
+    profile = None
+    if model.startswith("jsbsim:"):
+        profile = load_profile(model.removeprefix("jsbsim:"))
+    elif model != "kinematic":
         raise nav.InputError(f"model: unknown model {model!r} (expected {MODELS_HELP})")
     if log:
-        with RunLog(out / "run.mcap", scenario, parameters={"model": model}) as run_log:
-            summary = _run(scenario, model, out, figures, run_log)
-            run_log.finish(summary)
+        params = {"model": model}
+        text = None
+        if profile is not None:
+            params |= {
+                "aircraft": profile.name,
+                "metres_per_unit": metres_per_unit(scenario, profile),
+            }
+            text = Path(profile.source).read_text()
+        with RunLog(out / "run.mcap", scenario, parameters=params, aircraft_profile=text) as rl:
+            kin, flight = _run(scenario, profile, rl)
+            summary = _summary(kin, flight)
+            rl.finish(summary)
     else:
-        summary = _run(scenario, model, out, figures, None)
+        kin, flight = _run(scenario, profile, None)
+        summary = _summary(kin, flight)
     write_json(out / "summary.json", summary)
-    return summary
+    if figures:
+        from dnfsim import plots
 
-
-def _run(scenario: nav.Scenario, model: str, out: Path, figures: bool, run_log) -> dict:
-    observer = None if run_log is None else run_log.kinematic_observer()
-    if model == "kinematic":
-        result = nav.simulate(scenario, observer=observer)
-        if run_log is not None:
-            run_log.end("kinematic", result.status, result.detail)
-        summary = result.summary()
-        if figures:
-            from dnfsim import plots
-
-            plots.kinematic_figures(result, out)
-    else:
-        kin, flight = fly_both(scenario, model.removeprefix("jsbsim:"), observer)
-        if run_log is not None:
-            run_log.end("kinematic", kin.status, kin.detail)
-        summary = {
-            "scenario": scenario.name,
-            "kinematic": kin.summary(),
-            "jsbsim": flight.summary(),
-            "comparison": compare(kin, flight),
-        }
-        if figures:
-            from dnfsim import plots
-
+        if flight is None:
+            plots.kinematic_figures(kin, out)
+        else:
             plots.flight_figures(kin, flight, out)
     return summary
 
 
-def fly_both(
-    scenario: nav.Scenario, aircraft: str, observer=None
-) -> tuple[nav.KinematicResult, FlightResult]:
-    """The kinematic twin and the JSBSim flight of ``aircraft`` from the same start."""
-    profile = load_profile(aircraft)
-    kin = nav.simulate(scenario, observer=observer)
+def metres_per_unit(scenario: nav.Scenario, profile: AircraftProfile) -> float:
+    """The workspace scale of a flight: the scenario's, else the profile's."""
+    return scenario.flight.metres_per_unit or profile.metres_per_unit
+
+
+def _summary(kin: nav.KinematicResult, flight: FlightResult | None) -> dict:
+    return kin.summary() if flight is None else closed_loop_summary(kin, flight)
+
+
+def _run(
+    scenario: nav.Scenario, profile: AircraftProfile | None, run_log: RunLog | None
+) -> tuple[nav.KinematicResult, FlightResult | None]:
+    """The kinematic twin, then (with a profile) the JSBSim flight from the same start."""
+    kin = nav.simulate(scenario, observer=None if run_log is None else run_log.kinematic_observer())
+    if run_log is not None:
+        run_log.end("kinematic", kin.status, kin.detail)
+    if profile is None:
+        return kin, None
+    observer = None
+    if run_log is not None:
+        sample = run_log.stream("jsbsim", metres_per_unit=metres_per_unit(scenario, profile)).sample
+
+        def observer(rec, *rest):
+            sample(rec[0], flight_row(rec, *rest))
+
     try:
-        flight = fly(scenario, profile)
+        flight = fly(scenario, profile, observer=observer)
     except FlightModelError as err:
-        raise FlightModelError(f"{scenario.source}: flying {aircraft}: {err}") from None
+        raise FlightModelError(f"{scenario.source}: flying {profile.name}: {err}") from None
+    if run_log is not None:
+        run_log.end("jsbsim", flight.status, flight.detail)
     return kin, flight

@@ -16,7 +16,7 @@ import numpy as np
 from fdm_bridge.aircraft import RECORD_FIELDS, Aircraft, InitialCondition
 from fdm_bridge.errors import FlightModelError
 from fdm_bridge.flight_result import FlightResult
-from fdm_bridge.frames import GeoReference, geodetic_to_ned
+from fdm_bridge.frames import GeoReference
 from fdm_bridge.guidance import GuidanceLimits, law_state, translate
 from fdm_bridge.profile import AircraftProfile
 from nav import Controller, DipolarNavigationFunction, Scenario
@@ -27,7 +27,7 @@ UPSET_BANK_MARGIN_RAD = math.radians(30.0)
 REF_LAT_RAD, REF_LON_RAD = math.radians(47.0), math.radians(8.0)
 _COL = {name: i for i, name in enumerate(RECORD_FIELDS)}
 
-FlightObserver = Callable[[tuple, tuple, tuple], None]
+FlightObserver = Callable[..., None]
 
 
 def limits_of(profile: AircraftProfile) -> GuidanceLimits:
@@ -60,10 +60,11 @@ def fly(
 
     Parameters
     ----------
-    observer : called at every guidance sample as ``observer(record, law, reference)``
-        (``record`` in :data:`fdm_bridge.aircraft.RECORD_FIELDS` order, then the law's
-        :class:`nav.Command`, then the :class:`~fdm_bridge.guidance.Reference` and the
-        clearances); e.g. a streaming logger.
+    observer : called at every guidance sample as
+        ``observer(record, p_ned_m, command, reference, clear_obs, clear_bound)``
+        (``record`` in :data:`fdm_bridge.aircraft.RECORD_FIELDS` order, the law's
+        :class:`nav.Command`, the :class:`~fdm_bridge.guidance.Reference`); pass it to
+        :func:`flight_row` for a ``{FlightResult attribute: value}`` row.
     aircraft : an :class:`Aircraft` of ``profile`` to reuse (a new one otherwise).
 
     Raises
@@ -94,7 +95,7 @@ def fly(
     finally:
         if own:
             ac.close()
-    return _to_result(scenario, profile, mpu, ref, *rows)
+    return _to_result(scenario, profile, mpu, *rows)
 
 
 def _loop(scenario, ac, law, limits, env, k_phi3, mpu, observer):
@@ -126,9 +127,9 @@ def _loop(scenario, ac, law, limits, env, k_phi3, mpu, observer):
         r = translate(cmd, course, tas, mpu, k_phi3, limits, fl.bank)
         clear_obs = segment_clearances(prev or n, n, centers, radii_sum)
         clear_bound = r_bound - math.sqrt(n[0] ** 2 + n[1] ** 2 + n[2] ** 2)
-        rows.append((rec, cmd, r, clear_obs, clear_bound))
+        rows.append((rec, (n_m, e_m, d_m), cmd, r, clear_obs, clear_bound))
         if observer is not None:
-            observer(rec, cmd, r, clear_obs, clear_bound)
+            observer(rec, (n_m, e_m, d_m), cmd, r, clear_obs, clear_bound)
         prev = n
         t = rec[c["t_s"]]
         hit = [j for j, v in enumerate(clear_obs) if v <= 0.0]
@@ -174,15 +175,39 @@ def _loop(scenario, ac, law, limits, env, k_phi3, mpu, observer):
     return status, detail, rows
 
 
-def _to_result(scenario, profile, mpu, ref, status, detail, rows) -> FlightResult:
+def flight_row(rec, p_ned_m, cmd, r, clear_obs, clear_bound) -> dict:
+    """One guidance sample as ``{FlightResult attribute: row}`` (also what a log streams)."""
+    c = _COL
+    return {
+        "p_ned_m": p_ned_m,
+        "geodetic": (rec[c["lat_rad"]], rec[c["lon_rad"]], rec[c["h_msl_m"]]),
+        "h_agl_m": rec[c["h_agl_m"]],
+        "euler_rad": (rec[c["phi_rad"]], rec[c["theta_rad"]], rec[c["psi_rad"]]),
+        "course_rad": rec[c["course_rad"]],
+        "gamma_rad": rec[c["gamma_rad"]],
+        "v_ned_mps": (rec[c["v_north_mps"]], rec[c["v_east_mps"]], rec[c["v_down_mps"]]),
+        "airspeed_mps": (rec[c["airspeed_mps"]], rec[c["calibrated_airspeed_mps"]]),
+        "alpha_rad": rec[c["alpha_rad"]],
+        "beta_rad": rec[c["beta_rad"]],
+        "pqr_rps": (rec[c["p_rps"]], rec[c["q_rps"]], rec[c["r_rps"]]),
+        "load_factor": rec[c["load_factor"]],
+        "surfaces": (rec[c["aileron"]], rec[c["elevator"]], rec[c["rudder"]], rec[c["throttle"]]),
+        "law": tuple(cmd),
+        "references": tuple(r[:5]),
+        "flags": tuple(float(f) for f in r[5:]),
+        "clearance_obstacles": clear_obs,
+        "clearance_boundary": clear_bound,
+    }
+
+
+def _to_result(scenario, profile, mpu, status, detail, rows) -> FlightResult:
     rec = np.array([r[0] for r in rows])
     c = _COL
 
     def col(*names):
         return rec[:, [c[name] for name in names]]
 
-    geodetic = col("lat_rad", "lon_rad", "h_msl_m")
-    refs = np.array([r[2][:5] for r in rows])
+    refs = np.array([r[3][:5] for r in rows])
     return FlightResult(
         scenario=scenario,
         profile=profile,
@@ -190,8 +215,8 @@ def _to_result(scenario, profile, mpu, ref, status, detail, rows) -> FlightResul
         status=status,
         detail=detail,
         t=rec[:, c["t_s"]],
-        p_ned_m=geodetic_to_ned(geodetic[:, 0], geodetic[:, 1], geodetic[:, 2], ref),
-        geodetic=geodetic,
+        p_ned_m=np.array([r[1] for r in rows]),
+        geodetic=col("lat_rad", "lon_rad", "h_msl_m"),
         h_agl_m=rec[:, c["h_agl_m"]],
         euler_rad=col("phi_rad", "theta_rad", "psi_rad"),
         course_rad=rec[:, c["course_rad"]],
@@ -203,9 +228,9 @@ def _to_result(scenario, profile, mpu, ref, status, detail, rows) -> FlightResul
         pqr_rps=col("p_rps", "q_rps", "r_rps"),
         load_factor=rec[:, c["load_factor"]],
         surfaces=col("aileron", "elevator", "rudder", "throttle"),
-        law=np.array([r[1] for r in rows]),
+        law=np.array([r[2] for r in rows]),
         references=refs,
-        flags=np.array([r[2][5:] for r in rows], dtype=bool),
-        clearance_obstacles=np.array([r[3] for r in rows]).reshape(len(rows), -1),
-        clearance_boundary=np.array([r[4] for r in rows]),
+        flags=np.array([r[3][5:] for r in rows], dtype=bool),
+        clearance_obstacles=np.array([r[4] for r in rows]).reshape(len(rows), -1),
+        clearance_boundary=np.array([r[5] for r in rows]),
     )

@@ -223,13 +223,20 @@ def load_profile(name_or_path: str | Path) -> AircraftProfile:
         One line naming the file, the field and the problem.
     """
     path = _resolve(name_or_path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProfileError(f"{path}: cannot read: {exc}") from None
+    return profile_from_text(text, path)
+
+
+def profile_from_text(text: str, path: Path) -> AircraftProfile:
+    """Validate the text of a profile file (``path`` names it in errors and gives its name)."""
     src = str(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ProfileError(f"{src}: malformed TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProfileError(f"{src}: cannot read: {exc}") from None
     top = {key: value for key, value in data.items() if key not in _SECTIONS}
     for key in top:
         if key not in _TOP:

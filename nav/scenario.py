@@ -123,7 +123,7 @@ _SCHEMA: dict[str, dict[str, tuple[tuple[type, ...], bool]]] = {
                "metres_per_unit": (_NUM, False), "duration": (_NUM, False),
                "guidance_rate_hz": (_NUM, False)},
 }  # fmt: skip
-_TABLES = {"workspace", "start", "target", "navigation", "control", "simulation", "flight"}
+_TABLES = ("workspace", "start", "target", "navigation", "control", "simulation", "flight")
 
 
 class _Fields:
@@ -217,7 +217,7 @@ def load_scenario(path: str | Path) -> Scenario:
 
 def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: str = "") -> Scenario:
     """Validate a parsed scenario (the TOML file's tables as dicts)."""
-    top = _Fields(where, "", {k: v for k, v in data.items() if k not in _TABLES | {"obstacles"}})
+    top = _Fields(where, "", {k: v for k, v in data.items() if k not in (*_TABLES, "obstacles")})
     tables = {t: _Fields(where, t, data.get(t, {})) for t in _TABLES}
     raw_obstacles = data.get("obstacles", [])
     if not isinstance(raw_obstacles, list):

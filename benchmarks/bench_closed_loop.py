@@ -1,0 +1,316 @@
+"""Cost of the closed loop (issue 3): ``fly()`` versus a bare ``fdm.run()`` loop.
+
+For each aircraft, in one process and interleaved (best of several repeats, so the ratios
+survive a shared, noisy machine), over the same simulated time at the same dt (1/120 s):
+
+* ``stock``: JSBSim's bundled model (no inner loop), trimmed as
+  :meth:`fdm_bridge.Aircraft.start` trims it at the scenario's start, ``fdm.run()`` in a loop;
+* ``built``: the profile's built model (inner-loop ``<system>`` active), ``fdm.run()`` only;
+* ``fly``: ``fdm_bridge.flight.fly(scenario, profile, aircraft=...)``, the whole closed loop
+  (start and trim, law, translation, recording, result arrays), reusing one Aircraft.
+
+``ratio = (fly sim-s per wall-s) / (stock sim-s per wall-s)``; target >= 0.6. The scenario is
+scenarios/paper.toml with ``flight.duration = 120`` and ``capture_radius = 0.001`` so that it
+flies the whole duration; where an aircraft ends that flight within half the duration the
+benchmark falls back to a level start on the target axis (and reports both). Then one
+instrumented ``fly()`` gives the per-call breakdown (law / translate / record_vector / ...).
+
+The last line is one JSON object of the figures.
+"""
+
+import json
+import math
+import os
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import jsbsim
+import numpy as np
+
+import fdm_bridge.flight as flight
+from fdm_bridge import Aircraft, InitialCondition, load_profile
+from fdm_bridge.frames import ned_to_geodetic
+from nav import load_scenario
+
+SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper.toml"
+SIM_S = 120.0
+DT_S = 1.0 / 120.0
+REPEATS = 5
+RATIO_TARGET = 0.6
+FT_TO_M = 0.3048
+FALLBACK = {"start": {"position": [-120.0, 0.0, 0.0], "attitude": [0.0, 0.0, 0.0]}}
+
+
+def scenario_for(profile) -> tuple:
+    """(scenario, label, paper status) of a flight that lasts (nearly) the whole SIM_S."""
+    paper = load_scenario(SCENARIO).with_overrides(
+        flight={"duration": SIM_S, "capture_radius": 0.001}
+    )
+    result = flight.fly(paper, profile)
+    paper_status = f"{result.status} at t = {result.t[-1]:.2f} s ({result.detail})"
+    if result.t[-1] >= 0.5 * SIM_S:
+        return paper, "paper.toml", paper_status
+    fallback = paper.with_overrides(**FALLBACK)
+    return fallback, "paper.toml, level start at [-120, 0, 0] on the target axis", paper_status
+
+
+def initial_condition(scenario, profile) -> InitialCondition:
+    """The InitialCondition fly() starts ``scenario`` from."""
+    mpu = scenario.flight.metres_per_unit or profile.metres_per_unit
+    return InitialCondition(
+        ref=flight.geo_reference(scenario, profile, mpu),
+        p_ned_m=tuple(c * mpu for c in scenario.start_ned),
+        course_rad=scenario.start_attitude[2],
+        gamma_rad=scenario.start_attitude[1],
+    )
+
+
+def stock_fdm(profile, initial: InitialCondition) -> jsbsim.FGFDMExec:
+    """The bundled model, trimmed with the recipe of Aircraft.start at ``initial``."""
+    os.environ["JSBSIM_DEBUG"] = "0"
+    fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
+    fdm.set_debug_level(0)
+    fdm.load_model(profile.model)
+    fdm.set_dt(DT_S)
+    env = profile.envelope
+    gamma = min(max(initial.gamma_rad, -env.max_descent_gamma_rad), env.max_climb_gamma_rad)
+    lat, lon, h_m = ned_to_geodetic(np.asarray(initial.p_ned_m, dtype=float), initial.ref)
+    fdm["ic/lat-geod-deg"] = math.degrees(float(lat))
+    fdm["ic/long-gc-deg"] = math.degrees(float(lon))
+    fdm["ic/h-sl-ft"] = float(h_m) / FT_TO_M
+    fdm["ic/psi-true-deg"] = math.degrees(initial.course_rad)
+    fdm["ic/phi-deg"] = 0.0
+    fdm["ic/gamma-deg"] = math.degrees(gamma)
+    fdm["ic/vc-kts"] = profile.trim.calibrated_airspeed_kts
+    if not fdm.run_ic():
+        raise RuntimeError(f"{profile.model}: run_ic failed")
+    fdm["propulsion/set-running"] = -1
+    fdm["fcs/mixture-cmd-norm"] = 1.0
+    if profile.trim.engine == "piston":
+        fdm["propulsion/magneto_cmd"] = 3
+    fdm["propulsion/fuel_freeze"] = 1
+    gear = 1.0 if profile.trim.gear_down else 0.0
+    fdm["gear/gear-cmd-norm"] = fdm["gear/gear-pos-norm"] = gear
+    fdm["simulation/do_simple_trim"] = 1
+    return fdm
+
+
+def timed_run(step, n_steps: int) -> float:
+    start = time.perf_counter()
+    for _ in range(n_steps):
+        step()
+    return time.perf_counter() - start
+
+
+# --- the per-call breakdown ---------------------------------------------------------------
+
+PARTS = (
+    "start",
+    "record_vector",
+    "state_vector",
+    "law_state",
+    "law",
+    "translate",
+    "segment_clearances",
+    "set_references",
+    "run",
+    "to_result",
+)
+
+
+class Breakdown:
+    """Wraps callables with perf_counter accumulators; ``overhead_s`` is one empty wrap."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = defaultdict(float)
+        self.calls: dict[str, int] = defaultdict(int)
+        self.overhead_s = 0.0
+
+    def wrap(self, name: str, fn):
+        seconds, calls, clock = self.seconds, self.calls, time.perf_counter
+
+        def wrapped(*args, **kwargs):
+            t0 = clock()
+            out = fn(*args, **kwargs)
+            seconds[name] += clock() - t0
+            calls[name] += 1
+            return out
+
+        return wrapped
+
+    def calibrate(self) -> None:
+        probe = Breakdown()
+        noop = probe.wrap("noop", lambda *a: None)
+        n = 200_000
+        for _ in range(n):
+            noop(1, 2)
+        self.overhead_s = probe.seconds["noop"] / n
+
+
+def instrumented_fly(scenario, profile, aircraft: Aircraft) -> tuple[Breakdown, float, object]:
+    """One fly() with every part of the loop timed; returns (breakdown, wall s, result)."""
+    bd = Breakdown()
+    bd.calibrate()
+    saved = {
+        name: getattr(flight, name)
+        for name in ("Controller", "translate", "law_state", "segment_clearances", "_to_result")
+    }
+
+    def controller(*args, **kwargs):
+        return bd.wrap("law", saved["Controller"](*args, **kwargs))
+
+    flight.Controller = controller
+    flight.translate = bd.wrap("translate", saved["translate"])
+    flight.law_state = bd.wrap("law_state", saved["law_state"])
+    flight.segment_clearances = bd.wrap("segment_clearances", saved["segment_clearances"])
+    flight._to_result = bd.wrap("to_result", saved["_to_result"])
+    for name in ("start", "record_vector", "state_vector", "set_references", "run"):
+        setattr(aircraft, name, bd.wrap(name, getattr(aircraft, name)))
+    try:
+        t0 = time.perf_counter()
+        result = flight.fly(scenario, profile, aircraft=aircraft)
+        wall = time.perf_counter() - t0
+    finally:
+        for name, fn in saved.items():
+            setattr(flight, name, fn)
+        for name in ("start", "record_vector", "state_vector", "set_references", "run"):
+            delattr(aircraft, name)  # back to the class methods
+    return bd, wall, result
+
+
+# --- the benchmark ------------------------------------------------------------------------
+
+
+def bench(name: str) -> dict:
+    profile = load_profile(name)
+    scenario, label, paper_status = scenario_for(profile)
+    initial = initial_condition(scenario, profile)
+    with Aircraft(profile, dt_s=DT_S) as aircraft:
+        result = flight.fly(scenario, profile, aircraft=aircraft)
+        sim_s = float(result.t[-1])
+        n_steps = round(sim_s / DT_S)
+        guidance_samples = len(result.t)
+        stock = built = fly = start = math.inf
+        for _ in range(REPEATS):  # interleaved: a load spike hits all sides alike
+            fdm = stock_fdm(profile, initial)
+            stock = min(stock, timed_run(fdm.run, n_steps))
+            del fdm
+            aircraft.start(initial)
+            built = min(built, timed_run(aircraft._fdm.run, n_steps))  # the built executive
+            t0 = time.perf_counter()
+            flown = flight.fly(scenario, profile, aircraft=aircraft)
+            fly = min(fly, time.perf_counter() - t0)
+            if abs(flown.t[-1] - sim_s) > 1e-6:
+                raise RuntimeError(f"{name}: fly() is not deterministic ({flown.t[-1]} s)")
+            t0 = time.perf_counter()
+            aircraft.start(initial)
+            start = min(start, time.perf_counter() - t0)
+        bd, bd_wall, _ = instrumented_fly(scenario, profile, aircraft)
+
+    loop = fly - start  # fly() without its start/trim (the bare loops are timed trimmed)
+    parts = {}
+    for part in PARTS:
+        calls = bd.calls.get(part, 0)
+        raw = bd.seconds.get(part, 0.0)
+        net = max(raw - calls * bd.overhead_s, 0.0)
+        parts[part] = {"calls": calls, "s": net, "us_per_call": net / calls * 1e6 if calls else 0}
+    measured = sum(p["s"] for p in parts.values())
+    wrap_cost = sum(bd.calls.values()) * bd.overhead_s
+    other = max(bd_wall - measured - wrap_cost, 0.0)
+    parts["other (loop body, checks, lists)"] = {
+        "calls": guidance_samples,
+        "s": other,
+        "us_per_call": other / guidance_samples * 1e6,
+    }
+    jsbsim_s = built  # Aircraft.run steps n_steps times: at the built model's bare rate
+    python_run = max(parts["run"]["s"] - jsbsim_s, 0.0)
+    rate = {k: sim_s / v for k, v in (("stock", stock), ("built", built), ("fly", fly))}
+    return {
+        "aircraft": name,
+        "scenario": label,
+        "paper_status": paper_status,
+        "status": f"{result.status} ({result.detail})",
+        "sim_s": sim_s,
+        "dt_s": DT_S,
+        "steps": n_steps,
+        "guidance_samples": guidance_samples,
+        "stock_s": stock,
+        "built_s": built,
+        "fly_s": fly,
+        "start_s": start,
+        "stock_steps_per_s": n_steps / stock,
+        "built_steps_per_s": n_steps / built,
+        "fly_steps_per_s": n_steps / fly,
+        "stock_real_time_factor": rate["stock"],
+        "built_real_time_factor": rate["built"],
+        "fly_real_time_factor": rate["fly"],
+        "ratio": rate["fly"] / rate["stock"],
+        "ratio_without_start": stock / loop,
+        "ratio_built_vs_stock": rate["built"] / rate["stock"],
+        "ratio_fly_vs_built": rate["fly"] / rate["built"],
+        "ratio_pass": rate["fly"] / rate["stock"] >= RATIO_TARGET,
+        "breakdown_wall_s": bd_wall,
+        "breakdown_wrapper_us": bd.overhead_s * 1e6,
+        "breakdown": parts,
+        "run_python_overhead_s": python_run,
+    }
+
+
+def report(r: dict) -> None:
+    ok = "PASS" if r["ratio_pass"] else "FAIL"
+    print(f"{r['aircraft']}: {r['scenario']}")
+    print(f"  paper.toml (120 s, capture 0.001) on this aircraft: {r['paper_status']}")
+    print(
+        f"  flown: {r['status']}, {r['sim_s']:.2f} sim-s = {r['steps']} steps at "
+        f"dt = 1/{1 / r['dt_s']:.0f} s, {r['guidance_samples']} guidance samples"
+    )
+    for key, what in (
+        ("stock", "bare fdm.run(), stock model"),
+        ("built", "bare fdm.run(), built model (inner-loop XML)"),
+        ("fly", "fly() closed loop"),
+    ):
+        print(
+            f"  {what:<46} {r[key + '_s'] * 1e3:8.1f} ms  {r[key + '_steps_per_s']:8.0f} steps/s"
+            f"  {r[key + '_real_time_factor']:6.0f}x real time"
+        )
+    print(
+        f"  ratio fly/stock {r['ratio']:.3f} [{ok}: target >= {RATIO_TARGET}]  "
+        f"(without fly's start/trim {r['start_s'] * 1e3:.1f} ms: {r['ratio_without_start']:.3f}); "
+        f"built/stock {r['ratio_built_vs_stock']:.3f}, fly/built {r['ratio_fly_vs_built']:.3f}"
+    )
+    print(
+        f"  breakdown of one instrumented fly() ({r['breakdown_wall_s'] * 1e3:.1f} ms wall, "
+        f"{r['breakdown_wrapper_us']:.2f} us timer cost per call removed):"
+    )
+    total = sum(p["s"] for p in r["breakdown"].values())
+    for part, p in r["breakdown"].items():
+        print(
+            f"    {part:<34} {p['calls']:6d} calls {p['us_per_call']:9.2f} us/call "
+            f"{p['s'] * 1e3:8.2f} ms {p['s'] / total:6.1%}"
+        )
+    run_ms = r["breakdown"]["run"]["s"] * 1e3
+    python_ms = r["run_python_overhead_s"] * 1e3
+    print(
+        f"    (of run: JSBSim stepping ~{run_ms - python_ms:.1f} ms at the built model's bare "
+        f"rate, Python around it ~{python_ms:.1f} ms)"
+    )
+
+
+def main() -> None:
+    results = [bench(name) for name in sys.argv[1:] or ("c172p", "f16")]
+    for r in results:
+        report(r)
+    print(
+        json.dumps(
+            {
+                "closed_loop_benchmark": results,
+                "all_pass": all(r["ratio_pass"] for r in results),
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()
