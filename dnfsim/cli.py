@@ -105,6 +105,29 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_batch(args: argparse.Namespace) -> int:
+    from dnfsim.batch import run_batch
+
+    summary = run_batch(
+        args.batch,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        logs=not args.no_logs,
+        retry_errors=args.retry_errors,
+    )
+    print(summary)
+    print(f"results in {args.out}/results.csv, report in {args.out}/report.md")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from dnfsim.batch_report import build_report
+
+    print(build_report(args.dir))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="dnfsim", description=__doc__.splitlines()[0])
@@ -138,6 +161,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", type=Path, help="folder for one CSV per channel")
     p.add_argument("--acmi", type=Path, help="Tacview ACMI text file to write")
     p.set_defaults(func=_cmd_export)
+
+    p = sub.add_parser("batch", help="run a batch of scenarios (local cores or a Dask cluster)")
+    p.add_argument("batch", type=Path, help="batch TOML file")
+    p.add_argument("--out", type=Path, default=Path("out/batch"), help="output folder")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (all cores)")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
+    p.add_argument("--no-logs", action="store_true", help="no run.mcap per case")
+    p.add_argument("--retry-errors", action="store_true", help="rerun cases that ended in error")
+    p.set_defaults(func=_cmd_batch)
+
+    p = sub.add_parser("report", help="rebuild results.csv, report.md and figures of a batch")
+    p.add_argument("dir", type=Path, help="batch output folder")
+    p.set_defaults(func=_cmd_report)
     return parser
 
 
