@@ -109,8 +109,6 @@ def timed_run(step, n_steps: int) -> float:
 PARTS = (
     "start",
     "record_vector",
-    "state_vector",
-    "law_state",
     "law",
     "translate",
     "segment_clearances",
@@ -155,7 +153,7 @@ def instrumented_fly(scenario, profile, aircraft: Aircraft) -> tuple[Breakdown, 
     bd.calibrate()
     saved = {
         name: getattr(flight, name)
-        for name in ("Controller", "translate", "law_state", "segment_clearances", "_to_result")
+        for name in ("Controller", "translate", "segment_clearances", "_to_result")
     }
 
     def controller(*args, **kwargs):
@@ -163,10 +161,9 @@ def instrumented_fly(scenario, profile, aircraft: Aircraft) -> tuple[Breakdown, 
 
     flight.Controller = controller
     flight.translate = bd.wrap("translate", saved["translate"])
-    flight.law_state = bd.wrap("law_state", saved["law_state"])
     flight.segment_clearances = bd.wrap("segment_clearances", saved["segment_clearances"])
     flight._to_result = bd.wrap("to_result", saved["_to_result"])
-    for name in ("start", "record_vector", "state_vector", "set_references", "run"):
+    for name in ("start", "record_vector", "set_references", "run"):
         setattr(aircraft, name, bd.wrap(name, getattr(aircraft, name)))
     try:
         t0 = time.perf_counter()
@@ -175,7 +172,7 @@ def instrumented_fly(scenario, profile, aircraft: Aircraft) -> tuple[Breakdown, 
     finally:
         for name, fn in saved.items():
             setattr(flight, name, fn)
-        for name in ("start", "record_vector", "state_vector", "set_references", "run"):
+        for name in ("start", "record_vector", "set_references", "run"):
             delattr(aircraft, name)  # back to the class methods
     return bd, wall, result
 

@@ -58,7 +58,7 @@ _RECORD: tuple[tuple[str, str, float], ...] = (
     ("gear_force_n", STATE.fbz_gear_lbs, -LBF_TO_N),
     ("weight_on_wheels", STATE.wow, 1.0),
 )
-RECORD_FIELDS: tuple[str, ...] = tuple(f for f, _, _ in _RECORD)
+RECORD_FIELDS: tuple[str, ...] = (*(f for f, _, _ in _RECORD), "north_m", "east_m", "down_m")
 
 
 @dataclass(frozen=True)
@@ -154,7 +154,7 @@ class Aircraft:
     def __init__(self, profile: AircraftProfile, dt_s: float = 1.0 / 120.0) -> None:
         self.profile = profile
         self.dt_s = dt_s
-        self._build = make_build(profile)
+        self._build = make_build(profile, dt_s)
         try:
             self._fdm = load_fdm(profile, self._build, dt_s)
             names = ALL_NAMES + (PISTON_ONLY if profile.trim.engine == "piston" else ())
@@ -274,10 +274,13 @@ class Aircraft:
     def run(self, n_steps: int) -> None:
         """Advance JSBSim ``n_steps`` steps of ``dt_s``.
 
+        The caller checks the state it reads next for non-finite values (the closed loop
+        does at every guidance sample; :meth:`state` always returns what JSBSim holds).
+
         Raises
         ------
         FlightModelError
-            If JSBSim stops, throws or produces a non-finite state.
+            If JSBSim stops or throws.
         """
         step = self._fdm.run
         try:
@@ -287,13 +290,6 @@ class Aircraft:
         except jsbsim.BaseError as exc:
             message = " ".join(str(exc).split())
             raise FlightModelError(f"{self.profile.source}: JSBSim failed: {message}") from None
-        check = (
-            self._node[STATE.h_sl_ft].get_double_value()
-            + self._node[STATE.vt_fps].get_double_value()
-            + self._node[STATE.phi_rad].get_double_value()
-        )
-        if not math.isfinite(check):
-            raise FlightModelError(f"{self.profile.source}: JSBSim state became non-finite")
 
     def state_vector(self) -> tuple[float, float, float, float, float, float, float]:
         """Fast read-out for guidance: ``(n_m, e_m, d_m, bank, gamma, course, airspeed_mps)``."""
@@ -310,12 +306,22 @@ class Aircraft:
             node[STATE.vt_fps].get_double_value() * FT_TO_M,
         )
 
-    def record_vector(self) -> tuple[float, ...]:
-        """Everything a flight records, as one flat tuple in :data:`RECORD_FIELDS` order (SI).
+    def record_vector(self) -> list[float]:
+        """Everything a flight records, as one flat list in :data:`RECORD_FIELDS` order (SI),
+        then the position in the start's NED frame ``[north_m, east_m, down_m]``.
 
         Reads property handles only: cheap enough for every guidance step.
         """
-        return tuple([get() * scale for get, scale in self._record_getters])
+        rec = [get() * scale for get, scale in self._record_getters]
+        ref = self._ref
+        lon = rec[2] - ref.lon_rad
+        lon = (lon + math.pi) % (2.0 * math.pi) - math.pi
+        rec += (
+            (rec[1] - ref.lat_rad) * self._north_per_rad,
+            lon * self._east_per_rad,
+            ref.h_m - rec[3],
+        )
+        return rec
 
     # -- full read-out -----------------------------------------------------------------
     def references(self) -> References:

@@ -34,7 +34,7 @@ def jsbsim_root() -> Path:
     return Path(jsbsim.get_default_root_dir())
 
 
-def make_build(profile: AircraftProfile) -> Build:
+def make_build(profile: AircraftProfile, dt_s: float) -> Build:
     """Copy ``profile.model`` into a new temporary folder and add the inner loop.
 
     Raises
@@ -59,7 +59,7 @@ def make_build(profile: AircraftProfile) -> Build:
     anchor = min(i for i in found if i >= 0)
     line = f'<system file="{SYSTEM_NAME}"/>\n '
     (target / xml_name).write_text(text[:anchor] + line + text[anchor:], encoding="utf-8")
-    (target / f"{SYSTEM_NAME}.xml").write_text(system_xml(profile), encoding="utf-8")
+    (target / f"{SYSTEM_NAME}.xml").write_text(system_xml(profile, dt_s), encoding="utf-8")
     return Build(
         root=root,
         aircraft_dir=root / "aircraft",

@@ -14,16 +14,16 @@ from collections.abc import Callable
 import numpy as np
 
 from fdm_bridge.aircraft import RECORD_FIELDS, Aircraft, InitialCondition
-from fdm_bridge.errors import FlightModelError
 from fdm_bridge.flight_result import FlightResult
 from fdm_bridge.frames import GeoReference
-from fdm_bridge.guidance import GuidanceLimits, law_state, translate
+from fdm_bridge.guidance import GuidanceLimits, translate
 from fdm_bridge.profile import AircraftProfile
 from nav import Controller, DipolarNavigationFunction, Scenario
 from nav.simulate import segment_clearances
 
 DEFAULT_DURATION_S = 600.0
-UPSET_BANK_MARGIN_RAD = math.radians(30.0)
+UPSET_BANK_MARGIN_RAD = math.radians(30.0)  # upset: |bank| beyond max bank + this
+UPSET_NEGATIVE_G_FRACTION = 0.5  # upset: n_z below -this * max_load_factor
 REF_LAT_RAD, REF_LON_RAD = math.radians(47.0), math.radians(8.0)
 _COL = {name: i for i, name in enumerate(RECORD_FIELDS)}
 
@@ -61,11 +61,17 @@ def fly(
     Parameters
     ----------
     observer : called at every guidance sample as
-        ``observer(record, p_ned_m, command, reference, clear_obs, clear_bound)``
+        ``observer(record, command, reference, clear_obs, clear_bound)``
         (``record`` in :data:`fdm_bridge.aircraft.RECORD_FIELDS` order, the law's
         :class:`nav.Command`, the :class:`~fdm_bridge.guidance.Reference`); pass it to
         :func:`flight_row` for a ``{FlightResult attribute: value}`` row.
     aircraft : an :class:`Aircraft` of ``profile`` to reuse (a new one otherwise).
+
+    Statuses: ``arrived`` / ``captured`` (first entry into the capture sphere, aligned or
+    not), ``collision``, ``ground`` (h_agl <= 0, weight on wheels or gear load), ``stall``
+    (alpha above the profile's max_alpha), ``upset`` (n_z outside
+    [-0.5 max_load_factor, max_load_factor] or |bank| beyond max bank + 30 deg),
+    ``diverged`` (non-finite state), ``timeout``.
 
     Raises
     ------
@@ -107,130 +113,130 @@ def _loop(scenario, ac, law, limits, env, k_phi3, mpu, observer):
     centers = [tuple(o.center_ned) for o in ws.obstacles]
     radii_sum = [ws.vehicle_radius + o.radius for o in ws.obstacles]
     r_bound = ws.radius - ws.vehicle_radius
-    target = scenario.target_ned
-    capture = fl.capture_radius
+    tx, ty, tz = scenario.target_ned
+    capture2 = fl.capture_radius**2
     psi_d = scenario.target_azimuth
     hdg_tol, gam_tol = math.radians(fl.heading_tolerance_deg), math.radians(fl.gamma_tolerance_deg)
     bank_limit = env.max_bank_rad + UPSET_BANK_MARGIN_RAD
+    nz_min, nz_max = -UPSET_NEGATIVE_G_FRACTION * env.max_load_factor, env.max_load_factor
     c = _COL
+    i_t, i_agl, i_wow, i_gear = c["t_s"], c["h_agl_m"], c["weight_on_wheels"], c["gear_force_n"]
+    i_alpha, i_nz, i_phi, i_gamma = c["alpha_rad"], c["load_factor"], c["phi_rad"], c["gamma_rad"]
+    i_chi, i_tas, i_n = c["course_rad"], c["airspeed_mps"], c["north_m"]
+    record, set_refs, run = ac.record_vector, ac.set_references, ac.run
+    inv_mpu, isfinite, bank_mode = 1.0 / mpu, math.isfinite, fl.bank
     rows: list[tuple] = []
     status, detail = "timeout", f"duration {duration:g} s reached"
     prev = None
     for i in range(n_max + 1):
-        rec = ac.record_vector()
-        n_m, e_m, d_m, bank, gamma, course, tas = ac.state_vector()
-        n = law_state((n_m, e_m, d_m), bank, gamma, course, mpu)
-        if not all(math.isfinite(v) for v in n):
-            status, detail = "diverged", f"non-finite aircraft state at t = {rec[c['t_s']]:.2f} s"
+        rec = record()
+        t = rec[i_t]
+        bank, gamma, course = rec[i_phi], rec[i_gamma], rec[i_chi]
+        n = (
+            rec[i_n] * inv_mpu,
+            rec[i_n + 1] * inv_mpu,
+            rec[i_n + 2] * inv_mpu,
+            bank,
+            gamma,
+            course,
+        )
+        if not isfinite(sum(rec)):
+            status, detail = "diverged", f"non-finite aircraft state at t = {t:.2f} s"
             break
         cmd = law(n)
-        r = translate(cmd, course, tas, mpu, k_phi3, limits, fl.bank)
+        r = translate(cmd, course, rec[i_tas], mpu, k_phi3, limits, bank_mode)
         clear_obs = segment_clearances(prev or n, n, centers, radii_sum)
-        clear_bound = r_bound - math.sqrt(n[0] ** 2 + n[1] ** 2 + n[2] ** 2)
-        rows.append((rec, (n_m, e_m, d_m), cmd, r, clear_obs, clear_bound))
+        clear_bound = r_bound - math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+        rows.append((rec, cmd, r, clear_obs, clear_bound))
         if observer is not None:
-            observer(rec, (n_m, e_m, d_m), cmd, r, clear_obs, clear_bound)
+            observer(rec, cmd, r, clear_obs, clear_bound)
         prev = n
-        t = rec[c["t_s"]]
-        hit = [j for j, v in enumerate(clear_obs) if v <= 0.0]
-        if hit or clear_bound <= 0.0:
+        if clear_bound <= 0.0 or (clear_obs and min(clear_obs) <= 0.0):
+            hit = [j for j, v in enumerate(clear_obs) if v <= 0.0]
             status = "collision"
             detail = f"obstacles[{hit[0]}]" if hit else "boundary"
             break
-        if (
-            rec[c["h_agl_m"]] <= 0.0
-            or rec[c["weight_on_wheels"]] > 0.5
-            or rec[c["gear_force_n"]] > 0
-        ):
+        if rec[i_agl] <= 0.0 or rec[i_wow] > 0.5 or rec[i_gear] > 0.0:
             status, detail = "ground", f"ground contact at t = {t:.2f} s"
             break
-        if rec[c["alpha_rad"]] > env.max_alpha_rad:
+        if rec[i_alpha] > env.max_alpha_rad:
             status = "stall"
-            detail = f"alpha {math.degrees(rec[c['alpha_rad']]):.1f} deg at t = {t:.2f} s"
+            detail = f"alpha {math.degrees(rec[i_alpha]):.1f} deg at t = {t:.2f} s"
             break
-        nz = rec[c["load_factor"]]
-        if nz > env.max_load_factor or nz < -1.0 or abs(bank) > bank_limit:
+        nz = rec[i_nz]
+        if not nz_min <= nz <= nz_max or abs(bank) > bank_limit:
             status = "upset"
             detail = f"n_z {nz:.2f} g, bank {math.degrees(bank):.0f} deg at t = {t:.2f} s"
             break
-        if math.dist(n[:3], target) <= capture:
+        dx, dy, dz = n[0] - tx, n[1] - ty, n[2] - tz
+        if dx * dx + dy * dy + dz * dz <= capture2:
             hdg = abs(math.remainder(course - psi_d, math.tau))
             aligned = hdg <= hdg_tol and abs(gamma) <= gam_tol
             status = "arrived" if aligned else "captured"
             detail = (
-                f"entered the {capture:g}-unit sphere at t = {t:.2f} s with heading error "
-                f"{math.degrees(hdg):.1f} deg, gamma {math.degrees(gamma):.1f} deg"
+                f"entered the {fl.capture_radius:g}-unit sphere at t = {t:.2f} s with heading "
+                f"error {math.degrees(hdg):.1f} deg, gamma {math.degrees(gamma):.1f} deg"
             )
             break
         if i == n_max:
             break
-        ac.set_references(r.course_rad, r.gamma_rad, r.bank_rad, r.airspeed_mps, False)
-        try:
-            ac.run(steps)
-        except FlightModelError as err:
-            if "non-finite" not in str(err):
-                raise
-            status, detail = "diverged", str(err)
-            break
+        set_refs(r.course_rad, r.gamma_rad, r.bank_rad, r.airspeed_mps, False)
+        run(steps)
     return status, detail, rows
 
 
-def flight_row(rec, p_ned_m, cmd, r, clear_obs, clear_bound) -> dict:
-    """One guidance sample as ``{FlightResult attribute: row}`` (also what a log streams)."""
-    c = _COL
-    return {
-        "p_ned_m": p_ned_m,
-        "geodetic": (rec[c["lat_rad"]], rec[c["lon_rad"]], rec[c["h_msl_m"]]),
-        "h_agl_m": rec[c["h_agl_m"]],
-        "euler_rad": (rec[c["phi_rad"]], rec[c["theta_rad"]], rec[c["psi_rad"]]),
-        "course_rad": rec[c["course_rad"]],
-        "gamma_rad": rec[c["gamma_rad"]],
-        "v_ned_mps": (rec[c["v_north_mps"]], rec[c["v_east_mps"]], rec[c["v_down_mps"]]),
-        "airspeed_mps": (rec[c["airspeed_mps"]], rec[c["calibrated_airspeed_mps"]]),
-        "alpha_rad": rec[c["alpha_rad"]],
-        "beta_rad": rec[c["beta_rad"]],
-        "pqr_rps": (rec[c["p_rps"]], rec[c["q_rps"]], rec[c["r_rps"]]),
-        "load_factor": rec[c["load_factor"]],
-        "surfaces": (rec[c["aileron"]], rec[c["elevator"]], rec[c["rudder"]], rec[c["throttle"]]),
-        "law": tuple(cmd),
-        "references": tuple(r[:5]),
-        "flags": tuple(float(f) for f in r[5:]),
+# FlightResult attribute -> index (1-D) or indices (2-D) of its record columns
+_FROM_RECORD: dict[str, int | list[int]] = {
+    attr: [_COL[c] for c in cols] if isinstance(cols, tuple) else _COL[cols]
+    for attr, cols in {
+        "p_ned_m": ("north_m", "east_m", "down_m"),
+        "geodetic": ("lat_rad", "lon_rad", "h_msl_m"),
+        "h_agl_m": "h_agl_m",
+        "euler_rad": ("phi_rad", "theta_rad", "psi_rad"),
+        "course_rad": "course_rad",
+        "gamma_rad": "gamma_rad",
+        "v_ned_mps": ("v_north_mps", "v_east_mps", "v_down_mps"),
+        "airspeed_mps": ("airspeed_mps", "calibrated_airspeed_mps"),
+        "alpha_rad": "alpha_rad",
+        "beta_rad": "beta_rad",
+        "pqr_rps": ("p_rps", "q_rps", "r_rps"),
+        "load_factor": "load_factor",
+        "surfaces": ("aileron", "elevator", "rudder", "throttle"),
+    }.items()
+}
+
+
+def flight_row(rec, cmd, r, clear_obs, clear_bound) -> dict:
+    """One guidance sample (the observer's arguments) as ``{FlightResult attribute: value}``,
+    the row a log streams."""
+    row = {
+        attr: rec[i] if isinstance(i, int) else [rec[j] for j in i]
+        for attr, i in _FROM_RECORD.items()
+    }
+    row |= {
+        "law": cmd,
+        "references": r[:5],
+        "flags": [float(f) for f in r[5:]],
         "clearance_obstacles": clear_obs,
         "clearance_boundary": clear_bound,
     }
+    return row
 
 
 def _to_result(scenario, profile, mpu, status, detail, rows) -> FlightResult:
     rec = np.array([r[0] for r in rows])
-    c = _COL
-
-    def col(*names):
-        return rec[:, [c[name] for name in names]]
-
-    refs = np.array([r[3][:5] for r in rows])
+    refs = np.array([r[2] for r in rows])
     return FlightResult(
         scenario=scenario,
         profile=profile,
         metres_per_unit=mpu,
         status=status,
         detail=detail,
-        t=rec[:, c["t_s"]],
-        p_ned_m=np.array([r[1] for r in rows]),
-        geodetic=col("lat_rad", "lon_rad", "h_msl_m"),
-        h_agl_m=rec[:, c["h_agl_m"]],
-        euler_rad=col("phi_rad", "theta_rad", "psi_rad"),
-        course_rad=rec[:, c["course_rad"]],
-        gamma_rad=rec[:, c["gamma_rad"]],
-        v_ned_mps=col("v_north_mps", "v_east_mps", "v_down_mps"),
-        airspeed_mps=col("airspeed_mps", "calibrated_airspeed_mps"),
-        alpha_rad=rec[:, c["alpha_rad"]],
-        beta_rad=rec[:, c["beta_rad"]],
-        pqr_rps=col("p_rps", "q_rps", "r_rps"),
-        load_factor=rec[:, c["load_factor"]],
-        surfaces=col("aileron", "elevator", "rudder", "throttle"),
-        law=np.array([r[2] for r in rows]),
-        references=refs,
-        flags=np.array([r[3][5:] for r in rows], dtype=bool),
-        clearance_obstacles=np.array([r[4] for r in rows]).reshape(len(rows), -1),
-        clearance_boundary=np.array([r[5] for r in rows]),
+        t=rec[:, _COL["t_s"]],
+        **{attr: rec[:, i] for attr, i in _FROM_RECORD.items()},
+        law=np.array([r[1] for r in rows]),
+        references=refs[:, :5].astype(float),
+        flags=refs[:, 5:].astype(bool),
+        clearance_obstacles=np.array([r[3] for r in rows]).reshape(len(rows), -1),
+        clearance_boundary=np.array([r[4] for r in rows]),
     )

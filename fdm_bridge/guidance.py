@@ -29,11 +29,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 from nav import Command, wrap_angle
 
 G0_MPS2 = 9.80665
+TAU = math.tau
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,16 @@ class GuidanceLimits:
     max_descent_gamma_rad: float
     max_turn_rate_rps: float
     speed_margin: float = 1.2
+
+    @cached_property
+    def floor_airspeed_mps(self) -> float:
+        """v_floor: ``speed_margin`` times the level stall speed at the largest bank."""
+        return self.speed_margin * self.min_airspeed_mps / math.sqrt(math.cos(self.max_bank_rad))
+
+    @cached_property
+    def g_tan_max_bank(self) -> float:
+        """g tan(max bank): the turn-rate cap times the airspeed, m/s^2."""
+        return G0_MPS2 * math.tan(self.max_bank_rad)
 
 
 class Reference(NamedTuple):
@@ -77,9 +89,7 @@ def translate(
     bank_mode: str = "coordinated",
 ) -> Reference:
     """Turn one law command into inner-loop references (see the module docstring)."""
-    v_floor = (
-        limits.speed_margin * limits.min_airspeed_mps / math.sqrt(math.cos(limits.max_bank_rad))
-    )
+    v_floor = limits.floor_airspeed_mps
     front_side = cmd.x_along >= 0.0
     chi_d = cmd.phi3_d + math.pi if front_side else cmd.phi3_d
     gamma_d = -cmd.phi2_d if front_side else cmd.phi2_d
@@ -92,31 +102,16 @@ def translate(
     climb = w * limits.max_climb_gamma_rad - (1.0 - w) * limits.max_descent_gamma_rad
     gamma = min(max(gamma_d, -limits.max_descent_gamma_rad), climb)
     v = max(airspeed_mps, 1.0)
-    rate_cap = min(G0_MPS2 * math.tan(limits.max_bank_rad) / v, limits.max_turn_rate_rps)
-    rate = k_phi3 * wrap_angle(chi_d - course_rad)
+    rate_cap = min(limits.g_tan_max_bank / v, limits.max_turn_rate_rps)
+    rate = k_phi3 * math.remainder(chi_d - course_rad, TAU)  # k_phi3 wrap(chi_d - chi)
     rate_capped = abs(rate) > rate_cap
     rate = max(-rate_cap, min(rate_cap, rate))
     if bank_mode == "coordinated":
         bank = math.atan(v * rate * math.cos(gamma) / G0_MPS2)
     else:
         bank = cmd.phi1_d
-    bank = max(-limits.max_bank_rad, min(limits.max_bank_rad, bank))
-    return Reference(
-        course_rad=wrap_angle(chi_d),
-        gamma_rad=gamma,
-        bank_rad=bank,
-        airspeed_mps=airspeed,
-        turn_rate_rps=rate,
-        speed_clipped=speed_clipped,
-        reversing=reversing,
-        rate_capped=rate_capped,
-        gamma_clipped=gamma != gamma_d,
-        front_side=front_side,
-    )
-
-
-def law_state(
-    p_ned_m: tuple[float, float, float], bank: float, gamma: float, course: float, mpu: float
-) -> tuple[float, ...]:
-    """The law's state n for an aircraft: position in units, then [bank, gamma, course]."""
-    return (p_ned_m[0] / mpu, p_ned_m[1] / mpu, p_ned_m[2] / mpu, bank, gamma, course)
+    max_bank = limits.max_bank_rad
+    bank = max(-max_bank, min(max_bank, bank))
+    # positional: this runs at every guidance step
+    return Reference(wrap_angle(chi_d), gamma, bank, airspeed, rate, speed_clipped, reversing,
+                     rate_capped, gamma != gamma_d, front_side)  # fmt: skip

@@ -1,6 +1,7 @@
 """The inner loop as a JSBSim ``<system>``, generated from an aircraft profile.
 
-Four channels run at the simulation rate inside JSBSim (before the aircraft's own FCS):
+Four loops in two channels run inside JSBSim at the profile's ``loop_rate_hz`` (before the
+aircraft's own FCS):
 
 * lateral: ``bank_cmd = clip(bank_ref + course_enable * K_chi * wrap(course_ref - course),
   +-max_bank)``; aileron = PI on the bank error with roll-rate damping;
@@ -82,8 +83,13 @@ def _channel(
     )
 
 
-def system_xml(profile: AircraftProfile) -> str:
-    """XML text of the inner-loop ``<system>`` for ``profile``."""
+def system_xml(profile: AircraftProfile, dt_s: float) -> str:
+    """XML text of the inner-loop ``<system>`` for ``profile`` at simulation step ``dt_s``.
+
+    The channels run every ``execrate = round(1 / (dt_s * loop_rate_hz))`` steps (JSBSim
+    scales their integrators and rate limits by it).
+    """
+    execrate = max(1, round(1.0 / (dt_s * profile.actuators.loop_rate_hz)))
     g, env, act = profile.gains, profile.envelope, profile.actuators
     declared = (REF.enable, REF.course_enable, REF.course_rad, REF.gamma_rad, REF.bank_rad)
     declared += (REF.airspeed_mps, TRIM.aileron, TRIM.elevator, TRIM.rudder, TRIM.throttle)
@@ -153,7 +159,8 @@ def system_xml(profile: AircraftProfile) -> str:
     )
     props = "".join(f'<property value="0">{name}</property>' for name in declared)
     body = (
-        f'<channel name="dnf-lateral">{bank_cmd}{aileron}{rudder}</channel>'
-        f'<channel name="dnf-longitudinal">{gamma_cmd}{elevator}{throttle}</channel>'
+        f'<channel name="dnf-lateral" execrate="{execrate}">{bank_cmd}{aileron}{rudder}</channel>'
+        f'<channel name="dnf-longitudinal" execrate="{execrate}">'
+        f"{gamma_cmd}{elevator}{throttle}</channel>"
     )
     return f'<?xml version="1.0"?>\n<system name="{SYSTEM_NAME}">{props}{body}</system>\n'
