@@ -7,7 +7,9 @@ survive a shared, noisy machine), over the same simulated time at the same dt (1
   :meth:`fdm_bridge.Aircraft.start` trims it at the scenario's start, ``fdm.run()`` in a loop;
 * ``built``: the profile's built model (inner-loop ``<system>`` active), ``fdm.run()`` only;
 * ``fly``: ``fdm_bridge.flight.fly(scenario, profile, aircraft=...)``, the whole closed loop
-  (start and trim, law, translation, recording, result arrays), reusing one Aircraft.
+  (start and trim, law, translation, recording, result arrays), reusing one Aircraft;
+* ``fly + log``: the same streaming every guidance sample to ``run.mcap`` as ``dnfsim run``
+  does (:func:`dnfsim.logproc.open_log`).
 
 ``ratio = (fly sim-s per wall-s) / (stock sim-s per wall-s)``; target >= 0.6. The scenario is
 scenarios/paper.toml with ``flight.duration = 120`` and ``capture_radius = 0.001`` so that it
@@ -22,6 +24,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -30,6 +33,7 @@ import jsbsim
 import numpy as np
 
 import fdm_bridge.flight as flight
+from dnfsim.logproc import open_log
 from fdm_bridge import Aircraft, InitialCondition, load_profile
 from fdm_bridge.frames import ned_to_geodetic
 from nav import load_scenario
@@ -180,6 +184,19 @@ def instrumented_fly(scenario, profile, aircraft: Aircraft) -> tuple[Breakdown, 
 # --- the benchmark ------------------------------------------------------------------------
 
 
+def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> float:
+    """Wall time of fly() streaming to run.mcap exactly as ``dnfsim run`` does."""
+    mpu = scenario.flight.metres_per_unit or profile.metres_per_unit
+    params = {"aircraft": profile.name, "metres_per_unit": mpu}
+    text = Path(profile.source).read_text()
+    t0 = time.perf_counter()
+    with open_log(path, scenario, parameters=params, aircraft_profile=text) as log:
+        flown = flight.fly(scenario, profile, observer=log.flight_observer(mpu), aircraft=aircraft)
+        log.end("jsbsim", flown.status, flown.detail)
+        log.finish(flown.summary())
+    return time.perf_counter() - t0
+
+
 def bench(name: str) -> dict:
     profile = load_profile(name)
     scenario, label, paper_status = scenario_for(profile)
@@ -189,7 +206,8 @@ def bench(name: str) -> dict:
         sim_s = float(result.t[-1])
         n_steps = round(sim_s / DT_S)
         guidance_samples = len(result.t)
-        stock = built = fly = start = math.inf
+        stock = built = fly = logged = start = math.inf
+        log_path = Path(tempfile.mkdtemp()) / "bench.mcap"
         for _ in range(REPEATS):  # interleaved: a load spike hits all sides alike
             fdm = stock_fdm(profile, initial)
             stock = min(stock, timed_run(fdm.run, n_steps))
@@ -201,9 +219,11 @@ def bench(name: str) -> dict:
             fly = min(fly, time.perf_counter() - t0)
             if abs(flown.t[-1] - sim_s) > 1e-6:
                 raise RuntimeError(f"{name}: fly() is not deterministic ({flown.t[-1]} s)")
+            logged = min(logged, timed_logged_fly(scenario, profile, aircraft, log_path))
             t0 = time.perf_counter()
             aircraft.start(initial)
             start = min(start, time.perf_counter() - t0)
+        log_bytes = log_path.stat().st_size
         bd, bd_wall, _ = instrumented_fly(scenario, profile, aircraft)
 
     loop = fly - start  # fly() without its start/trim (the bare loops are timed trimmed)
@@ -223,7 +243,10 @@ def bench(name: str) -> dict:
     }
     jsbsim_s = built  # Aircraft.run steps n_steps times: at the built model's bare rate
     python_run = max(parts["run"]["s"] - jsbsim_s, 0.0)
-    rate = {k: sim_s / v for k, v in (("stock", stock), ("built", built), ("fly", fly))}
+    rate = {
+        k: sim_s / v
+        for k, v in (("stock", stock), ("built", built), ("fly", fly), ("logged", logged))
+    }
     return {
         "aircraft": name,
         "scenario": label,
@@ -248,6 +271,12 @@ def bench(name: str) -> dict:
         "ratio_built_vs_stock": rate["built"] / rate["stock"],
         "ratio_fly_vs_built": rate["fly"] / rate["built"],
         "ratio_pass": rate["fly"] / rate["stock"] >= RATIO_TARGET,
+        "logged_s": logged,
+        "logged_steps_per_s": n_steps / logged,
+        "logged_real_time_factor": rate["logged"],
+        "ratio_logged": rate["logged"] / rate["stock"],
+        "ratio_logged_pass": rate["logged"] / rate["stock"] >= RATIO_TARGET,
+        "log_bytes_per_sim_minute": log_bytes / sim_s * 60.0,
         "breakdown_wall_s": bd_wall,
         "breakdown_wrapper_us": bd.overhead_s * 1e6,
         "breakdown": parts,
@@ -267,6 +296,7 @@ def report(r: dict) -> None:
         ("stock", "bare fdm.run(), stock model"),
         ("built", "bare fdm.run(), built model (inner-loop XML)"),
         ("fly", "fly() closed loop"),
+        ("logged", "fly() closed loop + run.mcap (as dnfsim run)"),
     ):
         print(
             f"  {what:<46} {r[key + '_s'] * 1e3:8.1f} ms  {r[key + '_steps_per_s']:8.0f} steps/s"
@@ -276,6 +306,12 @@ def report(r: dict) -> None:
         f"  ratio fly/stock {r['ratio']:.3f} [{ok}: target >= {RATIO_TARGET}]  "
         f"(without fly's start/trim {r['start_s'] * 1e3:.1f} ms: {r['ratio_without_start']:.3f}); "
         f"built/stock {r['ratio_built_vs_stock']:.3f}, fly/built {r['ratio_fly_vs_built']:.3f}"
+    )
+    ok_logged = "PASS" if r["ratio_logged_pass"] else "FAIL"
+    print(
+        f"  ratio (fly + log)/stock {r['ratio_logged']:.3f} [{ok_logged}: target >= "
+        f"{RATIO_TARGET}]; log size {r['log_bytes_per_sim_minute'] / 1e6:.2f} MB per simulated "
+        "minute"
     )
     print(
         f"  breakdown of one instrumented fly() ({r['breakdown_wall_s'] * 1e3:.1f} ms wall, "

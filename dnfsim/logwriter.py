@@ -364,6 +364,17 @@ class RunLog:
 
         return observe
 
+    def flight_observer(self, metres_per_unit: float):
+        """An observer for ``fdm_bridge.flight.fly(..., observer=...)`` logging every sample."""
+        from fdm_bridge.flight import flight_row
+
+        sample = self.stream("jsbsim", metres_per_unit=metres_per_unit).sample
+
+        def observe(rec, cmd, ref, clear_obs, clear_bound) -> None:
+            sample(rec[0], flight_row(rec, cmd, ref, clear_obs, clear_bound))
+
+        return observe
+
     def end(self, model: str, status: str, detail: str) -> None:
         """Record how ``model``'s run ended (writes its last held sample)."""
         self.stream(model).end(status, detail)

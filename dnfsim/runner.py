@@ -7,9 +7,10 @@ from pathlib import Path
 import nav
 from dnfsim.compare import closed_loop_summary
 from dnfsim.jsonio import write_json
+from dnfsim.logproc import BackgroundRunLog, open_log
 from dnfsim.logwriter import RunLog
 from fdm_bridge import AircraftProfile, FlightModelError, load_profile
-from fdm_bridge.flight import flight_row, fly
+from fdm_bridge.flight import fly
 from fdm_bridge.flight_result import FlightResult
 
 MODELS_HELP = '"kinematic" or "jsbsim:AIRCRAFT" (e.g. "jsbsim:c172p")'
@@ -54,7 +55,7 @@ def run_case(
                 "metres_per_unit": metres_per_unit(scenario, profile),
             }
             text = Path(profile.source).read_text()
-        with RunLog(out / "run.mcap", scenario, parameters=params, aircraft_profile=text) as rl:
+        with open_log(out / "run.mcap", scenario, parameters=params, aircraft_profile=text) as rl:
             kin, flight = _run(scenario, profile, rl)
             summary = _summary(kin, flight)
             rl.finish(summary)
@@ -82,7 +83,9 @@ def _summary(kin: nav.KinematicResult, flight: FlightResult | None) -> dict:
 
 
 def _run(
-    scenario: nav.Scenario, profile: AircraftProfile | None, run_log: RunLog | None
+    scenario: nav.Scenario,
+    profile: AircraftProfile | None,
+    run_log: RunLog | BackgroundRunLog | None,
 ) -> tuple[nav.KinematicResult, FlightResult | None]:
     """The kinematic twin, then (with a profile) the JSBSim flight from the same start."""
     kin = nav.simulate(scenario, observer=None if run_log is None else run_log.kinematic_observer())
@@ -90,13 +93,8 @@ def _run(
         run_log.end("kinematic", kin.status, kin.detail)
     if profile is None:
         return kin, None
-    observer = None
-    if run_log is not None:
-        sample = run_log.stream("jsbsim", metres_per_unit=metres_per_unit(scenario, profile)).sample
-
-        def observer(rec, *rest):
-            sample(rec[0], flight_row(rec, *rest))
-
+    mpu = metres_per_unit(scenario, profile)
+    observer = None if run_log is None else run_log.flight_observer(mpu)
     try:
         flight = fly(scenario, profile, observer=observer)
     except FlightModelError as err:
