@@ -102,10 +102,12 @@ def test_flight_is_deterministic(c172p):
 
 
 def test_paper_bank_mode_loses_the_aircraft(c172p):
-    """The finding as a closed loop: phi1_d of eq. (4b) banks away from the turn."""
+    """The finding as a closed loop (NOTES.md: 32 of 32 prototype runs failed): phi1_d of
+    eq. (4b) banks the aircraft away from the turn the law asks for; measured here: into the
+    world boundary within seconds, while the coordinated bank is still flying at 60 s."""
     s = nav.load_scenario(SCENARIOS / "paper.toml")
     coordinated = fly(s.with_overrides(flight={"duration": 60.0}), c172p).summary()
     paper = fly(s.with_overrides(flight={"duration": 60.0, "bank": "paper"}), c172p).summary()
-    assert coordinated["status"] == "timeout"  # still flying after 60 s
-    lost = paper["altitude_change_m"] < coordinated["altitude_change_m"] - 50
-    assert paper["status"] != "timeout" or lost or paper["tracking_rms"]["course_deg"] > 60
+    assert coordinated["status"] == "timeout"
+    assert paper["status"] in ("collision", "ground", "stall", "upset")
+    assert paper["t_end"] < 30.0
