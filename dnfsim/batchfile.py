@@ -21,12 +21,12 @@ import glob
 import itertools
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import nav
+from nav.scenario import read_toml
 
 SWEEP_TABLES = ("workspace", "target", "navigation", "control", "simulation", "flight")
 _TOP_KEYS = ("name", "description", "seed", "models", "scenarios", "generator", "sweep")
@@ -195,14 +195,7 @@ def load_batch(path: str | Path) -> BatchSpec:
     """
     path = Path(path)
     where = str(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise BatchError(f"{where}: cannot read: {err.strerror}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise BatchError(f"{where}: malformed TOML: {err}") from None
+    text, data = read_toml(path, BatchError)
     top = _Table(where, "", data, _TOP_KEYS)
     name = top.string("name")
     description = top.data.get("description", "")

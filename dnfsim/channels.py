@@ -142,6 +142,19 @@ def _fields(attr: str, unit: str, *names_descriptions: tuple[str, str]) -> tuple
     )
 
 
+def _clearance_channel(model: str, schema_name: str, step: str) -> ChannelSpec:
+    """``/<model>/clearance``: the smallest surface clearances over each step."""
+    return ChannelSpec(
+        f"/{model}/clearance",
+        schema_name,
+        f"Smallest surface clearance over the {step} ending at the sample (workspace units)",
+        (
+            Field("obstacles", "clearance_obstacles", -1, "units", "per obstacle"),
+            Field("boundary", "clearance_boundary", None, "units", "world boundary"),
+        ),
+    )
+
+
 def _build_kinematic(scenario, status, detail, metadata, **arrays):
     return nav.KinematicResult(scenario=scenario, status=status, detail=detail, **arrays)
 
@@ -188,15 +201,7 @@ KINEMATIC = ModelSpec(
             )
             + (Field("u_raw", "u_raw", None, "units/s", "u of eq. (4a) before the cap"),),
         ),
-        ChannelSpec(
-            "/kinematic/clearance",
-            "dnfsim.KinematicClearance",
-            "Smallest surface clearance over the step ending at the sample",
-            (
-                Field("obstacles", "clearance_obstacles", -1, "units", "per obstacle"),
-                Field("boundary", "clearance_boundary", None, "units", "world boundary"),
-            ),
-        ),
+        _clearance_channel("kinematic", "dnfsim.KinematicClearance", "step"),
     ),
     build=_build_kinematic,
     pose=Pose(position=("state", 0), attitude=("state", 3), in_units=True),
@@ -320,15 +325,7 @@ JSBSIM = ModelSpec(
                 ("front_side", "x > 0: flying -grad V"),
             ),
         ),
-        ChannelSpec(
-            "/jsbsim/clearance",
-            "dnfsim.FlightClearance",
-            "Smallest clearance over the guidance step ending at the sample (workspace units)",
-            (
-                Field("obstacles", "clearance_obstacles", -1, "units", "per obstacle"),
-                Field("boundary", "clearance_boundary", None, "units", "world boundary"),
-            ),
-        ),
+        _clearance_channel("jsbsim", "dnfsim.FlightClearance", "guidance step"),
     ),
     build=_build_flight,
     pose=Pose(

@@ -24,7 +24,7 @@ from typing import Any
 
 import nav
 from dnfsim import channels as ch
-from dnfsim.logwriter import RunLog
+from dnfsim.logwriter import ClosesOnExit, RunLog
 
 
 def _serve(conn, path: Path, scenario: nav.Scenario, kwargs: dict) -> None:
@@ -72,7 +72,7 @@ def background_possible() -> bool:
     return hasattr(os, "fork") and threading.active_count() == 1
 
 
-class BackgroundRunLog:
+class BackgroundRunLog(ClosesOnExit):
     """:class:`RunLog`'s interface, written by a forked child process.
 
     Parameters are those of :class:`RunLog`.
@@ -158,17 +158,6 @@ class BackgroundRunLog:
     def close(self, status: str = "interrupted") -> dict[str, Any] | None:
         """Finish a run that did not reach :meth:`finish`; returns the regenerated summary."""
         return None if self.closed else self._stop(("close", status))
-
-    def __enter__(self) -> BackgroundRunLog:
-        return self
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is None:
-            self.close("incomplete")
-        elif issubclass(exc_type, KeyboardInterrupt):
-            self.close("interrupted")
-        else:
-            self.close("error")
 
 
 def open_log(path: str | Path, scenario: nav.Scenario, **kwargs: Any) -> RunLog | BackgroundRunLog:

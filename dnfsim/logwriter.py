@@ -192,7 +192,31 @@ class ModelStream:
         self.ended = True
 
 
-class RunLog:
+class ClosesOnExit:
+    """``with``-block behaviour of a log: leaving it closes the file with the status
+    ``incomplete`` (no finish), ``interrupted`` (Ctrl-C) or ``error``."""
+
+    def close(self, status: str = "interrupted") -> dict[str, Any] | None:
+        raise NotImplementedError
+
+    def __enter__(self):
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc_type is None:
+            self.close("incomplete")
+        elif issubclass(exc_type, KeyboardInterrupt):
+            self.close("interrupted")
+        else:
+            self.close("error")
+
+
+class RunLog(ClosesOnExit):
     """One MCAP log of one run (a context manager).
 
     Parameters
@@ -420,19 +444,3 @@ class RunLog:
             )
             self.finish(summary)
         return summary
-
-    def __enter__(self) -> RunLog:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        if exc_type is None:
-            self.close("incomplete")
-        elif issubclass(exc_type, KeyboardInterrupt):
-            self.close("interrupted")
-        else:
-            self.close("error")

@@ -16,7 +16,7 @@ from typing import Any
 import tomli_w
 
 from nav.control import BANK_LAWS, ControlParams
-from nav.errors import ScenarioError
+from nav.errors import InputError, ScenarioError
 from nav.navfun import DipolarNavigationFunction
 from nav.workspace import Obstacle, Workspace
 
@@ -201,17 +201,21 @@ def _type_name(types: tuple[type, ...]) -> str:
     return {list: "an array", str: "a string", int: "an integer"}.get(types[0], "a number")
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario TOML file."""
-    path = Path(path)
+def read_toml(path: Path, error: type[InputError] = ScenarioError) -> tuple[str, dict[str, Any]]:
+    """The text and the tables of a TOML file; ``error`` (one line) if unreadable or malformed."""
     try:
         text = path.read_text()
     except OSError as err:
-        raise ScenarioError(f"{path}: cannot read: {err.strerror}") from None
+        raise error(f"{path}: cannot read: {err.strerror}") from None
     try:
-        data = tomllib.loads(text)
+        return text, tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ScenarioError(f"{path}: malformed TOML: {err}") from None
+        raise error(f"{path}: malformed TOML: {err}") from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file."""
+    text, data = read_toml(Path(path))
     return scenario_from_dict(data, str(path), text)
 
 

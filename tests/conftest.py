@@ -1,10 +1,14 @@
 """Shared fixtures: the repository's scenarios."""
 
+import subprocess
+import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import nav
+from dnfsim.logreader import LogError, load_channels
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
@@ -18,3 +22,16 @@ def paper() -> nav.Scenario:
 @pytest.fixture(scope="session")
 def paper_result(paper) -> nav.KinematicResult:
     return nav.simulate(paper)
+
+
+def wait_for_logged_time(proc: subprocess.Popen, path: Path, topic: str, seconds: float) -> float:
+    """Poll a growing run.mcap until ``topic`` holds ``seconds`` of simulated time."""
+    while proc.poll() is None:
+        try:
+            t = load_channels(path)[topic]["t"]
+        except (LogError, KeyError, OSError):
+            t = np.empty(0)
+        if t.size and t[-1] >= seconds:
+            return float(t[-1])
+        time.sleep(0.05)
+    raise AssertionError(f"the run exited early with code {proc.returncode}")

@@ -7,7 +7,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import jsonschema
@@ -23,6 +22,7 @@ from dnfsim import foxglove as fx
 from dnfsim.export import export_acmi, export_csv
 from dnfsim.logreader import LogError, load_channels, load_run
 from dnfsim.logwriter import RunLog
+from tests.conftest import wait_for_logged_time
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper.toml"
@@ -171,24 +171,11 @@ def start_writer(path: Path) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-c", script, str(PAPER), str(path)], cwd=REPO)
 
 
-def wait_for_logged_time(proc: subprocess.Popen, path: Path, seconds: float) -> float:
-    """Poll the growing file until it holds ``seconds`` of simulated time (>= 2 flushes)."""
-    while proc.poll() is None:
-        try:
-            t = load_channels(path)["/kinematic/state"]["t"]
-        except (LogError, KeyError):
-            t = np.empty(0)
-        if t.size and t[-1] >= seconds:
-            return float(t[-1])
-        time.sleep(0.05)
-    raise AssertionError(f"writer exited early with code {proc.returncode}")
-
-
 def test_sigkill_leaves_a_readable_log(tmp_path):
     path = tmp_path / "run.mcap"
     proc = start_writer(path)
     try:
-        seen = wait_for_logged_time(proc, path, 2.0)
+        seen = wait_for_logged_time(proc, path, "/kinematic/state", 2.0)
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
@@ -208,7 +195,7 @@ def test_ctrl_c_finishes_the_file(tmp_path):
     path = tmp_path / "run.mcap"
     proc = start_writer(path)
     try:
-        wait_for_logged_time(proc, path, 1.0)
+        wait_for_logged_time(proc, path, "/kinematic/state", 1.0)
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=60) == 130
     finally:

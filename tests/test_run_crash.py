@@ -7,16 +7,13 @@ import subprocess
 import sys
 import time
 
-import numpy as np
-
-from dnfsim.logreader import LogError, load_channels, load_run
-from tests.conftest import ROOT, SCENARIOS
+from dnfsim.logreader import load_run
+from tests.conftest import ROOT, SCENARIOS, wait_for_logged_time
 
 # the c172p flying the paper's scenario for a long time (tens of wall seconds)
 LONG_FLIGHT = (
-    (SCENARIOS / "paper.toml").read_text()
-    + "\n[flight]\nduration = 30000.0\ncapture_radius = 0.001\n"
-)
+    SCENARIOS / "paper.toml"
+).read_text() + "\n[flight]\nduration = 30000.0\ncapture_radius = 0.001\n"
 
 
 def start_run(tmp_path) -> subprocess.Popen:
@@ -27,23 +24,10 @@ def start_run(tmp_path) -> subprocess.Popen:
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
 
 
-def wait_for_flight(proc: subprocess.Popen, path, seconds: float) -> float:
-    """Poll the growing log until it holds ``seconds`` of simulated flight."""
-    while proc.poll() is None:
-        try:
-            t = load_channels(path)["/jsbsim/state"]["t"]
-        except (LogError, KeyError, OSError):
-            t = np.empty(0)
-        if t.size and t[-1] >= seconds:
-            return float(t[-1])
-        time.sleep(0.1)
-    raise AssertionError(f"run exited early ({proc.returncode}): {proc.stderr.read()}")
-
-
 def test_sigkilled_run_leaves_a_readable_log(tmp_path):
     proc = start_run(tmp_path)
     try:
-        seen = wait_for_flight(proc, tmp_path / "run.mcap", 60.0)
+        seen = wait_for_logged_time(proc, tmp_path / "run.mcap", "/jsbsim/state", 60.0)
     finally:
         os.kill(proc.pid, signal.SIGKILL)  # the run only: its log writer must cope
         proc.wait()
@@ -63,7 +47,7 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
 def test_ctrl_c_finishes_the_run_log(tmp_path):
     proc = start_run(tmp_path)
     try:
-        wait_for_flight(proc, tmp_path / "run.mcap", 30.0)
+        wait_for_logged_time(proc, tmp_path / "run.mcap", "/jsbsim/state", 30.0)
         os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
         assert proc.wait(timeout=120) == 130
     finally:
