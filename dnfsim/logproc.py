@@ -27,9 +27,10 @@ from dnfsim import channels as ch
 from dnfsim.logwriter import ClosesOnExit, RunLog
 
 
-def _serve(conn, path: Path, scenario: nav.Scenario, kwargs: dict) -> None:
+def _serve(conn, parent_end, path: Path, scenario: nav.Scenario, kwargs: dict) -> None:
     """The child: a RunLog fed by the pipe; exits with os._exit (no parent finalizers)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent_end.close()  # else the pipe never reports EOF when the parent dies
     from fdm_bridge.flight import flight_row
 
     log = RunLog(path, scenario, **kwargs)
@@ -84,7 +85,9 @@ class BackgroundRunLog(ClosesOnExit):
         self.flush_period_s = kwargs.get("flush_period_s", 1.0)
         ctx = multiprocessing.get_context("fork")
         self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_serve, args=(child, self.path, scenario, kwargs))
+        self._proc = ctx.Process(
+            target=_serve, args=(child, self._conn, self.path, scenario, kwargs)
+        )
         self._proc.start()
         child.close()
         self._drains: list = []  # one per observer: sends its pending batch
