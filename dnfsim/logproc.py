@@ -1,10 +1,11 @@
 """A :class:`~dnfsim.logwriter.RunLog` in a child process, so that logging does not slow the run.
 
 Encoding JSON and writing MCAP costs more per sample than a JSBSim guidance step. With
-:class:`BackgroundRunLog` the run's loop only appends the raw observer arguments to a list;
-once per ``flush_period_s`` of simulated time the batch goes down a pipe to a forked child
-that builds the rows, writes them with a plain :class:`RunLog` and flushes, on the other
-core. Same interface and the same file as :class:`RunLog`.
+:class:`BackgroundRunLog` the run's loop only appends the observer's numbers to a float64
+buffer (about a microsecond); once per ``flush_period_s`` of simulated time the buffer goes
+down a pipe to a forked child that unpacks it (bit for bit), builds the rows, writes them
+with a plain :class:`RunLog` and flushes, on the other core. Same interface and the same
+file as :class:`RunLog`.
 
 Crash safety is kept: the child writes each batch as it arrives, so a run killed with
 SIGKILL leaves a file readable up to the last batch; the child ignores Ctrl-C (the parent
@@ -18,22 +19,33 @@ import os
 import signal
 import threading
 import time
+from array import array
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 import nav
 from dnfsim import channels as ch
 from dnfsim.logwriter import ClosesOnExit, RunLog
+from fdm_bridge.aircraft import RECORD_FIELDS
+from fdm_bridge.flight import flight_row
+from fdm_bridge.guidance import Reference
+
+# widths of the packed parts of a sample (see the observers)
+N_COMMAND = len(nav.Command._fields)
+N_RECORD = len(RECORD_FIELDS)
+N_REFERENCE = len(Reference._fields)
 
 
 def _serve(conn, parent_end, path: Path, scenario: nav.Scenario, kwargs: dict) -> None:
     """The child: a RunLog fed by the pipe; exits with os._exit (no parent finalizers)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     parent_end.close()  # else the pipe never reports EOF when the parent dies
-    from fdm_bridge.flight import flight_row
 
     log = RunLog(path, scenario, **kwargs)
+    m = len(scenario.workspace.obstacles)
     streams: dict[str, Any] = {}
     try:
         while True:
@@ -46,13 +58,19 @@ def _serve(conn, parent_end, path: Path, scenario: nav.Scenario, kwargs: dict) -
             kind = msg[0]
             if kind == "kinematic":
                 sample = streams.setdefault(kind, log.stream("kinematic")).sample
-                for t, n, cmd, clear_obs, clear_bound in msg[1]:
-                    sample(t, ch.kinematic_row(n, cmd, clear_obs, clear_bound))
+                for v in _rows(msg[1], 1 + 6 + N_COMMAND + m + 1):
+                    cmd = nav.Command(*v[7 : 7 + N_COMMAND])
+                    sample(v[0], ch.kinematic_row(v[1:7], cmd, v[7 + N_COMMAND : -1], v[-1]))
             elif kind == "jsbsim":
                 stream = streams.get(kind) or log.stream("jsbsim", metres_per_unit=msg[1])
                 streams[kind] = stream
-                for args in msg[2]:
-                    stream.sample(args[0][0], flight_row(*args))
+                a, b = N_RECORD, N_RECORD + N_COMMAND
+                for v in _rows(msg[2], b + N_REFERENCE + m + 1):
+                    ref = Reference(*v[b : b + N_REFERENCE])
+                    row = flight_row(
+                        v[:a], nav.Command(*v[a:b]), ref, v[b + N_REFERENCE : -1], v[-1]
+                    )
+                    stream.sample(v[0], row)
             elif kind == "end":
                 log.end(*msg[1:])
             elif kind == "event":
@@ -66,6 +84,11 @@ def _serve(conn, parent_end, path: Path, scenario: nav.Scenario, kwargs: dict) -
                 break
     finally:
         os._exit(0)
+
+
+def _rows(packed: bytes, width: int) -> list[list[float]]:
+    """Unpack a batch of fixed-width float64 sample records (exact: no rounding)."""
+    return np.frombuffer(packed, dtype=np.float64).reshape(-1, width).tolist()
 
 
 def background_possible() -> bool:
@@ -94,40 +117,51 @@ class BackgroundRunLog(ClosesOnExit):
         self.closed = False
 
     def _batcher(self, header: tuple):
-        batch: list = []
+        """A float64 buffer for one model's samples; sent (as bytes) once per flush period."""
+        buf = array("d")
         state = {"next": 0.0}
         send, period = self._conn.send, self.flush_period_s
 
-        def add(t: float, args: tuple) -> None:
-            batch.append(args)
+        def sent(t: float) -> None:
             if t >= state["next"]:
-                send((*header, batch.copy()))
-                batch.clear()
+                drain()
                 state["next"] = t + period - 1e-9
 
         def drain() -> None:
-            if batch:
-                send((*header, batch.copy()))
-                batch.clear()
+            if buf:
+                send((*header, buf.tobytes()))
+                del buf[:]
 
         self._drains.append(drain)
-        return add
+        return buf, sent
 
     def kinematic_observer(self):
-        """Observer for ``nav.simulate``: appends the raw sample; sends once per flush period."""
-        add = self._batcher(("kinematic",))
+        """Observer for ``nav.simulate``: packs the raw sample; sends once per flush period."""
+        buf, sent = self._batcher(("kinematic",))
+        append, extend = buf.append, buf.extend
 
         def observe(t, n, cmd, clear_obs, clear_bound) -> None:
-            add(t, (t, n, cmd, clear_obs, clear_bound))
+            append(t)
+            extend(n)
+            extend(cmd)
+            extend(clear_obs)
+            append(clear_bound)
+            sent(t)
 
         return observe
 
     def flight_observer(self, metres_per_unit: float):
-        """Observer for ``fdm_bridge.flight.fly``, batched like :meth:`kinematic_observer`."""
-        add = self._batcher(("jsbsim", metres_per_unit))
+        """Observer for ``fdm_bridge.flight.fly``, packed like :meth:`kinematic_observer`."""
+        buf, sent = self._batcher(("jsbsim", metres_per_unit))
+        append, extend = buf.append, buf.extend
 
         def observe(rec, cmd, ref, clear_obs, clear_bound) -> None:
-            add(rec[0], (rec, cmd, ref, clear_obs, clear_bound))
+            extend(rec)
+            extend(cmd)
+            extend(ref)
+            extend(clear_obs)
+            append(clear_bound)
+            sent(rec[0])
 
         return observe
 
