@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tomllib
 from pathlib import Path
 
 import nav
@@ -15,8 +16,25 @@ from dnfsim import __version__, runner
 from dnfsim.table import flight_rows, kinematic_rows, result_table
 
 
-def _cmd_kinematic(args: argparse.Namespace) -> int:
+def _scenario(args: argparse.Namespace) -> nav.Scenario:
+    """The scenario file with the ``--set TABLE.KEY=VALUE`` overrides applied (re-validated)."""
     scenario = nav.load_scenario(args.scenario)
+    tables: dict[str, dict] = {}
+    for item in args.set:
+        key, sep, text = item.partition("=")
+        table, dot, name = key.strip().partition(".")
+        if not (sep and dot and table and name):
+            raise nav.InputError(f"--set {item}: expected TABLE.KEY=VALUE, e.g. flight.bank=paper")
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text.strip()  # a bare word: a string
+        tables.setdefault(table, {})[name] = value
+    return scenario.with_overrides(**tables) if tables else scenario
+
+
+def _cmd_kinematic(args: argparse.Namespace) -> int:
+    scenario = _scenario(args)
     summary = runner.run_case(scenario, "kinematic", args.out, log=not args.no_log, figures=True)
     print(result_table(kinematic_rows(summary), f"{scenario.name}: kinematic"))
     print(f"outputs in {args.out}/")
@@ -24,7 +42,7 @@ def _cmd_kinematic(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    scenario = nav.load_scenario(args.scenario)
+    scenario = _scenario(args)
     summary = runner.run_case(
         scenario, f"jsbsim:{args.aircraft}", args.out, log=not args.no_log, figures=True
     )
@@ -128,6 +146,18 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_options(p: argparse.ArgumentParser, out: str) -> None:
+    p.add_argument("--out", type=Path, default=Path(out), help="output folder")
+    p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="TABLE.KEY=VALUE",
+        help="override a scenario key, e.g. --set flight.bank=paper (repeatable)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="dnfsim", description=__doc__.splitlines()[0])
@@ -136,15 +166,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("kinematic", help="run the paper's kinematic model on a scenario")
     p.add_argument("scenario", type=Path, help="scenario TOML file")
-    p.add_argument("--out", type=Path, default=Path("out/kinematic"), help="output folder")
-    p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
+    _run_options(p, "out/kinematic")
     p.set_defaults(func=_cmd_kinematic)
 
     p = sub.add_parser("run", help="fly a scenario on JSBSim beside its kinematic twin")
     p.add_argument("scenario", type=Path, help="scenario TOML file")
     p.add_argument("--aircraft", default="c172p", help="profile name or .toml path")
-    p.add_argument("--out", type=Path, default=Path("out/run"), help="output folder")
-    p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
+    _run_options(p, "out/run")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("plot", help="draw the figures of a run from its run.mcap")

@@ -98,3 +98,14 @@ def test_unknown_aircraft_and_missing_files(tmp_path):
     assert len(p.stderr.strip().splitlines()) == 1
     p = dnfsim("kinematic", tmp_path / "nope.toml")
     assert p.returncode == 2 and "cannot read" in p.stderr
+
+
+def test_set_overrides_a_scenario_key(tmp_path):
+    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--set", "simulation.duration=5",
+               "--set", "control.bank_law=paper", "--out", tmp_path, "--no-log")  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    s = orjson.loads((tmp_path / "summary.json").read_bytes())
+    assert s["status"] == "timeout" and s["t_end"] == 5.0
+    assert s["control"]["bank_law"] == "paper"
+    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--set", "navigation.k=60")
+    assert p.returncode == 2 and "navigation.k" in p.stderr and "Traceback" not in p.stderr
