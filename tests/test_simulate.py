@@ -76,6 +76,11 @@ def test_seeded_random_batch_has_no_collision_with_the_speed_cap(paper):
     assert "collision" not in statuses and "diverged" not in statuses
     for r in results:  # and every sampled clearance is positive
         assert r.clearance_obstacles.min() > 0 and r.clearance_boundary.min() > 0
+    # V non-increasing within the sampled-data tolerance: where the ZOH law chatters across
+    # the switching surface J_I^T grad V = 0, V may rise between samples; measured on these
+    # 30 runs: at most 7.3e-5 relative per sample. Bound: 2e-4.
+    for r in results:
+        assert np.max(np.diff(r.v) / r.v[:-1]) <= 2e-4
 
 
 def test_unsaturated_speed_jumps_level_sets(paper):
