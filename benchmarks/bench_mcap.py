@@ -1,5 +1,6 @@
-"""MCAP logging cost on the kinematic paper run: wall time with and without the logger, log
-size per simulated minute, and read-back speed of :func:`dnfsim.logreader.load_channels`.
+"""MCAP logging cost on the kinematic paper run: wall time with and without the logger (in
+process, and in a forked child as ``dnfsim`` runs use it), log size per simulated minute,
+and read-back speed of :func:`dnfsim.logreader.load_channels`.
 
 Run: ``python benchmarks/bench_mcap.py [--repeat N]``. The last line printed is one JSON
 object with the figures.
@@ -16,6 +17,7 @@ from pathlib import Path
 import orjson
 
 import nav
+from dnfsim.logproc import BackgroundRunLog
 from dnfsim.logreader import load_channels
 from dnfsim.logwriter import RunLog
 
@@ -40,8 +42,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "run.mcap"
 
-        def logged() -> nav.KinematicResult:
-            with RunLog(path, scenario) as log:
+        def logged(writer=RunLog) -> nav.KinematicResult:
+            with writer(path, scenario) as log:
                 result = nav.simulate(scenario, observer=log.kinematic_observer())
                 log.end("kinematic", result.status, result.detail)
                 log.finish(result.summary())
@@ -49,6 +51,7 @@ def main() -> None:
 
         bare_s = best_of(args.repeat, lambda: nav.simulate(scenario))
         logged_s = best_of(args.repeat, logged)
+        background_s = best_of(args.repeat, lambda: logged(BackgroundRunLog))
         result = logged()
         size = path.stat().st_size
         channels = load_channels(path)
@@ -62,6 +65,8 @@ def main() -> None:
         "logged_s": logged_s,
         "throughput_ratio_logged_to_bare": bare_s / logged_s,
         "logging_us_per_sample": (logged_s - bare_s) / result.t.size * 1e6,
+        "background_s": background_s,
+        "throughput_ratio_background_to_bare": bare_s / background_s,
         "log_bytes": size,
         "log_mb_per_sim_minute": size / 1e6 / sim_minutes,
         "messages": messages,
@@ -72,6 +77,9 @@ def main() -> None:
     print(f"wall time bare {bare_s * 1e3:.1f} ms, logged {logged_s * 1e3:.1f} ms "
           f"(throughput ratio {figures['throughput_ratio_logged_to_bare']:.2f}, "
           f"{figures['logging_us_per_sample']:.1f} us of logging per sample)")  # fmt: skip
+    print(f"with the log written by a forked child (as dnfsim runs do): "
+          f"{background_s * 1e3:.1f} ms (throughput ratio "
+          f"{figures['throughput_ratio_background_to_bare']:.2f})")  # fmt: skip
     print(f"log size {size / 1e6:.2f} MB = {figures['log_mb_per_sim_minute']:.2f} MB per "
           f"simulated minute")  # fmt: skip
     print(f"read-back {messages} messages in {read_s * 1e3:.1f} ms = "

@@ -41,6 +41,7 @@ import datetime as _dt
 import math
 import platform
 import signal
+import struct
 import subprocess
 import threading
 import time
@@ -52,6 +53,7 @@ from typing import Any
 
 import orjson
 import tomli_w
+from mcap.records import MessageIndex
 from mcap.writer import CompressionType, Writer
 
 import dnfsim
@@ -65,6 +67,46 @@ FORMAT_VERSION = "1"
 # unless one flush period holds more than this).
 _CHUNK_BYTES = 64 * 1024 * 1024
 _JSON_OPTS = orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS
+
+
+_MESSAGE_HEADER = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, times
+_MESSAGE_OPCODE = 0x05
+
+
+class FastWriter(Writer):
+    """:class:`mcap.writer.Writer` with a lean :meth:`add_message` (a sample writes several
+    messages, and the stock one costs about 3 us each). The bytes written are identical to the
+    stock writer's (tested); it relies on the writer's private chunk builder and statistics.
+    """
+
+    def add_message(
+        self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
+    ) -> None:
+        stats = self._Writer__statistics
+        if stats.message_count == 0 or log_time < stats.message_start_time:
+            stats.message_start_time = log_time
+        if log_time > stats.message_end_time:
+            stats.message_end_time = log_time
+        stats.channel_message_counts[channel_id] += 1
+        stats.message_count += 1
+        chunk = self._Writer__chunk_builder
+        if chunk.num_messages == 0 or log_time < chunk.message_start_time:
+            chunk.message_start_time = log_time
+        if log_time > chunk.message_end_time:
+            chunk.message_end_time = log_time
+        index = chunk.message_indices.get(channel_id)
+        if index is None:
+            index = chunk.message_indices[channel_id] = MessageIndex(channel_id, [])
+        records = chunk.record_writer
+        index.records.append((log_time, records.count))
+        chunk.num_messages += 1
+        records.write(
+            _MESSAGE_HEADER.pack(
+                _MESSAGE_OPCODE, 22 + len(data), channel_id, sequence, log_time, publish_time
+            )
+        )
+        records.write(data)
+        self._Writer__maybe_finalize_chunk()
 
 
 def _json(obj: Any) -> bytes:
@@ -255,7 +297,9 @@ class RunLog(ClosesOnExit):
         self.decimation = decimation
         self.flush_period_s = flush_period_s
         self._file = self.path.open("wb")
-        self.writer = Writer(self._file, chunk_size=_CHUNK_BYTES, compression=CompressionType.ZSTD)
+        self.writer = FastWriter(
+            self._file, chunk_size=_CHUNK_BYTES, compression=CompressionType.ZSTD
+        )
         self.writer.start(profile="", library=f"dnfsim/{dnfsim.__version__}")
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}

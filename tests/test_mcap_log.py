@@ -256,3 +256,27 @@ def test_foxglove_layout_paths_exist():
     for path in paths:
         topic, key = path.split(".", 1)
         assert key in fields[topic], path
+
+
+def test_fast_writer_writes_the_bytes_of_the_stock_writer():
+    """dnfsim.logwriter.FastWriter only speeds up add_message: same file, byte for byte."""
+    import io
+
+    from dnfsim.logwriter import FastWriter
+
+    def write(cls) -> bytes:
+        out = io.BytesIO()
+        w = cls(out, chunk_size=4096)
+        w.start(profile="", library="test")
+        sid = w.register_schema("s", "jsonschema", b"{}")
+        channels = [w.register_channel(f"/c{i}", "json", sid) for i in range(3)]
+        for k in range(2000):  # several chunks, interleaved channels, out-of-order times
+            t = 1_000_000_000 + (k * 7919) % 5000 * 1000
+            w.add_message(channels[k % 3], t, orjson.dumps({"k": k}), t + 1, sequence=k)
+            if k % 500 == 0:
+                w.flush()
+        w.add_metadata("m", {"a": "b"})
+        w.finish()
+        return out.getvalue()
+
+    assert write(FastWriter) == write(Writer)
