@@ -3,13 +3,16 @@
 Encoding JSON and writing MCAP costs more per sample than a JSBSim guidance step. With
 :class:`BackgroundRunLog` the run's loop only appends the observer's numbers to a float64
 buffer (about a microsecond); once per ``flush_period_s`` of simulated time the buffer goes
-down a pipe to a forked child that unpacks it (bit for bit), builds the rows, writes them
+down a pipe to a child process that unpacks it (bit for bit), builds the rows, writes them
 with a plain :class:`RunLog` and flushes, on the other core. Same interface and the same
 file as :class:`RunLog`.
 
-Crash safety is kept: the child writes each batch as it arrives, so a run killed with
-SIGKILL leaves a file readable up to the last batch; the child ignores Ctrl-C (the parent
-handles it and asks the child to close the file properly).
+The child comes from multiprocessing's ``forkserver`` (a small server process started on
+first use), not from a fork of the run itself: a forked copy of a big process makes the
+run pay a copy-on-write fault for every page it touches afterwards. Crash safety is kept:
+the child writes each batch as it arrives, so a run killed with SIGKILL leaves a file
+readable up to the last batch; the child ignores Ctrl-C (the parent handles it and asks the
+child to close the file properly).
 """
 
 from __future__ import annotations
@@ -17,7 +20,6 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
-import threading
 import time
 from array import array
 from collections.abc import Mapping
@@ -39,10 +41,9 @@ N_RECORD = len(RECORD_FIELDS)
 N_REFERENCE = len(Reference._fields)
 
 
-def _serve(conn, parent_end, path: Path, scenario: nav.Scenario, kwargs: dict) -> None:
+def _serve(conn, path: Path, scenario: nav.Scenario, kwargs: dict) -> None:
     """The child: a RunLog fed by the pipe; exits with os._exit (no parent finalizers)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    parent_end.close()  # else the pipe never reports EOF when the parent dies
 
     log = RunLog(path, scenario, **kwargs)
     m = len(scenario.workspace.obstacles)
@@ -92,12 +93,16 @@ def _rows(packed: bytes, width: int) -> list[list[float]]:
 
 
 def background_possible() -> bool:
-    """A child can be forked safely: the platform forks and this process has one thread."""
-    return hasattr(os, "fork") and threading.active_count() == 1
+    """The platform has the ``forkserver`` start method (Linux, macOS) and this process may
+    have children (a daemonic process, e.g. a Dask worker, may not)."""
+    return (
+        "forkserver" in multiprocessing.get_all_start_methods()
+        and not multiprocessing.current_process().daemon
+    )
 
 
 class BackgroundRunLog(ClosesOnExit):
-    """:class:`RunLog`'s interface, written by a forked child process.
+    """:class:`RunLog`'s interface, written by a child process.
 
     Parameters are those of :class:`RunLog`.
     """
@@ -106,11 +111,10 @@ class BackgroundRunLog(ClosesOnExit):
         kwargs.setdefault("start_time_ns", time.time_ns())
         self.path = Path(path)
         self.flush_period_s = kwargs.get("flush_period_s", 1.0)
-        ctx = multiprocessing.get_context("fork")
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["dnfsim.logproc"])  # imported once, in the server
         self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(
-            target=_serve, args=(child, self._conn, self.path, scenario, kwargs)
-        )
+        self._proc = ctx.Process(target=_serve, args=(child, self.path, scenario, kwargs))
         self._proc.start()
         child.close()
         self._drains: list = []  # one per observer: sends its pending batch
@@ -198,7 +202,7 @@ class BackgroundRunLog(ClosesOnExit):
 
 
 def open_log(path: str | Path, scenario: nav.Scenario, **kwargs: Any) -> RunLog | BackgroundRunLog:
-    """A :class:`BackgroundRunLog` where a child can be forked safely, else a :class:`RunLog`."""
+    """A :class:`BackgroundRunLog` where the platform allows it, else a :class:`RunLog`."""
     if background_possible():
         return BackgroundRunLog(path, scenario, **kwargs)
     return RunLog(path, scenario, **kwargs)
