@@ -187,7 +187,7 @@ def write_manifest(spec: BatchSpec, cases: Sequence[Case], out: Path) -> None:
     fingerprint = _fingerprint(spec, cases)
     manifest_path = out / MANIFEST
     if manifest_path.exists():
-        old = read_json(manifest_path)
+        old = _read_bookkeeping(manifest_path)
         if old.get("fingerprint") != fingerprint:
             raise BatchError(
                 f"{out}: holds results of another batch ({old.get('batch_file')}); "
@@ -331,7 +331,11 @@ def _run_dask(tasks: list[Task], scheduler: str, record: Record) -> None:
         from dask.distributed import as_completed as dask_completed
     except ImportError:
         raise BatchError("--scheduler needs dask.distributed (pip install dnfsim[dask])") from None
-    with Client(scheduler) as client:
+    try:
+        client = Client(scheduler, timeout=10)
+    except (OSError, TimeoutError, ValueError) as err:
+        raise BatchError(f"--scheduler {scheduler}: cannot connect: {err}") from None
+    with client:
         futures = client.map(run_task, tasks, pure=False, retries=0)
         by_key = {f.key: t for f, t in zip(futures, tasks, strict=True)}
         try:
@@ -435,4 +439,15 @@ def run_batch(
 def _finished(result_path: Path, retry_errors: bool) -> bool:
     if not result_path.exists():
         return False
-    return not (retry_errors and read_json(result_path).get("status") == "error")
+    return not (retry_errors and _read_bookkeeping(result_path).get("status") == "error")
+
+
+def _read_bookkeeping(path: Path) -> dict[str, Any]:
+    """A batch's own JSON file (manifest, per-run result); a damaged one is a BatchError."""
+    try:
+        data = read_json(path)
+    except (OSError, ValueError) as err:
+        raise BatchError(f"{path}: unreadable batch record ({err}); delete it to rerun") from None
+    if not isinstance(data, dict):
+        raise BatchError(f"{path}: unreadable batch record (not a JSON object)")
+    return data

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import nav
+from fdm_bridge import BridgeError, load_profile
 from nav.scenario import read_toml
 
 SWEEP_TABLES = ("workspace", "target", "navigation", "control", "simulation", "flight")
@@ -234,6 +235,12 @@ def _models(top: _Table) -> tuple[str, ...]:
             )
     if len(set(models)) != len(models):
         raise top.error("models", f"duplicate model in {models}")
+    for model in models:
+        if model.startswith("jsbsim:"):
+            try:
+                load_profile(model.removeprefix("jsbsim:"))
+            except BridgeError as err:
+                raise top.error("models", f"{model!r}: {err}") from None
     return tuple(models)
 
 

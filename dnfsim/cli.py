@@ -7,6 +7,7 @@ interrupted with Ctrl-C exits 130 after its files are closed properly.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tomllib
 from pathlib import Path
@@ -146,6 +147,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
 def _run_options(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--out", type=Path, default=Path(out), help="output folder")
     p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
@@ -193,7 +201,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("batch", help="run a batch of scenarios (local cores or a Dask cluster)")
     p.add_argument("batch", type=Path, help="batch TOML file")
     p.add_argument("--out", type=Path, default=Path("out/batch"), help="output folder")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (all cores)")
+    p.add_argument("--workers", type=_positive_int, default=None,
+                   help="local worker processes (default: all cores)")  # fmt: skip
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     p.add_argument("--no-logs", action="store_true", help="no run.mcap per case")
     p.add_argument("--retry-errors", action="store_true", help="rerun cases that ended in error")
@@ -212,6 +221,13 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except nav.InputError as err:
         print(f"dnfsim: error: {err}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # e.g. `dnfsim info ... | head`
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except OSError as err:  # an output path that cannot be written, a full disk ...
+        where = err.filename or "output"
+        print(f"dnfsim: error: {where}: {err.strerror}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("dnfsim: interrupted", file=sys.stderr)

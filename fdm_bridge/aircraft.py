@@ -1,7 +1,13 @@
 """One JSBSim aircraft with the inner loop: trimmed start, references, stepping, state."""
 
+import contextlib
+import ctypes
 import math
+import os
+import sys
+import tempfile
 import weakref
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import jsbsim
@@ -140,6 +146,28 @@ class AircraftState:
         return self.weight_on_wheels or self.gear_force_n != 0.0 or self.h_agl_m <= 0.0
 
 
+_LIBC = ctypes.CDLL(None)
+
+
+@contextlib.contextmanager
+def _captured_stdout() -> Iterator[Callable[[], str]]:
+    """Capture what JSBSim's C++ code prints on file descriptor 1 (its trim report), so
+    that a trim failure is one line of ours; yields a function returning the text."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 1)
+        text: list[str] = []
+        try:
+            yield lambda: "".join(text)
+        finally:
+            _LIBC.fflush(None)  # JSBSim's C++ output is buffered by C stdio
+            os.dup2(saved, 1)
+            os.close(saved)
+            sink.seek(0)
+            text.append(sink.read().decode(errors="replace"))
+
+
 class Aircraft:
     """A JSBSim executive flying ``profile.model`` with the inner-loop system.
 
@@ -228,9 +256,10 @@ class Aircraft:
         self._set(CONTROL.gear_cmd_norm, gear)
         self._set(CONTROL.gear_pos_norm, gear)
         try:
-            self._fdm[CONTROL.do_simple_trim] = 1
+            with _captured_stdout() as jsbsim_said:
+                self._fdm[CONTROL.do_simple_trim] = 1
         except jsbsim.TrimFailureError as exc:
-            message = " ".join(str(exc).split()) or "trim did not converge"
+            message = " ".join(f"{jsbsim_said()} {exc}".split()) or "trim did not converge"
             raise TrimError(
                 f"{prof.source}: trim failed at h={float(h_m):.0f} m, "
                 f"course={math.degrees(initial.course_rad):.1f} deg, "

@@ -18,7 +18,7 @@ from fdm_bridge.flight_result import FlightResult
 from fdm_bridge.frames import GeoReference
 from fdm_bridge.guidance import GuidanceLimits, translate
 from fdm_bridge.profile import AircraftProfile
-from nav import Controller, DipolarNavigationFunction, Scenario
+from nav import Controller, DipolarNavigationFunction, Scenario, ScenarioError
 from nav.simulate import segment_clearances
 
 DEFAULT_DURATION_S = 600.0
@@ -106,7 +106,13 @@ def fly(
 
 def _loop(scenario, ac, law, limits, env, k_phi3, mpu, observer):
     fl = scenario.flight
-    steps = max(1, round(1.0 / (fl.guidance_rate_hz * ac.dt_s)))
+    steps = round(1.0 / (fl.guidance_rate_hz * ac.dt_s))
+    if steps < 1 or abs(steps * fl.guidance_rate_hz * ac.dt_s - 1.0) > 1e-9:
+        sim_hz = 1.0 / ac.dt_s
+        raise ScenarioError(
+            f"{scenario.source}: flight.guidance_rate_hz: must divide the JSBSim rate "
+            f"{sim_hz:g} Hz (e.g. 10, 20, 30, 40, 60), got {fl.guidance_rate_hz:g}"
+        )
     duration = fl.duration or DEFAULT_DURATION_S
     n_max = math.ceil(duration / (steps * ac.dt_s))
     ws = scenario.workspace

@@ -99,12 +99,29 @@ class FlightResult:
         dt = np.diff(self.t)
         return {name: float(dt[self.flags[:-1, j]].sum()) for j, name in enumerate(FLAGS)}
 
+    def tracking_rms(self) -> dict[str, float]:
+        """RMS of flown minus demanded: the state at sample i+1 against the reference written
+        at sample i (and held until i+1). ``course_deg`` is the flown course against the
+        law's demanded course (no inner loop tracks it: the bank flies the turn rate), and
+        ``turn_rate_dps`` the achieved course rate against the demanded one."""
+        ref, dt = self.references[:-1], np.diff(self.t)
+        if dt.size == 0:
+            return {k: 0.0 for k in ("bank_deg", "gamma_deg", "course_deg", "airspeed_mps",
+                                     "turn_rate_dps")}  # fmt: skip
+        chi_dot = wrap(np.diff(self.course_rad)) / dt
+        return {
+            "bank_deg": _rms_deg(self.euler_rad[1:, 0] - ref[:, 2]),
+            "gamma_deg": _rms_deg(self.gamma_rad[1:] - ref[:, 1]),
+            "course_deg": _rms_deg(wrap(self.course_rad[1:] - ref[:, 0])),
+            "airspeed_mps": float(np.sqrt(np.mean((self.airspeed_mps[1:, 0] - ref[:, 3]) ** 2))),
+            "turn_rate_dps": _rms_deg(chi_dot - ref[:, 4]),
+        }
+
     def summary(self) -> dict:
         """The ``jsbsim`` section of ``summary.json``."""
         d = self.distance_to_target
         i = int(np.argmin(d))
         v = self.law[:, 7]
-        ref = self.references
         env = self.profile.envelope
         return {
             "scenario": self.scenario.name,
@@ -135,12 +152,7 @@ class FlightResult:
                 "boundary": float(self.clearance_boundary.min() * self.metres_per_unit),
             },
             "lyapunov_increases": int(np.count_nonzero(v[1:] > v[:-1] * (1 + LYAPUNOV_REL_TOL))),
-            "tracking_rms": {
-                "bank_deg": _rms_deg(self.euler_rad[:, 0] - ref[:, 2]),
-                "gamma_deg": _rms_deg(self.gamma_rad - ref[:, 1]),
-                "course_deg": _rms_deg(wrap(self.course_rad - ref[:, 0])),
-                "airspeed_mps": float(np.sqrt(np.mean((self.airspeed_mps[:, 0] - ref[:, 3]) ** 2))),
-            },
+            "tracking_rms": self.tracking_rms(),
             "translation_time": self.flag_time(),
             "max_abs_beta_deg": float(np.degrees(np.abs(self.beta_rad).max())),
             "max_load_factor": float(self.load_factor.max()),

@@ -21,6 +21,7 @@ Sign conventions, measured on all four bundled models: +aileron rolls right, +el
 pitches nose down, +rudder yaws nose left.
 """
 
+from fdm_bridge.errors import ProfileError
 from fdm_bridge.profile import AircraftProfile
 from fdm_bridge.properties import CONTROL, LOOP, REF, STATE, TRIM
 
@@ -89,7 +90,12 @@ def system_xml(profile: AircraftProfile, dt_s: float) -> str:
     The channels run every ``execrate = round(1 / (dt_s * loop_rate_hz))`` steps (JSBSim
     scales their integrators and rate limits by it).
     """
-    execrate = max(1, round(1.0 / (dt_s * profile.actuators.loop_rate_hz)))
+    execrate = round(1.0 / (dt_s * profile.actuators.loop_rate_hz))
+    if execrate < 1 or abs(execrate * dt_s * profile.actuators.loop_rate_hz - 1.0) > 1e-9:
+        raise ProfileError(
+            f"{profile.source}: [actuators] loop_rate_hz: must divide the JSBSim rate "
+            f"{1.0 / dt_s:g} Hz (e.g. 30, 40, 60, 120), got {profile.actuators.loop_rate_hz:g}"
+        )
     g, env, act = profile.gains, profile.envelope, profile.actuators
     declared = (REF.enable, REF.course_enable, REF.course_rad, REF.gamma_rad, REF.bank_rad)
     declared += (REF.airspeed_mps, TRIM.aileron, TRIM.elevator, TRIM.rudder, TRIM.throttle)

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import jsbsim
+
 from fdm_bridge.errors import ProfileError
 
 AIRCRAFT_DIR = Path(__file__).resolve().parents[1] / "aircraft"
@@ -251,6 +253,12 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
     gains = _section(data, "gains", src)
     actuators = _section(data, "actuators", src)
     _choice(head["fcs_kind"], FCS_KINDS, f"{src}: fcs_kind")
+    models = Path(jsbsim.get_default_root_dir()) / "aircraft"
+    if not (models / head["model"] / f"{head['model']}.xml").is_file():
+        raise ProfileError(
+            f"{src}: model: no JSBSim aircraft {head['model']!r} in {models} "
+            f"(e.g. c172p, J3Cub, t6texan2, f16)"
+        )
     _choice(trim["engine"], ENGINE_KINDS, f"{src}: [trim] engine")
     if not env["min_airspeed_mps"] < env["cruise_airspeed_mps"] < env["max_airspeed_mps"]:
         raise ProfileError(

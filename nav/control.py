@@ -16,10 +16,12 @@ The bank demand uses omega2 and omega3 from (4b) at the same instant.
 
 Deviations (both switchable, both reported):
 
-* ``bank_law = "faded"`` (default): phi_1d is scaled by ``min(1, m / bank_fade)`` with
-  ``m = |(omega2, c phi2 omega3)|``. As printed (``"paper"``), phi_1d is a ratio of two
-  rates that both vanish at the goal, so the bank does not converge (NOTES.md); the fade
-  also removes ``atan2(-0, -0) = -pi`` (an inverted roll on the -x axis).
+* ``bank_law = "faded"`` (default): the unit vector of phi_1d is blended towards wings
+  level, ``phi_1d <- atan2(c sin phi_1d, 1 - c + c cos phi_1d)`` with
+  ``c = min(1, m / bank_fade)`` and ``m = |(omega2, c phi2 omega3)|``. As printed
+  (``"paper"``), phi_1d is a ratio of two rates that both vanish at the goal, so the bank
+  does not converge (NOTES.md); the fade also removes ``atan2(-0, -0) = -pi`` (an
+  inverted roll on the -x axis).
 * ``u_max`` (default on): ``|u| <= u_max``. It keeps the sign of (4a), hence
   ``dV/dt <= 0``, and stops the vehicle jumping across a level set in one sample.
 """
@@ -119,7 +121,8 @@ class Controller:
         w2 = k2 * wrap_angle(phi2_d - phi2)  # eq. (4b)
         w3 = k3 * wrap_angle(phi3_d - phi3)  # eq. (4b)
         phi1_d = math.atan2(s * c2 * w3, s * w2)
-        if p.bank_law == "faded":
-            phi1_d *= min(1.0, math.hypot(w2, c2 * w3) / p.bank_fade)
+        if p.bank_law == "faded":  # fade the bank vector (not the angle: no 2 pi jumps)
+            c = min(1.0, math.hypot(w2, c2 * w3) / p.bank_fade)
+            phi1_d = math.atan2(c * math.sin(phi1_d), 1.0 - c + c * math.cos(phi1_d))
         w1 = k1 * wrap_angle(phi1_d - phi1)  # eq. (4b)
         return Command(u, w1, w2, w3, phi1_d, phi2_d, phi3_d, v, vx, vy, vz, x_along, u_raw)

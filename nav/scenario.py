@@ -198,15 +198,19 @@ class _Fields:
 
 
 def _type_name(types: tuple[type, ...]) -> str:
-    return {list: "an array", str: "a string", int: "an integer"}.get(types[0], "a number")
+    if float in types:
+        return "a number"
+    return {list: "an array", str: "a string", int: "an integer"}[types[0]]
 
 
 def read_toml(path: Path, error: type[InputError] = ScenarioError) -> tuple[str, dict[str, Any]]:
     """The text and the tables of a TOML file; ``error`` (one line) if unreadable or malformed."""
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise error(f"{path}: cannot read: {err.strerror}") from None
+    except UnicodeDecodeError as err:
+        raise error(f"{path}: not UTF-8 text (byte {err.start}): a TOML file is UTF-8") from None
     try:
         return text, tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -266,7 +270,7 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
     nv = tables["navigation"]
     navigation = NavigationParams(
         k=nv.number("k", NavigationParams.k, lo=0.0, hi=50.0),
-        eps_nh=nv.number("eps_nh", NavigationParams.eps_nh, lo=0.0),
+        eps_nh=nv.number("eps_nh", NavigationParams.eps_nh, lo=0.0, hi=1.0),
     )
 
     ct = tables["control"]
@@ -283,22 +287,24 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
                                        navigation.eps_nh)  # fmt: skip
         k_u = k_u_from_speed_one_unit_behind(nf, k_u_rule, where)
     k_phi = ct.vector("k_phi", default=[1.0, 1.0, 1.0])
-    if min(k_phi) <= 0:
-        raise ScenarioError(f"{where}: control.k_phi: gains must be > 0, got {list(k_phi)}")
+    if not all(0 < k <= 1000 for k in k_phi):
+        raise ScenarioError(
+            f"{where}: control.k_phi: gains must be in (0, 1000], got {list(k_phi)}"
+        )
     u_max = ct.get("u_max", ControlParams.u_max)
     control = ControlParams(
         k_u=k_u,
         k_z=ct.number("k_z", 0.0, lo=0.0, open_lo=False),
         k_phi=k_phi,  # type: ignore[arg-type]
-        rate_hz=ct.number("rate_hz", ControlParams.rate_hz, lo=0.0, hi=10000.0),
+        rate_hz=ct.number("rate_hz", ControlParams.rate_hz, lo=1.0, hi=10000.0, open_lo=False),
         u_max=None if u_max == 0 else ct.number("u_max", ControlParams.u_max, lo=0.0),
         bank_law=ct.choice("bank_law", BANK_LAWS, ControlParams.bank_law),
-        bank_fade=ct.number("bank_fade", ControlParams.bank_fade, lo=0.0),
+        bank_fade=ct.number("bank_fade", ControlParams.bank_fade, lo=1e-9, hi=10.0),
     )
 
     sm = tables["simulation"]
     simulation = SimulationParams(
-        duration=sm.number("duration", SimulationParams.duration, lo=0.0),
+        duration=sm.number("duration", SimulationParams.duration, lo=0.0, hi=1e5),
         position_tolerance=sm.number(
             "position_tolerance", SimulationParams.position_tolerance, lo=0.0
         ),  # fmt: skip
@@ -318,11 +324,13 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
                                       lo=0.0, hi=90.0),
         bank=fl.choice("bank", BANK_MODES, FlightParams.bank),
         metres_per_unit=None if mpu is None else fl.number("metres_per_unit", lo=0.0),
-        duration=None if dur is None else fl.number("duration", lo=0.0),
+        duration=None if dur is None else fl.number("duration", lo=0.0, hi=1e5),
         guidance_rate_hz=fl.number("guidance_rate_hz", FlightParams.guidance_rate_hz, lo=0.0,
                                    hi=1000.0),
     )  # fmt: skip
 
+    if not top.get("name").strip():
+        raise ScenarioError(f"{where}: name: must not be empty")
     return Scenario(
         name=top.get("name"),
         description=top.get("description", ""),

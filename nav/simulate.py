@@ -57,7 +57,7 @@ def simulate(scenario: Scenario, observer: Observer | None = None) -> KinematicR
     law = Controller(nf, scenario.control)
     ws = scenario.workspace
     h = 1.0 / scenario.control.rate_hz
-    n_steps = math.ceil(scenario.simulation.duration * scenario.control.rate_hz - 1e-9)
+    n_steps = math.floor(scenario.simulation.duration * scenario.control.rate_hz + 1e-9)
     centers = [tuple(o.center_ned) for o in ws.obstacles]
     radii_sum = [ws.vehicle_radius + o.radius for o in ws.obstacles]
     r_bound = ws.radius - ws.vehicle_radius
@@ -95,9 +95,9 @@ def simulate(scenario: Scenario, observer: Observer | None = None) -> KinematicR
             status, detail = "diverged", f"non-finite state after t = {t:.3f} s"
             break
         clear_obs = segment_clearances(n, nxt, centers, radii_sum)
-        clear_bound = r_bound - max(
-            math.sqrt(nxt[0] ** 2 + nxt[1] ** 2 + nxt[2] ** 2), 0.0
-        )  # |p| is convex along the chord: its maximum is at an end
+        # |p| is convex along the chord, so its maximum is at an end; the start end was
+        # checked at the previous step
+        clear_bound = r_bound - math.sqrt(nxt[0] ** 2 + nxt[1] ** 2 + nxt[2] ** 2)
         n = nxt
         hit = [j for j, c in enumerate(clear_obs) if c <= 0.0]
         if hit or clear_bound <= 0.0:

@@ -182,7 +182,8 @@ def test_same_results_for_1_and_2_workers_and_dask(tmp_path):
 
 
 def test_failing_cases_are_errors_and_the_rest_completes(tmp_path):
-    scenario_file(tmp_path, "a-good.toml", simulation={"duration": 5.0})
+    # a-good runs on both models; b-bad fails validation in its case (both models)
+    scenario_file(tmp_path, "a-good.toml", simulation={"duration": 5.0}, flight={"duration": 5.0})
     paper = (ROOT / "scenarios" / "paper.toml").read_text()
     write(tmp_path, "b-bad.toml", paper.replace("radius = 150.0", "radius = -1.0"))
     path = write(
@@ -191,7 +192,7 @@ def test_failing_cases_are_errors_and_the_rest_completes(tmp_path):
         """
         name = "errors"
         seed = 1
-        models = ["kinematic", "jsbsim:nosuchplane"]
+        models = ["kinematic", "jsbsim:c172p"]
         scenarios = ["*-*.toml"]
     """,
     )
@@ -199,18 +200,18 @@ def test_failing_cases_are_errors_and_the_rest_completes(tmp_path):
     got = statuses(tmp_path / "out")
     assert got == {
         ("0000-a-good", "kinematic"): "timeout",
-        ("0000-a-good", "jsbsim:nosuchplane"): "error",
+        ("0000-a-good", "jsbsim:c172p"): "timeout",
         ("0001-b-bad", "kinematic"): "error",
-        ("0001-b-bad", "jsbsim:nosuchplane"): "error",
+        ("0001-b-bad", "jsbsim:c172p"): "error",
     }
-    assert summary.failed == 3
+    assert summary.failed == 2
     _, rows = batch_report.load_rows(tmp_path / "out")
     assert "radius: must be > 0" in rows[2]["error"] and "b-bad.toml" in rows[2]["error"]
     assert "error" in (tmp_path / "out" / "report.md").read_text()
     # errors are finished runs: skipped on rerun unless retried
     assert run_batch(path, tmp_path / "out", progress=False, report=False).ran == 0
     again = run_batch(path, tmp_path / "out", progress=False, report=False, retry_errors=True)
-    assert again.ran == 3
+    assert again.ran == 2
 
 
 def _start_batch(batch: Path, out: Path, workers: int) -> subprocess.Popen:

@@ -2,6 +2,8 @@
 
 import math
 import re
+import subprocess
+import sys
 
 import jsbsim
 import numpy as np
@@ -98,6 +100,20 @@ def test_unreachable_trim_raises_trim_error():
     assert "\n" not in str(info.value)
 
 
+def test_jsbsim_trim_report_goes_into_the_error_not_to_stdout():
+    script = (
+        "from fdm_bridge import *\n"
+        "with Aircraft(load_profile('c172p')) as a:\n"
+        "    try:\n"
+        "        a.start(InitialCondition(ref=GeoReference(h_m=1500.0), airspeed_mps=8.0))\n"
+        "    except TrimError as err:\n"
+        "        print('ERROR', err)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True).stdout
+    lines = out.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ERROR") and "trimmable" in lines[0], out
+
+
 def test_missing_property_is_named():
     fdm = jsbsim.FGFDMExec(None)
     fdm.set_debug_level(0)
@@ -179,5 +195,5 @@ def test_missing_file_is_named(tmp_path):
 def test_unknown_jsbsim_model_is_named(tmp_path):
     path = tmp_path / "ghost.toml"
     path.write_text(BASE.replace('model = "c172p"', 'model = "ghost"', 1), encoding="utf-8")
-    with pytest.raises(FlightModelError, match=r"ghost\.toml: model: no JSBSim aircraft 'ghost'"):
-        Aircraft(load_profile(path))
+    with pytest.raises(ProfileError, match=r"ghost\.toml: model: no JSBSim aircraft 'ghost'"):
+        load_profile(path)  # at load time, before any flight
