@@ -16,7 +16,7 @@ import numpy as np
 from fdm_bridge.aircraft import RECORD_FIELDS, Aircraft, InitialCondition
 from fdm_bridge.flight_result import FlightResult
 from fdm_bridge.frames import GeoReference
-from fdm_bridge.guidance import GuidanceLimits, translate
+from fdm_bridge.guidance import GuidanceLimits, GuidanceSettings, translate
 from fdm_bridge.profile import AircraftProfile
 from nav import Controller, DipolarNavigationFunction, Scenario, ScenarioError
 from nav.simulate import segment_clearances
@@ -40,6 +40,8 @@ def limits_of(profile: AircraftProfile) -> GuidanceLimits:
         max_climb_gamma_rad=env.max_climb_gamma_rad,
         max_descent_gamma_rad=env.max_descent_gamma_rad,
         max_turn_rate_rps=env.max_turn_rate_rps,
+        cruise_airspeed_mps=env.cruise_airspeed_mps,
+        airspeed_rate_mps2=profile.actuators.airspeed_ref_rate_mps2,
     )
 
 
@@ -83,9 +85,6 @@ def fly(
     mpu = fl.metres_per_unit or profile.metres_per_unit
     ref = geo_reference(scenario, profile, mpu)
     law = Controller(DipolarNavigationFunction.from_scenario(scenario), scenario.control)
-    limits = limits_of(profile)
-    env = profile.envelope
-    k_phi3 = scenario.control.k_phi[2]
     own = aircraft is None
     ac = Aircraft(profile) if own else aircraft
     try:
@@ -97,15 +96,15 @@ def fly(
                 gamma_rad=scenario.start_attitude[1],
             )
         )
-        rows = _loop(scenario, ac, law, limits, env, k_phi3, mpu, observer)
+        rows = _loop(scenario, profile, ac, law, mpu, observer)
     finally:
         if own:
             ac.close()
     return _to_result(scenario, profile, mpu, *rows)
 
 
-def _loop(scenario, ac, law, limits, env, k_phi3, mpu, observer):
-    fl = scenario.flight
+def _loop(scenario, profile, ac, law, mpu, observer):
+    fl, env = scenario.flight, profile.envelope
     steps = round(1.0 / (fl.guidance_rate_hz * ac.dt_s))
     if steps < 1 or abs(steps * fl.guidance_rate_hz * ac.dt_s - 1.0) > 1e-9:
         sim_hz = 1.0 / ac.dt_s
@@ -113,6 +112,9 @@ def _loop(scenario, ac, law, limits, env, k_phi3, mpu, observer):
             f"{scenario.source}: flight.guidance_rate_hz: must divide the JSBSim rate "
             f"{sim_hz:g} Hz (e.g. 10, 20, 30, 40, 60), got {fl.guidance_rate_hz:g}"
         )
+    settings = GuidanceSettings(
+        limits_of(profile), mpu, scenario.control.k_phi[2], steps * ac.dt_s, fl.bank
+    )
     duration = fl.duration or DEFAULT_DURATION_S
     n_max = math.ceil(duration / (steps * ac.dt_s))
     ws = scenario.workspace
@@ -128,9 +130,12 @@ def _loop(scenario, ac, law, limits, env, k_phi3, mpu, observer):
     c = _COL
     i_t, i_agl, i_wow, i_gear = c["t_s"], c["h_agl_m"], c["weight_on_wheels"], c["gear_force_n"]
     i_alpha, i_nz, i_phi, i_gamma = c["alpha_rad"], c["load_factor"], c["phi_rad"], c["gamma_rad"]
-    i_chi, i_tas, i_n = c["course_rad"], c["airspeed_mps"], c["north_m"]
+    i_chi, i_tas, i_cas, i_n = (
+        c["course_rad"], c["airspeed_mps"], c["calibrated_airspeed_mps"], c["north_m"]
+    )  # fmt: skip
     record, set_refs, run = ac.record_vector, ac.set_references, ac.run
-    inv_mpu, isfinite, bank_mode = 1.0 / mpu, math.isfinite, fl.bank
+    inv_mpu, isfinite = 1.0 / mpu, math.isfinite
+    airspeed_ref = None
     rows: list[tuple] = []
     status, detail = "timeout", f"duration {duration:g} s reached"
     prev = None
@@ -150,7 +155,11 @@ def _loop(scenario, ac, law, limits, env, k_phi3, mpu, observer):
             status, detail = "diverged", f"non-finite aircraft state at t = {t:.2f} s"
             break
         cmd = law(n)
-        r = translate(cmd, course, rec[i_tas], mpu, k_phi3, limits, bank_mode)
+        tas = rec[i_tas]
+        if airspeed_ref is None:
+            airspeed_ref = tas  # the trimmed airspeed: the reference slews from there
+        r = translate(cmd, course, tas, tas / max(rec[i_cas], 1.0), airspeed_ref, settings)
+        airspeed_ref = r.airspeed_mps
         clear_obs = segment_clearances(prev or n, n, centers, radii_sum)
         clear_bound = r_bound - math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
         rows.append((rec, cmd, r, clear_obs, clear_bound))

@@ -6,9 +6,14 @@ units: ``n = [p_ned_m / metres_per_unit, bank, flight-path angle gamma, course c
 (the aircraft's orientation for the law is its velocity direction and its bank).
 Each translation is explicit, switchable where a choice exists, and flagged per sample:
 
-* **speed** — ``airspeed = clip(u * metres_per_unit, v_floor, v_max)`` with
-  ``v_floor = speed_margin * min_airspeed / sqrt(cos(max_bank))``, the level stall speed
-  at the largest bank plus a margin (``speed_clipped`` when the clip binds).
+* **speed** — ``airspeed = clip(u * metres_per_unit, v_floor, v_cruise)``, slewed at
+  ``airspeed_rate`` (``speed_clipped`` when the clip binds). The law asks for up to
+  ``u_max * metres_per_unit`` (720 m/s for the c172p) far from the target and for nothing
+  at it: the aircraft cruises, and slows down to ``v_floor`` near the target.
+  ``v_floor = speed_margin * min_airspeed / sqrt(cos(max_bank))`` is the lowest level
+  speed scaled to the largest bank (stall speed grows with sqrt(n), n = 1 / cos(bank)),
+  plus a margin. Envelope speeds are calibrated airspeeds (stall is): the true airspeed
+  reference is the calibrated one times the current TAS / CAS ratio.
 * **reversing** — u < 0 cannot be flown. The aircraft keeps flying forward at ``v_floor``
   (the tightest turn it has) and keeps turning to the law's heading (``reversing``).
   Where ``x > 0`` the law points the nose along +grad V and backs up; the aircraft flies
@@ -48,6 +53,8 @@ class GuidanceLimits:
     max_climb_gamma_rad: float
     max_descent_gamma_rad: float
     max_turn_rate_rps: float
+    cruise_airspeed_mps: float
+    airspeed_rate_mps2: float
     speed_margin: float = 1.2
 
     @cached_property
@@ -79,34 +86,59 @@ class Reference(NamedTuple):
 FLAGS = ("speed_clipped", "reversing", "rate_capped", "gamma_clipped", "front_side")
 
 
+@dataclass(frozen=True)
+class GuidanceSettings:
+    """What the adapter needs besides the command: limits, scale, the law's azimuth gain
+    k_phi3 (1/s), the guidance period (s) and the bank translation."""
+
+    limits: GuidanceLimits
+    metres_per_unit: float
+    k_phi3: float
+    dt_s: float
+    bank_mode: str = "coordinated"
+
+
 def translate(
     cmd: Command,
     course_rad: float,
     airspeed_mps: float,
-    metres_per_unit: float,
-    k_phi3: float,
-    limits: GuidanceLimits,
-    bank_mode: str = "coordinated",
+    tas_per_cas: float,
+    airspeed_ref_mps: float,
+    settings: GuidanceSettings,
 ) -> Reference:
-    """Turn one law command into inner-loop references (see the module docstring)."""
-    v_floor = limits.floor_airspeed_mps
+    """Turn one law command into inner-loop references (see the module docstring).
+
+    Parameters
+    ----------
+    cmd : the law on the aircraft's state.
+    course_rad, airspeed_mps : the aircraft's course and true airspeed now.
+    tas_per_cas : true over calibrated airspeed now (the air-density correction).
+    airspeed_ref_mps : the true-airspeed reference written at the previous step.
+    settings : the run's constants.
+    """
+    limits = settings.limits
+    v_floor = limits.floor_airspeed_mps  # calibrated
     front_side = cmd.x_along >= 0.0
     chi_d = cmd.phi3_d + math.pi if front_side else cmd.phi3_d
     gamma_d = -cmd.phi2_d if front_side else cmd.phi2_d
     reversing = cmd.u < 0.0
-    speed = v_floor if reversing else cmd.u * metres_per_unit
-    airspeed = min(max(speed, v_floor), limits.max_airspeed_mps)
-    speed_clipped = not reversing and airspeed != speed
-    energy = (airspeed_mps - v_floor) / (v_floor - limits.min_airspeed_mps)
+    demand = v_floor if reversing else cmd.u * settings.metres_per_unit / tas_per_cas
+    target = min(max(demand, v_floor), limits.cruise_airspeed_mps)
+    speed_clipped = not reversing and target != demand
+    step = limits.airspeed_rate_mps2 * settings.dt_s
+    target *= tas_per_cas
+    airspeed = min(max(target, airspeed_ref_mps - step), airspeed_ref_mps + step)
+    calibrated = airspeed_mps / tas_per_cas
+    energy = (calibrated - v_floor) / (v_floor - limits.min_airspeed_mps)
     w = min(1.0, max(0.0, energy + 0.7))
     climb = w * limits.max_climb_gamma_rad - (1.0 - w) * limits.max_descent_gamma_rad
     gamma = min(max(gamma_d, -limits.max_descent_gamma_rad), climb)
     v = max(airspeed_mps, 1.0)
     rate_cap = min(limits.g_tan_max_bank / v, limits.max_turn_rate_rps)
-    rate = k_phi3 * math.remainder(chi_d - course_rad, TAU)  # k_phi3 wrap(chi_d - chi)
+    rate = settings.k_phi3 * math.remainder(chi_d - course_rad, TAU)  # k_phi3 wrap(chi_d - chi)
     rate_capped = abs(rate) > rate_cap
     rate = max(-rate_cap, min(rate_cap, rate))
-    if bank_mode == "coordinated":
+    if settings.bank_mode == "coordinated":
         bank = math.atan(v * rate * math.cos(gamma) / G0_MPS2)
     else:
         bank = cmd.phi1_d

@@ -68,7 +68,8 @@ class Gains:
 @dataclass(frozen=True)
 class Actuators:
     """Rate limits of the loop's commands (normalised units per second), throttle cap and
-    slew limit of the flight-path-angle reference (a climb step otherwise pulls several g),
+    slew limits of the flight-path-angle reference (a climb step otherwise pulls several g)
+    and of the airspeed reference,
     and the rate the inner loop runs at inside JSBSim (a divisor of the simulation rate)."""
 
     aileron_rate_per_s: float
@@ -77,6 +78,7 @@ class Actuators:
     throttle_rate_per_s: float
     max_throttle: float
     gamma_ref_rate_rps: float
+    airspeed_ref_rate_mps2: float
     loop_rate_hz: float
 
 
@@ -147,6 +149,7 @@ _ACTUATORS: _Spec = {
     "throttle_rate_per_s": _NUMBER,
     "max_throttle": _Field(float, 0.0, 1.0, high_closed=True),
     "gamma_ref_rate_deg_s": _NUMBER,
+    "airspeed_ref_rate_mps2": _NUMBER,
     "loop_rate_hz": _Field(float, 0.0, 1000.0, high_closed=True),
 }
 _SECTIONS = {"trim": _TRIM, "envelope": _ENVELOPE, "gains": _GAINS, "actuators": _ACTUATORS}

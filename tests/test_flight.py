@@ -9,7 +9,7 @@ import nav
 from dnfsim.compare import compare, distance_to_path
 from fdm_bridge import load_profile
 from fdm_bridge.flight import fly, limits_of
-from fdm_bridge.guidance import G0_MPS2, translate
+from fdm_bridge.guidance import G0_MPS2, GuidanceSettings, translate
 from tests.conftest import SCENARIOS
 
 
@@ -31,39 +31,51 @@ def _cmd(**kw):
 
 
 def test_translation_closed_forms(c172p):
-    lim = limits_of(c172p)
     env = c172p.envelope
+    settings = GuidanceSettings(limits_of(c172p), 36.0, 1.0, 0.05)
     v_floor = 1.2 * env.min_airspeed_mps / math.sqrt(math.cos(env.max_bank_rad))
-    # speed: u * mpu inside the envelope passes, above it clips
-    r = translate(_cmd(u=1.5), 0.0, 55.0, 36.0, 1.0, lim)
-    assert r.airspeed_mps == pytest.approx(54.0) and not r.speed_clipped
-    r = translate(_cmd(u=20.0), 0.0, 55.0, 36.0, 1.0, lim)
-    assert r.airspeed_mps == env.max_airspeed_mps and r.speed_clipped
+
+    def tr(ref=45.0, course=0.0, tas=55.0, ratio=1.0, mode="coordinated", **cmd):
+        s = settings if mode == "coordinated" else GuidanceSettings(settings.limits, 36.0, 1.0,
+                                                                    0.05, mode)  # fmt: skip
+        return translate(_cmd(**cmd), course, tas, ratio, ref, s)
+
+    # speed: u * mpu inside [v_floor, cruise] passes, above it clips at cruise
+    r = tr(ref=45.0, u=45.0 / 36.0)
+    assert r.airspeed_mps == pytest.approx(45.0) and not r.speed_clipped
+    r = tr(ref=env.cruise_airspeed_mps, u=20.0)
+    assert r.airspeed_mps == env.cruise_airspeed_mps and r.speed_clipped
+    # ... slewed at the profile's rate from the previous reference
+    r = tr(ref=40.0, u=20.0)
+    assert r.airspeed_mps == pytest.approx(40.0 + c172p.actuators.airspeed_ref_rate_mps2 * 0.05)
+    # ... and calibrated: where TAS = 1.2 CAS the true-airspeed limit is 1.2 times higher
+    r = tr(ref=1.2 * env.cruise_airspeed_mps, ratio=1.2, tas=60.0, u=20.0)
+    assert r.airspeed_mps == pytest.approx(1.2 * env.cruise_airspeed_mps)
     # reversing demanded: fly forward at the floor speed
-    r = translate(_cmd(u=-3.0), 0.0, 55.0, 36.0, 1.0, lim)
+    r = tr(ref=v_floor, u=-3.0)
     assert r.reversing and r.airspeed_mps == pytest.approx(v_floor)
     # a 0.05 rad course error with k = 1: 0.05 rad/s, coordinated bank tan(phi) = V w / g
-    r = translate(_cmd(phi3_d=0.05), 0.0, 55.0, 36.0, 1.0, lim)
+    r = tr(phi3_d=0.05)
     assert not r.rate_capped
     assert r.bank_rad == pytest.approx(math.atan(55.0 * 0.05 / G0_MPS2))
     # a large error: turn rate capped at g tan(max bank) / V, bank at the limit
-    r = translate(_cmd(phi3_d=2.0), 0.0, 55.0, 36.0, 1.0, lim)
+    r = tr(phi3_d=2.0)
     assert r.rate_capped
     assert r.turn_rate_rps == pytest.approx(
         min(G0_MPS2 * math.tan(env.max_bank_rad) / 55.0, env.max_turn_rate_rps)
     )
     # gamma: a 30 deg climb demand clips to the sustained climb
-    r = translate(_cmd(phi2_d=math.radians(30)), 0.0, 55.0, 36.0, 1.0, lim)
+    r = tr(phi2_d=math.radians(30))
     assert r.gamma_clipped and r.gamma_rad == pytest.approx(env.max_climb_gamma_rad)
     # ... and below the floor speed the aircraft may not climb at all
-    r = translate(_cmd(phi2_d=math.radians(30)), 0.0, env.min_airspeed_mps, 36.0, 1.0, lim)
+    r = tr(phi2_d=math.radians(30), tas=env.min_airspeed_mps)
     assert r.gamma_rad < 0
     # front side (x > 0): fly -grad V instead of backing up along +grad V
-    r = translate(_cmd(x_along=5.0, phi3_d=0.0, phi2_d=0.1), math.pi, 55.0, 36.0, 1.0, lim)
+    r = tr(x_along=5.0, phi3_d=0.0, phi2_d=0.1, course=math.pi)
     assert r.front_side and abs(r.course_rad) == pytest.approx(math.pi)
     assert r.gamma_rad == pytest.approx(-0.1)
     # paper bank mode flies phi1_d (clipped)
-    r = translate(_cmd(phi1_d=2.0), 0.0, 55.0, 36.0, 1.0, lim, "paper")
+    r = tr(phi1_d=2.0, mode="paper")
     assert r.bank_rad == pytest.approx(env.max_bank_rad)
 
 
