@@ -86,7 +86,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
     rows = [
         ("file", str(args.log)),
         ("scenario", f"{run.scenario.name} ({run.scenario.source})"),
-        ("aircraft", (run.aircraft_profile or "none").splitlines()[0][:60]),
+        ("aircraft", run.parameters.get("aircraft", "none (kinematic run)")),
+        ("metres per unit", run.parameters.get("metres_per_unit", "-")),
         ("complete", run.complete),
         ("status", status),
         (

@@ -1,29 +1,28 @@
 """Export a dnfsim log: one CSV per channel, or a Tacview ACMI 2.1 text file.
 
 ACMI placement: a model with geodetic position (an aircraft) is written as logged. A model
-without one (the kinematic vehicle) is placed by a flat-earth conversion of its NED position
-(workspace units x ``metres_per_unit``, default the scenario's ``flight.metres_per_unit``,
-else :data:`DEFAULT_METRES_PER_UNIT`) about a reference point: the NED origin of the
-aircraft when the log has one, else :data:`DEFAULT_REFERENCE` at an altitude that puts the
-bottom of the workspace sphere at sea level.
+without one (the kinematic vehicle) is placed with the flight's own flat-earth conversion
+(:func:`fdm_bridge.frames.ned_to_geodetic`) of its NED position (workspace units x the
+run's ``metres_per_unit``, else the scenario's ``flight.metres_per_unit``, else
+:data:`DEFAULT_METRES_PER_UNIT`) about the run's reference point (the workspace centre,
+logged by ``dnfsim run``), else the default :class:`~fdm_bridge.frames.GeoReference` at an
+altitude that puts the bottom of the workspace sphere at sea level.
 """
 
 from __future__ import annotations
 
 import csv
 import datetime as _dt
-import math
 from pathlib import Path
 
 import numpy as np
 import orjson
 
 from dnfsim import channels as ch
-from dnfsim.logreader import LoadedRun, load_channels, load_run
+from dnfsim.logreader import load_channels, load_run
+from fdm_bridge.frames import GeoReference, ned_to_geodetic
 
 DEFAULT_METRES_PER_UNIT = 36.0
-DEFAULT_REFERENCE = (0.0, 0.0)  # latitude, longitude, deg
-EARTH_RADIUS_M = 6_378_137.0
 
 
 def _csv_columns(cols: dict[str, np.ndarray]) -> tuple[list[str], list[list]]:
@@ -68,47 +67,20 @@ def export_csv(path: str | Path, out_dir: str | Path) -> list[Path]:
     return written
 
 
-def _track(
-    spec: ch.ModelSpec,
-    result: object,
-    metres_per_unit: float,
-    origin: tuple[float, float, float],
-) -> np.ndarray:
+def _track(spec: ch.ModelSpec, result: object, mpu: float, ref: GeoReference) -> np.ndarray:
     """(N, 6) lon, lat, alt (m), roll, pitch, yaw (deg) of one model's result."""
     a_attr, a_col = spec.pose.attitude
     att = np.degrees(getattr(result, a_attr)[:, a_col : a_col + 3])
     if spec.pose.geodetic is not None:
         g_attr, g_col = spec.pose.geodetic
         lat, lon, alt = getattr(result, g_attr)[:, g_col : g_col + 3].T
-        lat, lon = np.degrees(lat), np.degrees(lon)
-    else:
+    else:  # NED about the reference, the aircraft's own flat-earth frame
         p_attr, p_col = spec.pose.position
-        scale = metres_per_unit if spec.pose.in_units else 1.0
-        north, east, down = (getattr(result, p_attr)[:, p_col : p_col + 3] * scale).T
-        lat0, lon0, alt0 = origin
-        lat = lat0 + np.degrees(north / EARTH_RADIUS_M)
-        lon = lon0 + np.degrees(east / (EARTH_RADIUS_M * math.cos(math.radians(lat0))))
-        alt = alt0 - down
-    return np.column_stack([lon, lat, alt, att[:, 0], att[:, 1], np.mod(att[:, 2], 360.0)])
-
-
-def _origin(run: LoadedRun, metres_per_unit: float) -> tuple[float, float, float]:
-    """Geodetic position of the NED origin: from a geodetic model's first sample, else the
-    default reference with the workspace bottom at sea level."""
-    for name, result in run.results.items():
-        spec = ch.MODELS[name]
-        if spec.pose.geodetic is None:
-            continue
-        g_attr, g_col = spec.pose.geodetic
-        p_attr, p_col = spec.pose.position
-        lat, lon, alt = getattr(result, g_attr)[0, g_col : g_col + 3]
-        lat, lon = math.degrees(lat), math.degrees(lon)
-        scale = metres_per_unit if spec.pose.in_units else 1.0
-        north, east, down = getattr(result, p_attr)[0, p_col : p_col + 3] * scale
-        lat0 = lat - math.degrees(north / EARTH_RADIUS_M)
-        lon0 = lon - math.degrees(east / (EARTH_RADIUS_M * math.cos(math.radians(lat))))
-        return float(lat0), float(lon0), float(alt + down)
-    return (*DEFAULT_REFERENCE, run.scenario.workspace.radius * metres_per_unit)
+        scale = mpu if spec.pose.in_units else 1.0
+        lat, lon, alt = ned_to_geodetic(getattr(result, p_attr)[:, p_col : p_col + 3] * scale, ref)
+    return np.column_stack(
+        [np.degrees(lon), np.degrees(lat), alt, att[:, 0], att[:, 1], np.mod(att[:, 2], 360.0)]
+    )
 
 
 def export_acmi(
@@ -126,8 +98,17 @@ def export_acmi(
     metres_per_unit : scale of the workspace (default: see the module docstring).
     """
     run = load_run(path)
-    mpu = metres_per_unit or run.scenario.flight.metres_per_unit or DEFAULT_METRES_PER_UNIT
-    origin = _origin(run, mpu)
+    params = run.parameters
+    mpu = (
+        metres_per_unit
+        or params.get("metres_per_unit")
+        or run.scenario.flight.metres_per_unit
+        or DEFAULT_METRES_PER_UNIT
+    )
+    if "geo_reference" in params:
+        ref = GeoReference(*params["geo_reference"])
+    else:  # a kinematic-only log: the default reference, the workspace bottom at sea level
+        ref = GeoReference(h_m=run.scenario.workspace.radius * mpu)
     start = _dt.datetime.fromtimestamp(run.start_time_ns / 1e9, _dt.UTC)
     lines = [
         "FileType=text/acmi/tacview",
@@ -138,7 +119,7 @@ def export_acmi(
     ]
     samples: list[tuple[float, int, str]] = []
     for k, (name, result) in enumerate(run.results.items()):
-        track = _track(ch.MODELS[name], result, mpu, origin)
+        track = _track(ch.MODELS[name], result, mpu, ref)
         for i, (t, row) in enumerate(zip(result.t, track, strict=True)):
             fields = "|".join(f"{v:.7f}" if j < 2 else f"{v:.2f}" for j, v in enumerate(row))
             color = "Blue" if name == "kinematic" else "Red"

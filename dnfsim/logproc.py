@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import pickle
 import signal
 import time
 from array import array
@@ -30,9 +31,9 @@ import numpy as np
 
 import nav
 from dnfsim import channels as ch
-from dnfsim.logwriter import ClosesOnExit, RunLog
+from dnfsim.logreader import LogError
+from dnfsim.logwriter import LogBase, RunLog
 from fdm_bridge.aircraft import RECORD_FIELDS
-from fdm_bridge.flight import flight_row
 from fdm_bridge.guidance import Reference
 
 # widths of the packed parts of a sample (see the observers)
@@ -52,7 +53,8 @@ def _serve(conn, path: Path, scenario: nav.Scenario, kwargs: dict) -> None:
         while True:
             try:
                 msg = conn.recv()
-            except EOFError:  # the parent died: keep what was written, no footer
+            except (EOFError, OSError, pickle.UnpicklingError):  # the parent died: keep what
+                # was written, no footer (the reader recovers it as an incomplete run)
                 log.writer.flush()
                 log._file.flush()
                 break
@@ -63,15 +65,12 @@ def _serve(conn, path: Path, scenario: nav.Scenario, kwargs: dict) -> None:
                     cmd = nav.Command(*v[7 : 7 + N_COMMAND])
                     sample(v[0], ch.kinematic_row(v[1:7], cmd, v[7 + N_COMMAND : -1], v[-1]))
             elif kind == "jsbsim":
-                stream = streams.get(kind) or log.stream("jsbsim", metres_per_unit=msg[1])
-                streams[kind] = stream
+                observe = streams.get(kind) or log.flight_observer(msg[1])
+                streams[kind] = observe
                 a, b = N_RECORD, N_RECORD + N_COMMAND
                 for v in _rows(msg[2], b + N_REFERENCE + m + 1):
                     ref = Reference(*v[b : b + N_REFERENCE])
-                    row = flight_row(
-                        v[:a], nav.Command(*v[a:b]), ref, v[b + N_REFERENCE : -1], v[-1]
-                    )
-                    stream.sample(v[0], row)
+                    observe(v[:a], nav.Command(*v[a:b]), ref, v[b + N_REFERENCE : -1], v[-1])
             elif kind == "end":
                 log.end(*msg[1:])
             elif kind == "event":
@@ -101,7 +100,7 @@ def background_possible() -> bool:
     )
 
 
-class BackgroundRunLog(ClosesOnExit):
+class BackgroundRunLog(LogBase):
     """:class:`RunLog`'s interface, written by a child process.
 
     Parameters are those of :class:`RunLog`.
@@ -119,6 +118,7 @@ class BackgroundRunLog(ClosesOnExit):
         child.close()
         self._drains: list = []  # one per observer: sends its pending batch
         self.closed = False
+        self._defer_ctrl_c()  # a Ctrl-C inside send() would leave half a message on the pipe
 
     def _batcher(self, header: tuple):
         """A float64 buffer for one model's samples; sent (as bytes) once per flush period."""
@@ -133,8 +133,9 @@ class BackgroundRunLog(ClosesOnExit):
 
         def drain() -> None:
             if buf:
-                send((*header, buf.tobytes()))
-                del buf[:]
+                with self.atomic():
+                    send((*header, buf.tobytes()))
+                    del buf[:]
 
         self._drains.append(drain)
         return buf, sent
@@ -176,19 +177,27 @@ class BackgroundRunLog(ClosesOnExit):
     def end(self, model: str, status: str, detail: str) -> None:
         """Record how ``model``'s run ended."""
         self._drain()
-        self._conn.send(("end", model, status, detail))
+        with self.atomic():
+            self._conn.send(("end", model, status, detail))
 
     def event(self, t: float, level: str, message: str) -> None:
         """Publish a ``foxglove.Log`` event."""
-        self._conn.send(("event", t, level, message))
+        with self.atomic():
+            self._conn.send(("event", t, level, message))
 
     def _stop(self, msg: tuple) -> Any:
         self._drain()
-        self._conn.send(msg)
-        answer = self._conn.recv()
-        self._proc.join()
-        self._conn.close()
-        self.closed = True
+        with self.atomic():
+            try:
+                self._conn.send(msg)
+                answer = self._conn.recv()
+            except (EOFError, OSError) as err:
+                raise LogError(f"{self.path}: the log writer process died ({err})") from None
+            finally:
+                self._proc.join()
+                self._conn.close()
+                self.closed = True
+                self._restore_ctrl_c()
         return answer
 
     def finish(self, summary: Mapping[str, Any]) -> None:

@@ -234,9 +234,49 @@ class ModelStream:
         self.ended = True
 
 
-class ClosesOnExit:
-    """``with``-block behaviour of a log: leaving it closes the file with the status
-    ``incomplete`` (no finish), ``interrupted`` (Ctrl-C) or ``error``."""
+class LogBase:
+    """What both log writers share: Ctrl-C is deferred while a record is being written (so
+    it never leaves half a record), and leaving a ``with`` block closes the file with the
+    status ``incomplete`` (no finish), ``interrupted`` (Ctrl-C) or ``error``."""
+
+    _busy = False
+    _sigint_pending = False
+    _previous_sigint: Any = None
+
+    def _defer_ctrl_c(self) -> None:
+        """Take over SIGINT (main thread, Python's default handler only)."""
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        ):
+            self._previous_sigint = signal.signal(signal.SIGINT, self._on_sigint)
+
+    def _restore_ctrl_c(self) -> None:
+        if self._previous_sigint is not None:
+            signal.signal(signal.SIGINT, self._previous_sigint)
+            self._previous_sigint = None
+
+    def _on_sigint(self, signum: int, frame: Any) -> None:
+        """Raise KeyboardInterrupt now, or after the record being written (never inside)."""
+        if self._busy:
+            self._sigint_pending = True
+        else:
+            raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def atomic(self) -> Iterator[None]:
+        """Defer Ctrl-C until the records written inside are complete."""
+        if self._busy:
+            yield
+            return
+        self._busy = True
+        try:
+            yield
+        finally:
+            self._busy = False
+        if self._sigint_pending:
+            self._sigint_pending = False
+            raise KeyboardInterrupt
 
     def close(self, status: str = "interrupted") -> dict[str, Any] | None:
         raise NotImplementedError
@@ -258,7 +298,7 @@ class ClosesOnExit:
             self.close("error")
 
 
-class RunLog(ClosesOnExit):
+class RunLog(LogBase):
     """One MCAP log of one run (a context manager).
 
     Parameters
@@ -305,43 +345,12 @@ class RunLog(ClosesOnExit):
         self._channels: dict[str, int] = {}
         self._streams: dict[str, ModelStream] = {}
         self.closed = False
-        self._busy = False
-        self._sigint_pending = False
-        self._previous_sigint: Any = None
-        if (
-            threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is signal.default_int_handler
-        ):
-            self._previous_sigint = signal.signal(signal.SIGINT, self._on_sigint)
+        self._defer_ctrl_c()
         seed = scenario.seed if seed is None else seed
         self._write_metadata(parameters or {}, aircraft_profile, seed)
         self.scene(fx.workspace_entities(self.start_time_ns, scenario))
         self.static_transform(self.start_time_ns)
         self.writer.flush()
-
-    # --- Ctrl-C ----------------------------------------------------------------------
-
-    def _on_sigint(self, signum: int, frame: Any) -> None:
-        """Raise KeyboardInterrupt now, or after the record being written (never inside)."""
-        if self._busy:
-            self._sigint_pending = True
-        else:
-            raise KeyboardInterrupt
-
-    @contextlib.contextmanager
-    def atomic(self) -> Iterator[None]:
-        """Defer Ctrl-C until the records written inside are complete."""
-        if self._busy:
-            yield
-            return
-        self._busy = True
-        try:
-            yield
-        finally:
-            self._busy = False
-        if self._sigint_pending:
-            self._sigint_pending = False
-            raise KeyboardInterrupt
 
     # --- records ---------------------------------------------------------------------
 
@@ -433,13 +442,32 @@ class RunLog(ClosesOnExit):
         return observe
 
     def flight_observer(self, metres_per_unit: float):
-        """An observer for ``fdm_bridge.flight.fly(..., observer=...)`` logging every sample."""
+        """An observer for ``fdm_bridge.flight.fly(..., observer=...)`` logging every sample,
+        with ``/events`` for the trimmed start and each translation switching on or off."""
+        from fdm_bridge.aircraft import RECORD_FIELDS
         from fdm_bridge.flight import flight_row
+        from fdm_bridge.guidance import FLAGS
 
         sample = self.stream("jsbsim", metres_per_unit=metres_per_unit).sample
+        col = {name: i for i, name in enumerate(RECORD_FIELDS)}
+        previous: list = []
 
         def observe(rec, cmd, ref, clear_obs, clear_bound) -> None:
-            sample(rec[0], flight_row(rec, cmd, ref, clear_obs, clear_bound))
+            t = rec[0]
+            flags = ref[-len(FLAGS) :]
+            if not previous:
+                self.event(t, "info", (
+                    f"jsbsim: trimmed start, h = {rec[col['h_msl_m']]:.0f} m, true airspeed "
+                    f"{rec[col['airspeed_mps']]:.1f} m/s, course "
+                    f"{math.degrees(rec[col['course_rad']]):.1f} deg, gamma "
+                    f"{math.degrees(rec[col['gamma_rad']]):.1f} deg"
+                ))  # fmt: skip
+                previous[:] = [0.0] * len(FLAGS)
+            for name, was, now in zip(FLAGS, previous, flags, strict=True):
+                if bool(now) != bool(was):
+                    self.event(t, "info", f"jsbsim: {name} {'on' if now else 'off'}")
+            previous[:] = flags
+            sample(t, flight_row(rec, cmd, ref, clear_obs, clear_bound))
 
         return observe
 
@@ -461,8 +489,7 @@ class RunLog(ClosesOnExit):
             self.writer.finish()
             self._file.close()
             self.closed = True
-            if self._previous_sigint is not None:
-                signal.signal(signal.SIGINT, self._previous_sigint)
+            self._restore_ctrl_c()
 
     def close(self, status: str = "interrupted") -> dict[str, Any] | None:
         """Finish a run that did not reach :meth:`finish` (e.g. Ctrl-C).

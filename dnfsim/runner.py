@@ -10,7 +10,7 @@ from dnfsim.jsonio import write_json
 from dnfsim.logproc import BackgroundRunLog, open_log
 from dnfsim.logwriter import RunLog
 from fdm_bridge import AircraftProfile, FlightModelError, load_profile
-from fdm_bridge.flight import fly
+from fdm_bridge.flight import fly, geo_reference
 from fdm_bridge.flight_result import FlightResult
 
 MODELS_HELP = '"kinematic" or "jsbsim:AIRCRAFT" (e.g. "jsbsim:c172p")'
@@ -50,9 +50,12 @@ def run_case(
         params = {"model": model}
         text = None
         if profile is not None:
+            mpu = metres_per_unit(scenario, profile)
+            ref = geo_reference(scenario, profile, mpu)
             params |= {
                 "aircraft": profile.name,
-                "metres_per_unit": metres_per_unit(scenario, profile),
+                "metres_per_unit": mpu,
+                "geo_reference": [ref.lat_rad, ref.lon_rad, ref.h_m],  # the workspace centre
             }
             text = Path(profile.source).read_text()
         with open_log(out / "run.mcap", scenario, parameters=params, aircraft_profile=text) as rl:

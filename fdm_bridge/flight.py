@@ -24,7 +24,6 @@ from nav.simulate import segment_clearances
 DEFAULT_DURATION_S = 600.0
 UPSET_BANK_MARGIN_RAD = math.radians(30.0)  # upset: |bank| beyond max bank + this
 UPSET_NEGATIVE_G_FRACTION = 0.5  # upset: n_z below -this * max_load_factor
-REF_LAT_RAD, REF_LON_RAD = math.radians(47.0), math.radians(8.0)
 _COL = {name: i for i, name in enumerate(RECORD_FIELDS)}
 
 FlightObserver = Callable[..., None]
@@ -47,9 +46,7 @@ def limits_of(profile: AircraftProfile) -> GuidanceLimits:
 
 def geo_reference(scenario: Scenario, profile: AircraftProfile, mpu: float) -> GeoReference:
     """The workspace centre, placed so that the start is at the profile's trim altitude."""
-    return GeoReference(
-        REF_LAT_RAD, REF_LON_RAD, profile.trim.altitude_m + scenario.start_ned[2] * mpu
-    )
+    return GeoReference(h_m=profile.trim.altitude_m + scenario.start_ned[2] * mpu)
 
 
 def fly(

@@ -131,6 +131,13 @@ class FlightResult:
             "detail": self.detail,
             "t_end": float(self.t[-1]),
             "metres_per_unit": self.metres_per_unit,
+            "start": {  # the trimmed start vs the scenario's: elevation clipped, wings level
+                "scenario_attitude_deg": np.degrees(self.scenario.start_attitude).tolist(),
+                "flown_bank_deg": float(np.degrees(self.euler_rad[0, 0])),
+                "flown_gamma_deg": float(np.degrees(self.gamma_rad[0])),
+                "flown_course_deg": float(np.degrees(self.course_rad[0])),
+                "true_airspeed_mps": float(self.airspeed_mps[0, 0]),
+            },
             "closest_approach": {
                 "distance": float(d[i]),
                 "distance_m": float(d[i] * self.metres_per_unit),
