@@ -36,7 +36,8 @@ def _scenario(args: argparse.Namespace) -> nav.Scenario:
 
 def _cmd_kinematic(args: argparse.Namespace) -> int:
     scenario = _scenario(args)
-    summary = runner.run_case(scenario, "kinematic", args.out, log=not args.no_log, figures=True)
+    summary = runner.run_case(scenario, "kinematic", args.out, log=not args.no_log,
+                              log_every=args.log_every, figures=True)  # fmt: skip
     print(result_table(kinematic_rows(summary), f"{scenario.name}: kinematic"))
     print(f"outputs in {args.out}/")
     return 0
@@ -44,9 +45,10 @@ def _cmd_kinematic(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     scenario = _scenario(args)
-    summary = runner.run_case(
-        scenario, f"jsbsim:{args.aircraft}", args.out, log=not args.no_log, figures=True
-    )
+    model = f"jsbsim:{args.aircraft}"
+    log = not args.no_log
+    summary = runner.run_case(scenario, model, args.out, log=log, log_every=args.log_every,
+                              figures=True)  # fmt: skip
     print(result_table(kinematic_rows(summary["kinematic"]), f"{scenario.name}: kinematic twin"))
     print()
     print(result_table(flight_rows(summary["jsbsim"], summary["comparison"]),
@@ -158,6 +160,8 @@ def _positive_int(text: str) -> int:
 def _run_options(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--out", type=Path, default=Path(out), help="output folder")
     p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
+    p.add_argument("--log-every", type=_positive_int, default=1, metavar="N",
+                   help="log every N-th sample (default 1: every sample)")  # fmt: skip
     p.add_argument(
         "--set",
         action="append",

@@ -171,8 +171,9 @@ def save(fig: plt.Figure, path: Path) -> Path:
 
 
 def kinematic_figures(result: nav.KinematicResult, out_dir: str | Path) -> list[Path]:
-    """All figures of a kinematic run, written to ``out_dir``; returns the paths."""
+    """All figures of a kinematic run, written to ``out_dir`` (created); returns the paths."""
     out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
     s = result.scenario
     paths = [("kinematic", result.state[:, :3], body_axes(result.state))]
     return [
@@ -193,43 +194,44 @@ FLAG_COLORS = {
 }
 
 
-def _shade_flags(ax, t: np.ndarray, flags: np.ndarray, names: Sequence[str]) -> None:
-    """Translation flags as shaded spans (a flag holds until the next sample)."""
-    for j, name in enumerate(names):
-        on = flags[:, j]
-        edges = np.flatnonzero(np.diff(np.r_[0, on.astype(int), 0]))
-        for start, stop in zip(edges[::2], edges[1::2], strict=True):
-            ax.axvspan(t[start], t[min(stop, len(t) - 1)], color=FLAG_COLORS[name], alpha=0.12,
-                       lw=0)  # fmt: skip
+def _flag_spans(t: np.ndarray, on: np.ndarray) -> list[tuple[float, float]]:
+    """(start, width) of the spans where a flag holds (until the next sample)."""
+    edges = np.flatnonzero(np.diff(np.r_[0, on.astype(int), 0]))
+    return [(t[a], t[min(b, len(t) - 1)] - t[a]) for a, b in zip(edges[::2], edges[1::2],
+                                                               strict=True)]  # fmt: skip
 
 
 def flight_tracking(flight) -> plt.Figure:
-    """References vs flown: bank, flight-path angle, course, airspeed; flags shaded."""
+    """References vs flown: bank, flight-path angle, course, airspeed; below them one band
+    per translation showing when it was active."""
     from fdm_bridge.guidance import FLAGS
 
-    fig, axs = plt.subplots(4, 1, figsize=(12, 11), sharex=True)
+    fig, axs = plt.subplots(5, 1, figsize=(12, 12), sharex=True,
+                            gridspec_kw={"height_ratios": [3, 3, 3, 3, 1.6]})  # fmt: skip
     t, ref = flight.t, flight.references
     series = (
         ("bank [deg]", np.degrees(flight.euler_rad[:, 0]), np.degrees(ref[:, 2])),
         ("flight-path angle gamma [deg]", np.degrees(flight.gamma_rad), np.degrees(ref[:, 1])),
-        (
-            "course chi [deg]",
-            np.degrees(nav.result.wrap(flight.course_rad)),
-            np.degrees(nav.result.wrap(ref[:, 0])),
-        ),
+        ("course chi [deg]", np.degrees(nav.result.wrap(flight.course_rad)),
+         np.degrees(nav.result.wrap(ref[:, 0]))),
         ("true airspeed [m/s]", flight.airspeed_mps[:, 0], ref[:, 3]),
-    )
-    for ax, (label, flown, wanted) in zip(axs, series, strict=True):
-        _shade_flags(ax, t, flight.flags, FLAGS)
+    )  # fmt: skip
+    for ax, (label, flown, wanted) in zip(axs, series, strict=False):
         ax.plot(t, wanted, "k--", lw=1.0, label="reference")
         ax.plot(t, flown, lw=1.4, label="flown")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    handles = [plt.Rectangle((0, 0), 1, 1, color=FLAG_COLORS[n], alpha=0.3) for n in FLAGS]
     axs[0].legend(loc="upper right", fontsize=8)
-    axs[-1].legend(handles, FLAGS, loc="lower right", fontsize=8, ncol=5,
-                   title="translation active")  # fmt: skip
-    axs[-1].set_xlabel("t [s]")
+    bands = axs[-1]
+    for j, name in enumerate(FLAGS):
+        bands.broken_barh(_flag_spans(t, flight.flags[:, j]), (j - 0.4, 0.8),
+                          color=FLAG_COLORS[name])  # fmt: skip
+    bands.set_yticks(range(len(FLAGS)), [f.replace("_", " ") for f in FLAGS], fontsize=8)
+    bands.set_ylim(-0.6, len(FLAGS) - 0.4)
+    bands.invert_yaxis()
+    bands.set_title("translation active", fontsize=9, loc="left")
+    bands.grid(alpha=0.3, axis="x")
+    bands.set_xlabel("t [s]")
     fig.suptitle(f"{flight.scenario.name} on {flight.profile.name}: references vs flown "
                  f"({flight.status})")  # fmt: skip
     fig.tight_layout()

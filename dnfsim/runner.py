@@ -22,6 +22,7 @@ def run_case(
     out_dir: str | Path,
     *,
     log: bool = True,
+    log_every: int = 1,
     figures: bool = False,
 ) -> dict:
     """Run ``model`` on ``scenario``, write ``out_dir/summary.json`` (and ``run.mcap``).
@@ -31,7 +32,8 @@ def run_case(
     scenario : the scenario (already validated).
     model : ``"kinematic"`` or ``"jsbsim:AIRCRAFT"`` (a profile name or a .toml path).
     out_dir : created if missing.
-    log : stream every sample of every model to ``run.mcap``.
+    log : stream the samples of every model to ``run.mcap``.
+    log_every : log every N-th sample (and always the last).
     figures : draw the PNG figures too.
 
     Returns
@@ -58,7 +60,8 @@ def run_case(
                 "geo_reference": [ref.lat_rad, ref.lon_rad, ref.h_m],  # the workspace centre
             }
             text = Path(profile.source).read_text()
-        with open_log(out / "run.mcap", scenario, parameters=params, aircraft_profile=text) as rl:
+        with open_log(out / "run.mcap", scenario, parameters=params, aircraft_profile=text,
+                      decimation=log_every) as rl:  # fmt: skip
             kin, flight = _run(scenario, profile, rl)
             summary = _summary(kin, flight)
             rl.finish(summary)

@@ -80,9 +80,15 @@ def test_load_channels_columns(paper_log):
 
 
 def test_messages_validate_against_schemas(paper_log):
+    path, _ = paper_log
+    seen = validate_log(path)
+    assert {"/scene", "/tf", "/events", *ch.KINEMATIC.topics} <= seen
+
+
+def validate_log(path: Path) -> set[str]:
+    """Validate every message of a log against its schema; returns the topics seen."""
     if not FOXGLOVE_SCHEMAS.is_dir():
         pytest.skip(f"Foxglove schemas not found at {FOXGLOVE_SCHEMAS}")
-    path, _ = paper_log
     own = {c.schema_name: c.schema() for m in ch.MODELS.values() for c in m.channels}
     validators: dict[str, jsonschema.Validator] = {}
     seen: set[str] = set()
@@ -101,7 +107,7 @@ def test_messages_validate_against_schemas(paper_log):
                 validators[schema.name] = cls(schema_dict)
             validators[schema.name].validate(orjson.loads(message.data))
             seen.add(channel.topic)
-    assert {"/scene", "/tf", "/events", *ch.KINEMATIC.topics} <= seen
+    return seen
 
 
 def test_frames_and_quaternions():
