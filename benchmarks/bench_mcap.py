@@ -77,7 +77,7 @@ def main() -> None:
     print(f"wall time bare {bare_s * 1e3:.1f} ms, logged {logged_s * 1e3:.1f} ms "
           f"(throughput ratio {figures['throughput_ratio_logged_to_bare']:.2f}, "
           f"{figures['logging_us_per_sample']:.1f} us of logging per sample)")  # fmt: skip
-    print(f"with the log written by a forked child (as dnfsim runs do): "
+    print(f"with the log written by a child process (as dnfsim runs do): "
           f"{background_s * 1e3:.1f} ms (throughput ratio "
           f"{figures['throughput_ratio_background_to_bare']:.2f})")  # fmt: skip
     print(f"log size {size / 1e6:.2f} MB = {figures['log_mb_per_sim_minute']:.2f} MB per "
