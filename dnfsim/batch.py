@@ -41,6 +41,7 @@ from dnfsim import batch_report, generator
 from dnfsim.batchfile import BatchError, BatchSpec, Scalar, load_batch, overrides
 from dnfsim.jsonio import read_json, write_json
 from dnfsim.runner import run_case
+from fdm_bridge import load_profile
 
 MANIFEST = "batch.json"
 RESULT = "result.json"
@@ -170,7 +171,11 @@ def _load(path: Path) -> tuple[nav.Scenario | None, str, str, str | None]:
 
 
 def _fingerprint(spec: BatchSpec, cases: Sequence[Case]) -> str:
+    """What the results depend on: models, aircraft profile texts, every case's scenario."""
     digest = hashlib.sha256(repr(spec.models).encode())
+    for model in spec.models:
+        if model.startswith("jsbsim:"):  # an edited profile invalidates the results
+            digest.update(load_profile(model.removeprefix("jsbsim:")).source.read_bytes())
     for case in cases:
         digest.update(f"\0{case.id}\0{case.text}".encode())
     return digest.hexdigest()
