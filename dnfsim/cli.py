@@ -81,6 +81,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
     from dnfsim.logreader import load_run
 
     run = load_run(args.log)
+    if not run.results:
+        raise nav.InputError(f"{args.log}: a dnfsim log with no samples (the run died early)")
     summary = run.summary or {}
     status = summary.get("status") or {
         k: summary[k]["status"] for k in ("kinematic", "jsbsim") if k in summary

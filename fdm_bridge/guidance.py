@@ -41,6 +41,10 @@ from nav import Command, wrap_angle
 
 G0_MPS2 = 9.80665
 TAU = math.tau
+# speed before climb: the climb limit ramps from the sustained descent at e = -0.7 to the
+# sustained climb at e = 0.3, e = (calibrated airspeed - v_floor) / (v_floor - v_min)
+CLIMB_RAMP = (-0.7, 0.3)
+MIN_AIRSPEED_FOR_RATES_MPS = 1.0  # turn-rate cap and bank use max(V, this): no V = 0 poles
 
 
 @dataclass(frozen=True)
@@ -130,10 +134,11 @@ def translate(
     airspeed = min(max(target, airspeed_ref_mps - step), airspeed_ref_mps + step)
     calibrated = airspeed_mps / tas_per_cas
     energy = (calibrated - v_floor) / (v_floor - limits.min_airspeed_mps)
-    w = min(1.0, max(0.0, energy + 0.7))
+    lo, hi = CLIMB_RAMP
+    w = min(1.0, max(0.0, (energy - lo) / (hi - lo)))
     climb = w * limits.max_climb_gamma_rad - (1.0 - w) * limits.max_descent_gamma_rad
     gamma = min(max(gamma_d, -limits.max_descent_gamma_rad), climb)
-    v = max(airspeed_mps, 1.0)
+    v = max(airspeed_mps, MIN_AIRSPEED_FOR_RATES_MPS)
     rate_cap = min(limits.g_tan_max_bank / v, limits.max_turn_rate_rps)
     rate = settings.k_phi3 * math.remainder(chi_d - course_rad, TAU)  # k_phi3 wrap(chi_d - chi)
     rate_capped = abs(rate) > rate_cap

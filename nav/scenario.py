@@ -42,11 +42,12 @@ class SimulationParams:
 
 @dataclass(frozen=True)
 class FlightParams:
-    """JSBSim run options; ``None`` means "take it from the aircraft profile".
+    """JSBSim run options.
 
     ``capture_radius`` (units) and the heading / flight-path-angle tolerances (deg) define
     ``arrived`` vs ``captured``; ``bank`` is the bank translation (``coordinated`` or
-    ``paper``); ``duration`` (s) bounds the flight.
+    ``paper``); ``duration`` (s) bounds the flight (``None``: 600 s);
+    ``metres_per_unit`` ``None`` takes the aircraft profile's.
     """
 
     capture_radius: float = 5.0
