@@ -18,12 +18,16 @@ G_MPS2 = 9.80665
 GUIDANCE_STEPS = 6  # 20 Hz references on a 120 Hz JSBSim
 
 # (aircraft, step) -> (window s, max rise s, max overshoot %, max steady error in step units)
-# Measured (rise s / overshoot % / steady error):
-#   c172p  bank 30 deg 1.50/10.2/0.49 deg, gamma 5 deg 1.02/12.5/0.004 deg,
-#          course 90 deg 7.0/0/0.26 deg, +10 kt 4.9/9.5/0.008 m/s, -10 kt 3.5/20/0.011 m/s
-#   J3Cub  bank 1.28/8.5/0.36 deg, gamma 4 deg (climb clip) -> -5 deg 1.64/4.2/0.10 deg
-#   t6texan2 bank 1.29/9.8/0.57 deg, gamma 5 deg 2.16/9.5/0.10 deg
-#   f16    bank 0.61/0/0.50 deg, gamma 5 deg 1.93/13.9/0.11 deg
+# Measured with the inner loop at 60 Hz (rise s / overshoot % / steady error; bank, gamma and
+# course errors in rad, airspeed in m/s):
+#   c172p    bank 1.49/10.2/0.0085  gamma 1.01/12.6/4e-5  course 7.0/0/0.0046
+#            +10 kt 4.9/9.9/0.011  -10 kt 3.5/19.9/0.0085
+#   J3Cub    bank 1.27/8.5/0.0064  gamma (-5 deg: climb clip 4 deg) 1.63/4.2/0.0017
+#            course 4.4/1.7/0.001  +10 kt 8.1/0.2/0.007  -10 kt 6.9/6.6/0.094
+#   t6texan2 bank 1.28/9.9/0.010  gamma 2.14/9.6/0.0018  course 17.6/0/0.053
+#            +10 kt 4.6/6.0/0.11  -10 kt 5.5/14.6/0.25
+#   f16      bank 0.59/0/0.0087  gamma 1.92/14.0/0.0019  course (60 s) 45.4/0/0.087
+#            +10 kt 4.0/13.9/0.13  -10 kt 5.4/13.3/0.17
 BOUNDS = {
     ("c172p", "bank"): (20.0, 2.5, 20.0, math.radians(1.0)),
     ("c172p", "gamma"): (20.0, 1.5, 25.0, math.radians(0.3)),
@@ -32,10 +36,19 @@ BOUNDS = {
     ("c172p", "speed_down"): (30.0, 6.0, 35.0, 0.3),
     ("J3Cub", "bank"): (20.0, 2.5, 20.0, math.radians(1.0)),
     ("J3Cub", "gamma"): (20.0, 2.5, 20.0, math.radians(0.3)),
+    ("J3Cub", "course"): (30.0, 7.0, 5.0, math.radians(1.5)),
+    ("J3Cub", "speed_up"): (30.0, 12.0, 10.0, 0.3),
+    ("J3Cub", "speed_down"): (30.0, 10.0, 15.0, 0.3),
     ("t6texan2", "bank"): (20.0, 2.5, 20.0, math.radians(1.0)),
     ("t6texan2", "gamma"): (20.0, 3.0, 20.0, math.radians(0.3)),
+    ("t6texan2", "course"): (30.0, 25.0, 5.0, math.radians(5.0)),
+    ("t6texan2", "speed_up"): (30.0, 7.0, 15.0, 0.4),
+    ("t6texan2", "speed_down"): (30.0, 8.0, 25.0, 0.5),
     ("f16", "bank"): (20.0, 1.5, 15.0, math.radians(1.5)),
     ("f16", "gamma"): (20.0, 3.0, 25.0, math.radians(0.3)),
+    ("f16", "course"): (60.0, 55.0, 5.0, math.radians(8.0)),
+    ("f16", "speed_up"): (30.0, 6.0, 25.0, 0.4),
+    ("f16", "speed_down"): (30.0, 8.0, 25.0, 0.4),
 }
 
 
