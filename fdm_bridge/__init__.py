@@ -12,6 +12,7 @@ from fdm_bridge.frames import GeoReference, geodetic_to_ned, ned_to_geodetic
 from fdm_bridge.profile import (
     Actuators,
     AircraftProfile,
+    Capture,
     Envelope,
     Gains,
     TrimPoint,
@@ -26,6 +27,7 @@ __all__ = [
     "Aircraft",
     "AircraftProfile",
     "AircraftState",
+    "Capture",
     "BridgeError",
     "Envelope",
     "FlightModelError",

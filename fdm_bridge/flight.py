@@ -14,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 
 from fdm_bridge.aircraft import RECORD_FIELDS, Aircraft, InitialCondition
-from fdm_bridge.flight_result import FlightResult
+from fdm_bridge.flight_result import FlightResult, capture_settings
 from fdm_bridge.frames import GeoReference
 from fdm_bridge.guidance import GuidanceLimits, GuidanceSettings, translate
 from fdm_bridge.profile import AircraftProfile
@@ -119,9 +119,9 @@ def _loop(scenario, profile, ac, law, mpu, observer):
     radii_sum = [ws.vehicle_radius + o.radius for o in ws.obstacles]
     r_bound = ws.radius - ws.vehicle_radius
     tx, ty, tz = scenario.target_ned
-    capture2 = fl.capture_radius**2
+    capture_radius, hdg_tol, gam_tol = capture_settings(scenario, profile)
+    capture2 = capture_radius**2
     psi_d = scenario.target_azimuth
-    hdg_tol, gam_tol = math.radians(fl.heading_tolerance_deg), math.radians(fl.gamma_tolerance_deg)
     bank_limit = env.max_bank_rad + UPSET_BANK_MARGIN_RAD
     nz_min, nz_max = -UPSET_NEGATIVE_G_FRACTION * env.max_load_factor, env.max_load_factor
     c = _COL
@@ -186,7 +186,7 @@ def _loop(scenario, profile, ac, law, mpu, observer):
             aligned = hdg <= hdg_tol and abs(gamma) <= gam_tol
             status = "arrived" if aligned else "captured"
             detail = (
-                f"entered the {fl.capture_radius:g}-unit sphere at t = {t:.2f} s with heading "
+                f"entered the {capture_radius:g}-unit sphere at t = {t:.2f} s with heading "
                 f"error {math.degrees(hdg):.1f} deg, gamma {math.degrees(gamma):.1f} deg"
             )
             break

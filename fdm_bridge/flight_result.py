@@ -6,6 +6,7 @@ plots consume it, and :meth:`FlightResult.summary` is computed from the arrays a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,20 @@ from nav.result import LYAPUNOV_REL_TOL, wrap
 FLIGHT_STATUSES = (
     "arrived", "captured", "collision", "ground", "stall", "upset", "diverged", "timeout",
 )  # fmt: skip
+
+
+def capture_settings(scenario: Scenario, profile: AircraftProfile) -> tuple[float, float, float]:
+    """(radius units, heading and gamma tolerances rad): the scenario's, else the profile's."""
+    fl, cap = scenario.flight, profile.capture
+    return (
+        cap.radius if fl.capture_radius is None else fl.capture_radius,
+        cap.heading_tolerance_rad
+        if fl.heading_tolerance_deg is None
+        else math.radians(fl.heading_tolerance_deg),
+        cap.gamma_tolerance_rad
+        if fl.gamma_tolerance_deg is None
+        else math.radians(fl.gamma_tolerance_deg),
+    )
 
 
 @dataclass(frozen=True)
@@ -121,6 +136,7 @@ class FlightResult:
         """The ``jsbsim`` section of ``summary.json``."""
         d = self.distance_to_target
         i = int(np.argmin(d))
+        radius, heading_tol, gamma_tol = capture_settings(self.scenario, self.profile)
         v = self.law[:, 7]
         env = self.profile.envelope
         return {
@@ -137,6 +153,11 @@ class FlightResult:
                 "flown_gamma_deg": float(np.degrees(self.gamma_rad[0])),
                 "flown_course_deg": float(np.degrees(self.course_rad[0])),
                 "true_airspeed_mps": float(self.airspeed_mps[0, 0]),
+            },
+            "capture": {
+                "radius": radius,
+                "heading_tolerance_deg": math.degrees(heading_tol),
+                "gamma_tolerance_deg": math.degrees(gamma_tol),
             },
             "closest_approach": {
                 "distance": float(d[i]),

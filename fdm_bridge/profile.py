@@ -83,6 +83,17 @@ class Actuators:
 
 
 @dataclass(frozen=True)
+class Capture:
+    """When a flight counts as at the target: the first entry into a sphere of ``radius``
+    (workspace units) is ``arrived`` with heading and flight-path-angle errors inside the
+    tolerances, ``captured`` otherwise. A scenario's ``[flight]`` values override these."""
+
+    radius: float = 5.0
+    heading_tolerance_rad: float = math.radians(15.0)
+    gamma_tolerance_rad: float = math.radians(10.0)
+
+
+@dataclass(frozen=True)
 class AircraftProfile:
     """Everything ``fdm_bridge`` needs to fly one JSBSim model."""
 
@@ -95,6 +106,7 @@ class AircraftProfile:
     gains: Gains
     actuators: Actuators
     source: Path
+    capture: Capture = Capture()
 
 
 @dataclass(frozen=True)
@@ -153,6 +165,11 @@ _ACTUATORS: _Spec = {
     "loop_rate_hz": _Field(float, 0.0, 1000.0, high_closed=True),
 }
 _SECTIONS = {"trim": _TRIM, "envelope": _ENVELOPE, "gains": _GAINS, "actuators": _ACTUATORS}
+_CAPTURE: _Spec = {  # optional table, every key optional
+    "radius": _NUMBER,
+    "heading_tolerance_deg": _Field(float, 0.0, 180.0, high_closed=True),
+    "gamma_tolerance_deg": _Field(float, 0.0, 90.0, high_closed=True),
+}
 
 
 def list_profiles() -> list[str]:
@@ -245,10 +262,10 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ProfileError(f"{src}: malformed TOML: {exc}") from None
-    top = {key: value for key, value in data.items() if key not in _SECTIONS}
+    top = {key: value for key, value in data.items() if key not in (*_SECTIONS, "capture")}
     for key in top:
         if key not in _TOP:
-            allowed = ", ".join([*_TOP, *(f"[{s}]" for s in _SECTIONS)])
+            allowed = ", ".join([*_TOP, *(f"[{s}]" for s in (*_SECTIONS, "capture"))])
             raise ProfileError(f"{src}: {key}: unknown key (allowed: {allowed})")
     head = _table(top, _TOP, f"{src}:")
     trim = _section(data, "trim", src)
@@ -292,4 +309,26 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
             gamma_ref_rate_rps=rad(actuators["gamma_ref_rate_deg_s"]),
         ),
         source=path,
+        capture=_capture(data.get("capture", {}), src),
+    )
+
+
+def _capture(table: Any, src: str) -> Capture:
+    """The optional ``[capture]`` table: missing keys take :class:`Capture`'s defaults."""
+    where = f"{src}: [capture]"
+    if not isinstance(table, dict):
+        raise ProfileError(f"{where}: must be a table, got {table!r}")
+    for key in table:
+        if key not in _CAPTURE:
+            raise ProfileError(f"{where} {key}: unknown key (allowed: {', '.join(_CAPTURE)})")
+    v = {key: _value(table, key, _CAPTURE[key], where) for key in table}
+    default = Capture()
+    return Capture(
+        radius=v.get("radius", default.radius),
+        heading_tolerance_rad=math.radians(v["heading_tolerance_deg"])
+        if "heading_tolerance_deg" in v
+        else default.heading_tolerance_rad,
+        gamma_tolerance_rad=math.radians(v["gamma_tolerance_deg"])
+        if "gamma_tolerance_deg" in v
+        else default.gamma_tolerance_rad,
     )

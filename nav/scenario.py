@@ -45,14 +45,15 @@ class FlightParams:
     """JSBSim run options.
 
     ``capture_radius`` (units) and the heading / flight-path-angle tolerances (deg) define
-    ``arrived`` vs ``captured``; ``bank`` is the bank translation (``coordinated`` or
+    ``arrived`` vs ``captured`` (``None``: the aircraft profile's ``[capture]`` values, else
+    5 units, 15 deg and 10 deg); ``bank`` is the bank translation (``coordinated`` or
     ``paper``); ``duration`` (s) bounds the flight (``None``: 600 s);
     ``metres_per_unit`` ``None`` takes the aircraft profile's.
     """
 
-    capture_radius: float = 5.0
-    heading_tolerance_deg: float = 15.0
-    gamma_tolerance_deg: float = 10.0
+    capture_radius: float | None = None
+    heading_tolerance_deg: float | None = None
+    gamma_tolerance_deg: float | None = None
     bank: str = "coordinated"
     metres_per_unit: float | None = None
     duration: float | None = None
@@ -174,6 +175,10 @@ class _Fields:
                 bound += f" and <= {hi}"
             raise ScenarioError(f"{self.where}: {self.name(key)}: must be {bound}, got {value}")
         return value
+
+    def optional(self, key: str, **bounds: float) -> float | None:
+        """:meth:`number` for a key whose absence means "not set" (``None``)."""
+        return None if self.data.get(key) is None else self.number(key, **bounds)
 
     def vector(self, key: str, n: int = 3, default: list | None = None) -> tuple[float, ...]:
         value = self.data.get(key, default)
@@ -315,17 +320,14 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
     )
 
     fl = tables["flight"]
-    mpu = fl.get("metres_per_unit")
-    dur = fl.get("duration")
+
     flight = FlightParams(
-        capture_radius=fl.number("capture_radius", FlightParams.capture_radius, lo=0.0),
-        heading_tolerance_deg=fl.number("heading_tolerance_deg",
-                                        FlightParams.heading_tolerance_deg, lo=0.0, hi=180.0),
-        gamma_tolerance_deg=fl.number("gamma_tolerance_deg", FlightParams.gamma_tolerance_deg,
-                                      lo=0.0, hi=90.0),
+        capture_radius=fl.optional("capture_radius", lo=0.0),
+        heading_tolerance_deg=fl.optional("heading_tolerance_deg", lo=0.0, hi=180.0),
+        gamma_tolerance_deg=fl.optional("gamma_tolerance_deg", lo=0.0, hi=90.0),
         bank=fl.choice("bank", BANK_MODES, FlightParams.bank),
-        metres_per_unit=None if mpu is None else fl.number("metres_per_unit", lo=0.0),
-        duration=None if dur is None else fl.number("duration", lo=0.0, hi=1e5),
+        metres_per_unit=fl.optional("metres_per_unit", lo=0.0),
+        duration=fl.optional("duration", lo=0.0, hi=1e5),
         guidance_rate_hz=fl.number("guidance_rate_hz", FlightParams.guidance_rate_hz, lo=0.0,
                                    hi=1000.0),
     )  # fmt: skip

@@ -7,7 +7,7 @@ import pytest
 
 import nav
 from dnfsim.compare import compare, distance_to_path
-from fdm_bridge import load_profile
+from fdm_bridge import ProfileError, load_profile
 from fdm_bridge.flight import fly, limits_of
 from fdm_bridge.guidance import G0_MPS2, GuidanceSettings, translate
 from tests.conftest import SCENARIOS
@@ -123,3 +123,24 @@ def test_paper_bank_mode_loses_the_aircraft(c172p):
     assert coordinated["status"] == "timeout"
     assert paper["status"] in ("collision", "ground", "stall", "upset")
     assert paper["t_end"] < 30.0
+
+
+def test_capture_settings_come_from_the_scenario_or_the_profile(c172p, tmp_path):
+    import dataclasses
+
+    from fdm_bridge import Capture
+    from fdm_bridge.flight_result import capture_settings
+
+    s = nav.load_scenario(SCENARIOS / "c172p-approach.toml")
+    assert capture_settings(s, c172p) == pytest.approx((5.0, math.radians(15), math.radians(10)))
+    wide = dataclasses.replace(c172p, capture=Capture(radius=9.0))
+    data = s.to_dict()
+    data["flight"] = {}  # the approach scenario sets all three: drop them
+    bare = nav.scenario_from_dict(data)
+    assert capture_settings(bare, wide)[0] == 9.0  # the profile's
+    assert capture_settings(s, wide)[0] == 5.0  # the scenario's wins
+    text = c172p.source.read_text().replace("heading_tolerance_deg = 15.0 ", "colour = 1 ")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    with pytest.raises(ProfileError, match=r"\[capture\] colour: unknown key"):
+        load_profile(bad)
