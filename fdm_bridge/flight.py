@@ -22,8 +22,6 @@ from nav import Controller, DipolarNavigationFunction, Scenario, ScenarioError
 from nav.simulate import segment_clearances
 
 DEFAULT_DURATION_S = 600.0
-UPSET_BANK_MARGIN_RAD = math.radians(30.0)  # upset: |bank| beyond max bank + this
-UPSET_NEGATIVE_G_FRACTION = 0.5  # upset: n_z below -this * max_load_factor
 _COL = {name: i for i, name in enumerate(RECORD_FIELDS)}
 
 FlightObserver = Callable[..., None]
@@ -68,8 +66,8 @@ def fly(
 
     Statuses: ``arrived`` / ``captured`` (first entry into the capture sphere, aligned or
     not), ``collision``, ``ground`` (h_agl <= 0, weight on wheels or gear load), ``stall``
-    (alpha above the profile's max_alpha), ``upset`` (n_z outside
-    [-0.5 max_load_factor, max_load_factor] or |bank| beyond max bank + 30 deg),
+    (alpha above the profile's max_alpha), ``upset`` (n_z outside the profile's
+    [min_load_factor, max_load_factor] or |bank| beyond its upset_bank),
     ``diverged`` (non-finite state), ``timeout``.
 
     Raises
@@ -122,8 +120,7 @@ def _loop(scenario, profile, ac, law, mpu, observer):
     capture_radius, hdg_tol, gam_tol = capture_settings(scenario, profile)
     capture2 = capture_radius**2
     psi_d = scenario.target_azimuth
-    bank_limit = env.max_bank_rad + UPSET_BANK_MARGIN_RAD
-    nz_min, nz_max = -UPSET_NEGATIVE_G_FRACTION * env.max_load_factor, env.max_load_factor
+    bank_limit, nz_min, nz_max = env.upset_bank_rad, env.min_load_factor, env.max_load_factor
     c = _COL
     i_t, i_agl, i_wow, i_gear = c["t_s"], c["h_agl_m"], c["weight_on_wheels"], c["gear_force_n"]
     i_alpha, i_nz, i_phi, i_gamma = c["alpha_rad"], c["load_factor"], c["phi_rad"], c["gamma_rad"]

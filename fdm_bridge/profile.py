@@ -45,6 +45,8 @@ class Envelope:
     max_turn_rate_rps: float
     max_alpha_rad: float
     max_load_factor: float
+    min_load_factor: float
+    upset_bank_rad: float
 
 
 @dataclass(frozen=True)
@@ -152,6 +154,8 @@ _ENVELOPE: _Spec = {
     "max_turn_rate_deg_s": _NUMBER,
     "max_alpha_deg": _ANGLE,
     "max_load_factor": _Field(float, 1.0),
+    "min_load_factor": _Field(float, None, 1.0),
+    "upset_bank_deg": _Field(float, 0.0, 180.0, high_closed=True),
 }
 _GAINS: _Spec = {name: _GAIN for name in Gains.__dataclass_fields__}
 _ACTUATORS: _Spec = {
@@ -302,6 +306,8 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
             max_turn_rate_rps=rad(env["max_turn_rate_deg_s"]),
             max_alpha_rad=rad(env["max_alpha_deg"]),
             max_load_factor=env["max_load_factor"],
+            min_load_factor=env["min_load_factor"],
+            upset_bank_rad=rad(env["upset_bank_deg"]),
         ),
         gains=Gains(**gains),
         actuators=Actuators(
