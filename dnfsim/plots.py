@@ -238,6 +238,26 @@ def flight_tracking(flight) -> plt.Figure:
     return fig
 
 
+def flight_rates(flight) -> plt.Figure:
+    """Fig. 6 for the aircraft: rates of bank, flight-path angle and course (the law's
+    omega1..3 as flown) and the body yaw rate r."""
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    t = flight.t
+    dt = np.diff(t)
+    angles = (flight.euler_rad[:, 0], flight.gamma_rad, flight.course_rad)
+    labels = ("bank rate", "flight-path-angle rate", "course rate")
+    for angle, label in zip(angles, labels, strict=True):
+        ax.plot(t[1:], nav.result.wrap(np.diff(angle)) / dt, lw=1.0, label=label)
+    ax.plot(t, flight.pqr_rps[:, 2], color="k", lw=1.6, label="body yaw rate r")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("rate [rad/s]")
+    ax.set_title(f"Fig. 6 on {flight.profile.name}: rotation rates history")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
 def flight_surfaces(flight) -> plt.Figure:
     """Normalised surface and throttle commands, and the load factor."""
     fig, axs = plt.subplots(2, 1, figsize=(12, 6.5), sharex=True)
@@ -307,6 +327,7 @@ def flight_figures(kin: nav.KinematicResult, flight, out_dir: str | Path) -> lis
     return kinematic_figures(kin, out) + [
         save(trajectory_views(s.workspace, s.target_ned, paths, title),
              out / "compare_trajectory.png"),
+        save(flight_rates(flight), out / "fig6_rates_jsbsim.png"),
         save(flight_tracking(flight), out / "flight_tracking.png"),
         save(flight_surfaces(flight), out / "flight_surfaces.png"),
         save(comparison(kin, flight), out / "compare_timeseries.png"),
