@@ -6,9 +6,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 import nav
 from dnfsim.logreader import LogError, load_channels
+
+# property tests draw the same examples on every run (CI included): a failure reproduces
+settings.register_profile("dnfsim", derandomize=True, print_blob=True)
+settings.load_profile("dnfsim")
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
