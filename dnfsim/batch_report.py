@@ -21,7 +21,6 @@ import numpy as np
 from dnfsim.batchfile import BatchError
 from dnfsim.jsonio import read_json
 
-LEAD = ("case", "model", "status", "error", "scenario")
 TIMING_KEYS = frozenset({"elapsed_s", "wall_time", "wall_time_s", "real_time_factor"})
 ARRIVED = ("arrived", "captured")
 SEVERITY = {"collision": 0, "diverged": 0, "ground": 0, "lost": 0, "timeout": 1}

@@ -97,11 +97,6 @@ class BatchSpec:
     generator: GeneratorSpec | None
     sweep: dict[str, tuple[Scalar, ...]]
 
-    @property
-    def n_scenarios(self) -> int:
-        """Number of scenarios (before the sweep)."""
-        return self.generator.count if self.generator else len(self.scenario_files)
-
     def sweep_points(self) -> list[dict[str, Scalar]]:
         """The sweep grid as a list of ``{"table.key": value}`` (last key varies fastest)."""
         keys = list(self.sweep)

@@ -412,16 +412,6 @@ def result_from_channels(
     return model.build(scenario, status, detail, metadata or {}, **arrays)
 
 
-def kinematic_result_from_channels(
-    scenario: nav.Scenario,
-    status: str,
-    detail: str,
-    channels: Mapping[str, Mapping[str, np.ndarray]],
-) -> nav.KinematicResult:
-    """Rebuild the :class:`nav.KinematicResult` of a run from its logged channels."""
-    return result_from_channels(KINEMATIC, scenario, status, detail, channels)
-
-
 def regenerated_summary(results: Mapping[str, Any]) -> dict[str, Any]:
     """The summary of a run rebuilt from its results, as the live run wrote it: one model's
     summary, or for a JSBSim run the kinematic, jsbsim and comparison sections."""

@@ -9,6 +9,7 @@ import nav
 from dnfsim.compare import compare, distance_to_path
 from fdm_bridge import ProfileError, load_profile
 from fdm_bridge.flight import fly, limits_of
+from fdm_bridge.flight_result import FLIGHT_STATUSES
 from fdm_bridge.guidance import G0_MPS2, GuidanceSettings, translate
 from tests.conftest import SCENARIOS
 
@@ -121,7 +122,7 @@ def test_paper_bank_mode_loses_the_aircraft(c172p):
     coordinated = fly(s.with_overrides(flight={"duration": 60.0}), c172p).summary()
     paper = fly(s.with_overrides(flight={"duration": 60.0, "bank": "paper"}), c172p).summary()
     assert coordinated["status"] == "timeout"
-    assert paper["status"] in ("collision", "ground", "stall", "upset")
+    assert paper["status"] in set(FLIGHT_STATUSES) - {"arrived", "captured", "timeout"}
     assert paper["t_end"] < 30.0
 
 

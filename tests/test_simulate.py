@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import nav
+from nav.result import STATUSES
 from tests.conftest import SCENARIOS
 
 
@@ -73,6 +74,7 @@ def _random_scenarios(paper: nav.Scenario, count: int, seed: int):
 def test_seeded_random_batch_has_no_collision_with_the_speed_cap(paper):
     results = [nav.simulate(s) for s in _random_scenarios(paper, 30, seed=11)]
     statuses = [r.status for r in results]
+    assert set(statuses) <= set(STATUSES)
     assert "collision" not in statuses and "diverged" not in statuses
     for r in results:  # and every sampled clearance is positive
         assert r.clearance_obstacles.min() > 0 and r.clearance_boundary.min() > 0
