@@ -256,7 +256,9 @@ def test_garbage_empty_truncated_missing(paper_log, tmp_path):
 
 def test_foxglove_layout_paths_exist():
     layout = orjson.loads((REPO / "docs" / "foxglove-layout.json").read_bytes())
-    fields = {c.topic: {"t", *(f.key for f in c.fields)} for c in ch.KINEMATIC.channels}
+    fields = {
+        c.topic: {"t", *(f.key for f in c.fields)} for m in ch.MODELS.values() for c in m.channels
+    }
     paths = [p["value"] for cfg in layout["configById"].values() for p in cfg.get("paths", [])]
     assert paths
     for path in paths:
