@@ -10,15 +10,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from itertools import chain
 
 import numpy as np
 
 from fdm_bridge.aircraft import RECORD_FIELDS, Aircraft, InitialCondition
 from fdm_bridge.flight_result import FlightResult, capture_settings
 from fdm_bridge.frames import GeoReference
-from fdm_bridge.guidance import GuidanceLimits, GuidanceSettings, translate
+from fdm_bridge.guidance import GuidanceLimits, GuidanceSettings, Reference, translate
 from fdm_bridge.profile import AircraftProfile
-from nav import Controller, DipolarNavigationFunction, Scenario, ScenarioError
+from nav import Command, Controller, DipolarNavigationFunction, Scenario, ScenarioError
 from nav.simulate import segment_clearances
 
 DEFAULT_DURATION_S = 600.0
@@ -232,9 +233,17 @@ def flight_row(rec, cmd, r, clear_obs, clear_bound) -> dict:
     return row
 
 
+def _stack(rows, width: int) -> np.ndarray:
+    """(len(rows), width) float array of equal-length float rows (bools become 0.0 / 1.0);
+    one pass over the flattened values, about twice as fast as ``np.array(rows)``."""
+    flat = np.fromiter(chain.from_iterable(rows), dtype=float, count=len(rows) * width)
+    return flat.reshape(len(rows), width)
+
+
 def _to_result(scenario, profile, mpu, status, detail, rows) -> FlightResult:
-    rec = np.array([r[0] for r in rows])
-    refs = np.array([r[2] for r in rows])
+    recs, cmds, refs, clear_obs, clear_bound = zip(*rows, strict=True)
+    rec = _stack(recs, len(RECORD_FIELDS))
+    refs = _stack(refs, len(Reference._fields))
     return FlightResult(
         scenario=scenario,
         profile=profile,
@@ -243,9 +252,9 @@ def _to_result(scenario, profile, mpu, status, detail, rows) -> FlightResult:
         detail=detail,
         t=rec[:, _COL["t_s"]],
         **{attr: rec[:, i] for attr, i in _FROM_RECORD.items()},
-        law=np.array([r[1] for r in rows]),
+        law=_stack(cmds, len(Command._fields)),
         references=refs[:, :5].astype(float),
         flags=refs[:, 5:].astype(bool),
-        clearance_obstacles=np.array([r[3] for r in rows]).reshape(len(rows), -1),
-        clearance_boundary=np.array([r[4] for r in rows]),
+        clearance_obstacles=np.array(clear_obs).reshape(len(rows), -1),
+        clearance_boundary=np.array(clear_bound),
     )

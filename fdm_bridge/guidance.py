@@ -38,6 +38,7 @@ from functools import cached_property
 from typing import NamedTuple
 
 from nav import Command, wrap_angle
+from nav.control import clamp
 
 G0_MPS2 = 9.80665
 TAU = math.tau
@@ -127,28 +128,28 @@ def translate(
     gamma_d = -cmd.phi2_d if front_side else cmd.phi2_d
     reversing = cmd.u < 0.0
     demand = v_floor if reversing else cmd.u * settings.metres_per_unit / tas_per_cas
-    target = min(max(demand, v_floor), limits.cruise_airspeed_mps)
+    target = clamp(demand, v_floor, limits.cruise_airspeed_mps)
     speed_clipped = not reversing and target != demand
     step = limits.airspeed_rate_mps2 * settings.dt_s
     target *= tas_per_cas
-    airspeed = min(max(target, airspeed_ref_mps - step), airspeed_ref_mps + step)
+    airspeed = clamp(target, airspeed_ref_mps - step, airspeed_ref_mps + step)
     calibrated = airspeed_mps / tas_per_cas
     energy = (calibrated - v_floor) / (v_floor - limits.min_airspeed_mps)
     lo, hi = CLIMB_RAMP
-    w = min(1.0, max(0.0, (energy - lo) / (hi - lo)))
+    w = clamp((energy - lo) / (hi - lo), 0.0, 1.0)
     climb = w * limits.max_climb_gamma_rad - (1.0 - w) * limits.max_descent_gamma_rad
-    gamma = min(max(gamma_d, -limits.max_descent_gamma_rad), climb)
+    gamma = clamp(gamma_d, -limits.max_descent_gamma_rad, climb)
     v = max(airspeed_mps, MIN_AIRSPEED_FOR_RATES_MPS)
     rate_cap = min(limits.g_tan_max_bank / v, limits.max_turn_rate_rps)
     rate = settings.k_phi3 * math.remainder(chi_d - course_rad, TAU)  # k_phi3 wrap(chi_d - chi)
     rate_capped = abs(rate) > rate_cap
-    rate = max(-rate_cap, min(rate_cap, rate))
+    rate = clamp(rate, -rate_cap, rate_cap)
     if settings.bank_mode == "coordinated":
         bank = math.atan(v * rate * math.cos(gamma) / G0_MPS2)
     else:
         bank = cmd.phi1_d
     max_bank = limits.max_bank_rad
-    bank = max(-max_bank, min(max_bank, bank))
+    bank = clamp(bank, -max_bank, max_bank)
     # positional: this runs at every guidance step
     return Reference(wrap_angle(chi_d), gamma, bank, airspeed, rate, speed_clipped, reversing,
                      rate_capped, gamma != gamma_d, front_side)  # fmt: skip

@@ -78,6 +78,13 @@ class Command(NamedTuple):
     u_raw: float  # u of (4a) before the cap, units/s
 
 
+def clamp(x: float, lo: float, hi: float) -> float:
+    """``x`` clipped to ``[lo, hi]``: ``min(max(x, lo), hi)`` for the hot paths (two plain
+    comparisons cost a third of the builtins' calls)."""
+    x = lo if lo > x else x
+    return hi if hi < x else x
+
+
 def wrap_angle(a: float) -> float:
     """Wrap an angle to (-pi, pi]."""
     w = math.remainder(a, math.tau)
@@ -114,7 +121,7 @@ class Controller:
         proj = math.cos(phi3) * c2 * vx + math.sin(phi3) * c2 * vy - math.sin(phi2) * vz
         f1 = p.k_u * (vx * vx + vy * vy + vz * vz) + p.k_z * (dx * dx + dy * dy + dz * dz)
         u_raw = -f1 if proj >= 0.0 else f1  # eq. (4a)
-        u = u_raw if p.u_max is None else max(-p.u_max, min(p.u_max, u_raw))
+        u = u_raw if p.u_max is None else clamp(u_raw, -p.u_max, p.u_max)
         phi3_d = math.atan2(s * vy, s * vx)
         phi2_d = math.atan2(-s * vz, math.hypot(vx, vy))
         k1, k2, k3 = p.k_phi
