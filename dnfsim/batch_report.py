@@ -216,7 +216,7 @@ def build_report(out: str | Path) -> Path:
                                                                      statuses)]  # fmt: skip
     worst = worst_rows(rows)
     if worst:
-        body = [[r["case"], r["status"], f"{min_clearance(r):.3g}", r.get("t_end", "")]
+        body = [[r["case"], r["status"], f"{min_clearance(r):.3g}", f"{float(r['t_end']):.4g}"]
                 for r in worst]  # fmt: skip
         lines += ["## Worst kinematic cases", "",
                   *_table(["case", "status", "min clearance", "t_end"], body)]  # fmt: skip
