@@ -20,9 +20,9 @@ from fdm_bridge.frames import GeoReference
 from fdm_bridge.guidance import GuidanceLimits, GuidanceSettings, Reference, translate
 from fdm_bridge.profile import AircraftProfile
 from nav import Command, Controller, DipolarNavigationFunction, Scenario, ScenarioError
+from nav.scenario import DEFAULT_FLIGHT_DURATION_S
 from nav.simulate import segment_clearances
 
-DEFAULT_DURATION_S = 600.0
 _COL = {name: i for i, name in enumerate(RECORD_FIELDS)}
 
 FlightObserver = Callable[..., None]
@@ -111,7 +111,7 @@ def _loop(scenario, profile, ac, law, mpu, observer):
     settings = GuidanceSettings(
         limits_of(profile), mpu, scenario.control.k_phi[2], steps * ac.dt_s, fl.bank
     )
-    duration = fl.duration or DEFAULT_DURATION_S
+    duration = fl.duration or DEFAULT_FLIGHT_DURATION_S
     n_max = math.ceil(duration / (steps * ac.dt_s))
     ws = scenario.workspace
     centers = [tuple(o.center_ned) for o in ws.obstacles]

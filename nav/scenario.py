@@ -21,6 +21,8 @@ from nav.navfun import DipolarNavigationFunction
 from nav.workspace import Obstacle, Workspace
 
 BANK_MODES = ("coordinated", "paper")
+MAX_SAMPLES = 1e6  # per run and model: the result arrays (and rows) stay below ~1 GB
+DEFAULT_FLIGHT_DURATION_S = 600.0  # [flight] duration when the scenario gives none
 
 
 @dataclass(frozen=True)
@@ -332,6 +334,16 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
                                    hi=1000.0),
     )  # fmt: skip
 
+    for table, duration, rate in (
+        ("simulation", simulation.duration, control.rate_hz),
+        ("flight", flight.duration or DEFAULT_FLIGHT_DURATION_S, flight.guidance_rate_hz),
+    ):
+        if duration * rate > MAX_SAMPLES:
+            raise ScenarioError(
+                f"{where}: {table}.duration: {duration:g} s at {rate:g} Hz is "
+                f"{duration * rate:.3g} samples, more than the {MAX_SAMPLES:.0e} a run holds "
+                "in memory"
+            )
     if not top.get("name").strip():
         raise ScenarioError(f"{where}: name: must not be empty")
     return Scenario(

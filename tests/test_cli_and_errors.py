@@ -109,3 +109,8 @@ def test_set_overrides_a_scenario_key(tmp_path):
     assert s["control"]["bank_law"] == "paper"
     p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--set", "navigation.k=60")
     assert p.returncode == 2 and "navigation.k" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_a_run_too_long_to_hold_in_memory_is_refused():
+    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--set", "simulation.duration=90000")
+    assert p.returncode == 2 and "simulation.duration" in p.stderr and "samples" in p.stderr
