@@ -62,7 +62,7 @@ def scenario_for(profile) -> tuple:
 
 def initial_condition(scenario, profile) -> InitialCondition:
     """The InitialCondition fly() starts ``scenario`` from."""
-    mpu = scenario.flight.metres_per_unit or profile.metres_per_unit
+    mpu = flight.metres_per_unit(scenario, profile)
     return InitialCondition(
         ref=flight.geo_reference(scenario, profile, mpu),
         p_ned_m=tuple(c * mpu for c in scenario.start_ned),
@@ -186,7 +186,7 @@ def instrumented_fly(scenario, profile, aircraft: Aircraft) -> tuple[Breakdown, 
 
 def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> float:
     """Wall time of fly() streaming to run.mcap exactly as ``dnfsim run`` does."""
-    mpu = scenario.flight.metres_per_unit or profile.metres_per_unit
+    mpu = flight.metres_per_unit(scenario, profile)
     params = {"aircraft": profile.name, "metres_per_unit": mpu}
     text = Path(profile.source).read_text()
     t0 = time.perf_counter()

@@ -10,7 +10,7 @@ from dnfsim.jsonio import write_json
 from dnfsim.logproc import BackgroundRunLog, open_log
 from dnfsim.logwriter import RunLog
 from fdm_bridge import AircraftProfile, FlightModelError, load_profile
-from fdm_bridge.flight import fly, geo_reference
+from fdm_bridge.flight import fly, geo_reference, metres_per_unit
 from fdm_bridge.flight_result import FlightResult
 
 MODELS_HELP = '"kinematic" or "jsbsim:AIRCRAFT" (e.g. "jsbsim:c172p")'
@@ -77,11 +77,6 @@ def run_case(
         else:
             plots.flight_figures(kin, flight, out)
     return summary
-
-
-def metres_per_unit(scenario: nav.Scenario, profile: AircraftProfile) -> float:
-    """The workspace scale of a flight: the scenario's, else the profile's."""
-    return scenario.flight.metres_per_unit or profile.metres_per_unit
 
 
 def _summary(kin: nav.KinematicResult, flight: FlightResult | None) -> dict:

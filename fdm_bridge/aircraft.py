@@ -65,6 +65,10 @@ _RECORD: tuple[tuple[str, str, float], ...] = (
     ("weight_on_wheels", STATE.wow, 1.0),
 )
 RECORD_FIELDS: tuple[str, ...] = (*(f for f, _, _ in _RECORD), "north_m", "east_m", "down_m")
+_STATE_VECTOR = tuple(
+    RECORD_FIELDS.index(f)
+    for f in ("north_m", "east_m", "down_m", "phi_rad", "gamma_rad", "course_rad", "airspeed_mps")
+)
 
 
 @dataclass(frozen=True)
@@ -321,19 +325,9 @@ class Aircraft:
             raise FlightModelError(f"{self.profile.source}: JSBSim failed: {message}") from None
 
     def state_vector(self) -> tuple[float, float, float, float, float, float, float]:
-        """Fast read-out for guidance: ``(n_m, e_m, d_m, bank, gamma, course, airspeed_mps)``."""
-        node, ref = self._node, self._ref
-        lon = node[STATE.long_gc_rad].get_double_value() - ref.lon_rad
-        lon = (lon + math.pi) % (2.0 * math.pi) - math.pi
-        return (
-            (node[STATE.lat_geod_rad].get_double_value() - ref.lat_rad) * self._north_per_rad,
-            lon * self._east_per_rad,
-            ref.h_m - node[STATE.h_sl_ft].get_double_value() * FT_TO_M,
-            node[STATE.phi_rad].get_double_value(),
-            node[STATE.gamma_rad].get_double_value(),
-            node[STATE.psi_gt_rad].get_double_value(),
-            node[STATE.vt_fps].get_double_value() * FT_TO_M,
-        )
+        """``(n_m, e_m, d_m, bank, gamma, course, airspeed_mps)`` from :meth:`record_vector`."""
+        rec = self.record_vector()
+        return tuple(rec[i] for i in _STATE_VECTOR)  # type: ignore[return-value]
 
     def record_vector(self) -> list[float]:
         """Everything a flight records, as one flat list in :data:`RECORD_FIELDS` order (SI),

@@ -43,6 +43,11 @@ def limits_of(profile: AircraftProfile) -> GuidanceLimits:
     )
 
 
+def metres_per_unit(scenario: Scenario, profile: AircraftProfile) -> float:
+    """The workspace scale of a flight: the scenario's ``[flight]`` value, else the profile's."""
+    return scenario.flight.metres_per_unit or profile.metres_per_unit
+
+
 def geo_reference(scenario: Scenario, profile: AircraftProfile, mpu: float) -> GeoReference:
     """The workspace centre, placed so that the start is at the profile's trim altitude."""
     return GeoReference(h_m=profile.trim.altitude_m + scenario.start_ned[2] * mpu)
@@ -77,8 +82,7 @@ def fly(
         The start cannot be trimmed, or JSBSim failed (a non-finite state is not an error:
         it ends the flight ``diverged``).
     """
-    fl = scenario.flight
-    mpu = fl.metres_per_unit or profile.metres_per_unit
+    mpu = metres_per_unit(scenario, profile)
     ref = geo_reference(scenario, profile, mpu)
     law = Controller(DipolarNavigationFunction.from_scenario(scenario), scenario.control)
     own = aircraft is None

@@ -88,7 +88,7 @@ class Reference(NamedTuple):
     front_side: bool
 
 
-FLAGS = ("speed_clipped", "reversing", "rate_capped", "gamma_clipped", "front_side")
+FLAGS = Reference._fields[5:]  # the translation flags, in Reference order
 
 
 @dataclass(frozen=True)
