@@ -187,19 +187,14 @@ class Aircraft:
         self.profile = profile
         self.dt_s = dt_s
         self._build = make_build(profile, dt_s)
+        self._names = ALL_NAMES + (PISTON_ONLY if profile.trim.engine == "piston" else ())
         try:
-            self._fdm = load_fdm(profile, self._build, dt_s)
-            names = ALL_NAMES + (PISTON_ONLY if profile.trim.engine == "piston" else ())
-            check_properties(self._fdm, names, f"{profile.source}: model {profile.model}")
+            self._load()
+            check_properties(self._fdm, self._names, f"{profile.source}: model {profile.model}")
         except BaseException:
             remove_build(self._build)
             raise
         self._finalizer = weakref.finalize(self, remove_build, self._build)
-        manager = self._fdm.get_property_manager()
-        self._node = {name: manager.get_node(name) for name in names}
-        self._record_getters = tuple(
-            (self._node[name].get_double_value, scale) for _, name, scale in _RECORD
-        )
         self._ref: GeoReference | None = None
         self._north_per_rad = 0.0
         self._east_per_rad = 0.0
@@ -217,6 +212,15 @@ class Aircraft:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def _load(self) -> None:
+        """A freshly loaded executive of the build, and handles on its properties."""
+        self._fdm = load_fdm(self.profile, self._build, self.dt_s)
+        manager = self._fdm.get_property_manager()
+        self._node = {name: manager.get_node(name) for name in self._names}
+        self._record_getters = tuple(
+            (self._node[name].get_double_value, scale) for _, name, scale in _RECORD
+        )
+
     def _set(self, name: str, value: float) -> None:
         self._node[name].set_double_value(float(value))
 
@@ -226,7 +230,12 @@ class Aircraft:
     def start(self, initial: InitialCondition) -> AircraftState:
         """Place the aircraft, trim it and hand it to the inner loop.
 
-        References are set to the trimmed condition (course, gamma, wings level, airspeed).
+        Every start but the first reloads the model: JSBSim keeps state (engine, FCS
+        filters, the trim's starting point) across ``reset_to_initial_conditions``, and a
+        closed loop amplifies it (up to kilometres after two minutes), so that a restarted
+        aircraft would not repeat a fresh one. References are set to the trimmed condition
+        (course, gamma, wings level, airspeed); the loops' integrators start at the trimmed
+        commands.
 
         Raises
         ------
@@ -236,9 +245,9 @@ class Aircraft:
         prof, env = self.profile, self.profile.envelope
         gamma = min(max(initial.gamma_rad, -env.max_descent_gamma_rad), env.max_climb_gamma_rad)
         lat, lon, h_m = ned_to_geodetic(np.asarray(initial.p_ned_m, dtype=float), initial.ref)
-        self._set(REF.enable, 0.0)
         if self._started:
-            self._fdm.reset_to_initial_conditions(0)
+            self._load()
+        self._started = True  # even a failed trim leaves state behind
         self._set(IC.lat_geod_deg, math.degrees(float(lat)))
         self._set(IC.long_gc_deg, math.degrees(float(lon)))
         self._set(IC.h_sl_ft, float(h_m) / FT_TO_M)
@@ -284,7 +293,6 @@ class Aircraft:
             self._get(STATE.vt_fps) * FT_TO_M,
         )
         self._set(REF.enable, 1.0)
-        self._started = True
         return self.state()
 
     # -- hot path ----------------------------------------------------------------------

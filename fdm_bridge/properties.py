@@ -85,14 +85,18 @@ class ReferenceNames:
     airspeed_mps: str = "dnf/ref/airspeed-mps"
 
 
-@dataclass(frozen=True)
-class TrimOffsetNames:
-    """Trimmed commands the inner loop adds its corrections to."""
+INTEGRATOR_START = "/initial-integrator-value"
 
-    aileron: str = "dnf/trim/aileron"
-    elevator: str = "dnf/trim/elevator"
-    rudder: str = "dnf/trim/rudder"
-    throttle: str = "dnf/trim/throttle"
+
+@dataclass(frozen=True)
+class TrimStartNames:
+    """Where the trimmed commands go: the starting value of each loop's ``<pid>`` integrator
+    (write-only; the pid is the name without :data:`INTEGRATOR_START`)."""
+
+    aileron: str = "dnf/aileron/pid" + INTEGRATOR_START
+    elevator: str = "dnf/elevator/pid" + INTEGRATOR_START
+    rudder: str = "dnf/rudder/pid" + INTEGRATOR_START
+    throttle: str = "dnf/throttle/pid" + INTEGRATOR_START
 
 
 @dataclass(frozen=True)
@@ -107,7 +111,7 @@ IC = InitialConditionNames()
 CONTROL = ControlNames()
 STATE = StateNames()
 REF = ReferenceNames()
-TRIM = TrimOffsetNames()
+TRIM = TrimStartNames()
 LOOP = LoopOutputNames()
 
 PISTON_ONLY: tuple[str, ...] = (CONTROL.magneto_cmd,)

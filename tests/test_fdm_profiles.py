@@ -77,19 +77,15 @@ def _run_manoeuvre(aircraft: Aircraft) -> np.ndarray:
 
 
 def test_runs_are_bit_identical():
-    """Two fresh aircraft flying the same start: bit-identical states.
-
-    Restarting the *same* aircraft is not bit-identical (JSBSim keeps some state, e.g. the
-    engine's, across ``reset_to_initial_conditions``; measured difference 1.4e-9), so it is
-    only checked to 1e-6.
-    """
+    """Two fresh aircraft flying the same start, and a restart of the first (which reloads
+    its model): bit-identical states."""
     profile = load_profile("c172p")
     with Aircraft(profile) as first, Aircraft(profile) as second:
         a = _run_manoeuvre(first)
         b = _run_manoeuvre(second)
         restarted = _run_manoeuvre(first)
     assert np.array_equal(a, b)
-    np.testing.assert_allclose(restarted, a, rtol=0.0, atol=1e-6)
+    assert np.array_equal(restarted, a)
 
 
 def test_unreachable_trim_raises_trim_error():

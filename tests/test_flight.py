@@ -7,7 +7,7 @@ import pytest
 
 import nav
 from dnfsim.compare import compare, distance_to_path
-from fdm_bridge import ProfileError, load_profile
+from fdm_bridge import Aircraft, ProfileError, load_profile
 from fdm_bridge.flight import fly, limits_of
 from fdm_bridge.flight_result import FLIGHT_STATUSES
 from fdm_bridge.guidance import G0_MPS2, GuidanceSettings, translate
@@ -112,6 +112,10 @@ def test_flight_is_deterministic(c172p):
     a, b = fly(s, c172p), fly(s, c172p)
     assert np.array_equal(a.p_ned_m, b.p_ned_m) and np.array_equal(a.law, b.law)
     assert a.summary() == b.summary()
+    with Aircraft(c172p) as reused:  # a second flight on one aircraft repeats a fresh one
+        fly(s.with_overrides(start={"position": [-60.0, 10.0, 0.0]}), c172p, aircraft=reused)
+        c = fly(s, c172p, aircraft=reused)
+    assert np.array_equal(a.p_ned_m, c.p_ned_m) and np.array_equal(a.law, c.law)
 
 
 def test_paper_bank_mode_loses_the_aircraft(c172p):
