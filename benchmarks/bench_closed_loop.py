@@ -15,7 +15,7 @@ survive a shared, noisy machine), over the same simulated time at the same dt (1
 scenarios/paper.toml with ``flight.duration = 120`` and ``capture_radius = 0.001`` so that it
 flies the whole duration; where an aircraft ends that flight within half the duration the
 benchmark falls back to a level start on the target axis (and reports both). Then one
-instrumented ``fly()`` gives the per-call breakdown (law / translate / record_vector / ...).
+instrumented ``fly()`` gives the per-call breakdown (law / translate / raw_record / ...).
 
 The last line is one JSON object of the figures.
 """
@@ -112,7 +112,7 @@ def timed_run(step, n_steps: int) -> float:
 
 PARTS = (
     "start",
-    "record_vector",
+    "raw_record",
     "law",
     "translate",
     "segment_clearances",
@@ -167,7 +167,7 @@ def instrumented_fly(scenario, profile, aircraft: Aircraft) -> tuple[Breakdown, 
     flight.translate = bd.wrap("translate", saved["translate"])
     flight.segment_clearances = bd.wrap("segment_clearances", saved["segment_clearances"])
     flight._to_result = bd.wrap("to_result", saved["_to_result"])
-    for name in ("start", "record_vector", "set_references", "run"):
+    for name in ("start", "raw_record", "set_references", "run"):
         setattr(aircraft, name, bd.wrap(name, getattr(aircraft, name)))
     try:
         t0 = time.perf_counter()
@@ -176,7 +176,7 @@ def instrumented_fly(scenario, profile, aircraft: Aircraft) -> tuple[Breakdown, 
     finally:
         for name, fn in saved.items():
             setattr(flight, name, fn)
-        for name in ("start", "record_vector", "set_references", "run"):
+        for name in ("start", "raw_record", "set_references", "run"):
             delattr(aircraft, name)  # back to the class methods
     return bd, wall, result
 

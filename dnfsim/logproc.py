@@ -1,11 +1,12 @@
 """A :class:`~dnfsim.logwriter.RunLog` in a child process, so that logging does not slow the run.
 
 Encoding JSON and writing MCAP costs more per sample than a JSBSim guidance step. With
-:class:`BackgroundRunLog` the run's loop only appends the observer's numbers to a float64
-buffer (about a microsecond); once per ``flush_period_s`` of simulated time the buffer goes
-down a pipe to a child process that unpacks it (bit for bit), builds the rows, writes them
-with a plain :class:`RunLog` and flushes, on the other core. Same interface and the same
-file as :class:`RunLog`.
+:class:`BackgroundRunLog` the run's loop only packs its numbers into float64 buffers (the
+kinematic observer appends each sample, about a microsecond; a flight hands over the blocks
+``fly`` packs anyway); once per ``flush_period_s`` (flights: once per simulated second) a
+buffer goes down a pipe to a child process that unpacks it (bit for bit), builds the rows,
+writes them with a plain :class:`RunLog` and flushes, on the other core. Same interface
+and the same file as :class:`RunLog`.
 
 The child comes from multiprocessing's ``forkserver`` (a small server process started on
 first use), not from a fork of the run itself: a forked copy of a big process makes the
@@ -33,13 +34,9 @@ import nav
 from dnfsim import channels as ch
 from dnfsim.logreader import LogError
 from dnfsim.logwriter import LogBase, RunLog
-from fdm_bridge.aircraft import RECORD_FIELDS
-from fdm_bridge.guidance import Reference
+from fdm_bridge.flight import SAMPLE_FIELDS
 
-# widths of the packed parts of a sample (see the observers)
-N_COMMAND = len(nav.Command._fields)
-N_RECORD = len(RECORD_FIELDS)
-N_REFERENCE = len(Reference._fields)
+N_COMMAND = len(nav.Command._fields)  # width of the law's part of a packed kinematic sample
 
 
 def _serve(conn, path: Path, scenario: nav.Scenario, kwargs: dict) -> None:
@@ -67,10 +64,7 @@ def _serve(conn, path: Path, scenario: nav.Scenario, kwargs: dict) -> None:
             elif kind == "jsbsim":
                 observe = streams.get(kind) or log.flight_observer(msg[1])
                 streams[kind] = observe
-                a, b = N_RECORD, N_RECORD + N_COMMAND
-                for v in _rows(msg[2], b + N_REFERENCE + m + 1):
-                    ref = Reference(*v[b : b + N_REFERENCE])
-                    observe(v[:a], nav.Command(*v[a:b]), ref, v[b + N_REFERENCE : -1], v[-1])
+                observe(np.frombuffer(msg[2]).reshape(-1, len(SAMPLE_FIELDS)))
             elif kind == "end":
                 log.end(*msg[1:])
             elif kind == "event":
@@ -156,17 +150,12 @@ class BackgroundRunLog(LogBase):
         return observe
 
     def flight_observer(self, metres_per_unit: float):
-        """Observer for ``fdm_bridge.flight.fly``, packed like :meth:`kinematic_observer`."""
-        buf, sent = self._batcher(("jsbsim", metres_per_unit))
-        append, extend = buf.append, buf.extend
+        """Observer for ``fdm_bridge.flight.fly``: each block it receives (one per simulated
+        second) goes down the pipe as it is."""
 
-        def observe(rec, cmd, ref, clear_obs, clear_bound) -> None:
-            extend(rec)
-            extend(cmd)
-            extend(ref)
-            extend(clear_obs)
-            append(clear_bound)
-            sent(rec[0])
+        def observe(block: np.ndarray) -> None:
+            with self.atomic():
+                self._conn.send(("jsbsim", metres_per_unit, block.tobytes()))
 
         return observe
 

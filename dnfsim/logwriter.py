@@ -51,6 +51,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
+import numpy as np
 import orjson
 import tomli_w
 from mcap.records import MessageIndex
@@ -442,32 +443,41 @@ class RunLog(LogBase):
         return observe
 
     def flight_observer(self, metres_per_unit: float):
-        """An observer for ``fdm_bridge.flight.fly(..., observer=...)`` logging every sample,
-        with ``/events`` for the trimmed start and each translation switching on or off."""
-        from fdm_bridge.aircraft import RECORD_FIELDS
-        from fdm_bridge.flight import flight_row
+        """An observer for ``fdm_bridge.flight.fly(..., observer=...)`` logging every sample
+        of each block it receives, with ``/events`` for the trimmed start and each
+        translation switching on or off."""
+        from fdm_bridge.flight import SAMPLE_FIELDS, clearances, flight_row
         from fdm_bridge.guidance import FLAGS
 
         sample = self.stream("jsbsim", metres_per_unit=metres_per_unit).sample
-        col = {name: i for i, name in enumerate(RECORD_FIELDS)}
-        previous: list = []
+        col = {name: i for i, name in enumerate(SAMPLE_FIELDS)}
+        i_flags = len(SAMPLE_FIELDS) - len(FLAGS)
+        state: dict[str, Any] = {}  # the last position and flags of the previous block
 
-        def observe(rec, cmd, ref, clear_obs, clear_bound) -> None:
-            t = rec[0]
-            flags = ref[-len(FLAGS) :]
-            if not previous:
-                self.event(t, "info", (
-                    f"jsbsim: trimmed start, h = {rec[col['h_msl_m']]:.0f} m, true airspeed "
-                    f"{rec[col['airspeed_mps']]:.1f} m/s, course "
-                    f"{math.degrees(rec[col['course_rad']]):.1f} deg, gamma "
-                    f"{math.degrees(rec[col['gamma_rad']]):.1f} deg"
-                ))  # fmt: skip
-                previous[:] = [0.0] * len(FLAGS)
-            for name, was, now in zip(FLAGS, previous, flags, strict=True):
-                if bool(now) != bool(was):
-                    self.event(t, "info", f"jsbsim: {name} {'on' if now else 'off'}")
-            previous[:] = flags
-            sample(t, flight_row(rec, cmd, ref, clear_obs, clear_bound))
+        def observe(block: np.ndarray) -> None:
+            p_ned_m = block[:, col["north_m"] : col["down_m"] + 1]
+            clear_obs, clear_bound = clearances(
+                self.scenario, metres_per_unit, p_ned_m, state.get("p_ned_m")
+            )
+            state["p_ned_m"] = p_ned_m[-1:]
+            for row, obs, bound in zip(
+                block.tolist(), clear_obs.tolist(), clear_bound.tolist(), strict=True
+            ):
+                t = row[0]
+                flags = row[i_flags:]
+                if "flags" not in state:
+                    self.event(t, "info", (
+                        f"jsbsim: trimmed start, h = {row[col['h_msl_m']]:.0f} m, true "
+                        f"airspeed {row[col['airspeed_mps']]:.1f} m/s, course "
+                        f"{math.degrees(row[col['course_rad']]):.1f} deg, gamma "
+                        f"{math.degrees(row[col['gamma_rad']]):.1f} deg"
+                    ))  # fmt: skip
+                    state["flags"] = [0.0] * len(FLAGS)
+                for name, was, now in zip(FLAGS, state["flags"], flags, strict=True):
+                    if bool(now) != bool(was):
+                        self.event(t, "info", f"jsbsim: {name} {'on' if now else 'off'}")
+                state["flags"] = flags
+                sample(t, flight_row(row, obs, bound))
 
         return observe
 

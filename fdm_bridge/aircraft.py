@@ -34,7 +34,7 @@ FT_TO_M = 0.3048
 KT_TO_MPS = 1852.0 / 3600.0
 LBF_TO_N = 4.4482216152605
 
-# What record_vector() returns: (field, property, scale to SI)
+# What raw_record() reads: (field, property, scale to SI)
 _RECORD: tuple[tuple[str, str, float], ...] = (
     ("t_s", STATE.sim_time_sec, 1.0),
     ("lat_rad", STATE.lat_geod_rad, 1.0),
@@ -65,6 +65,9 @@ _RECORD: tuple[tuple[str, str, float], ...] = (
     ("weight_on_wheels", STATE.wow, 1.0),
 )
 RECORD_FIELDS: tuple[str, ...] = (*(f for f, _, _ in _RECORD), "north_m", "east_m", "down_m")
+RECORD_TO_SI = np.array([scale for _, _, scale in _RECORD] + [1.0, 1.0, 1.0])
+"""Multiply a :meth:`Aircraft.raw_record` by this for :data:`RECORD_FIELDS` in SI."""
+_GET = jsbsim.FGPropertyNode.get_double_value
 _STATE_VECTOR = tuple(
     RECORD_FIELDS.index(f)
     for f in ("north_m", "east_m", "down_m", "phi_rad", "gamma_rad", "course_rad", "airspeed_mps")
@@ -217,9 +220,7 @@ class Aircraft:
         self._fdm = load_fdm(self.profile, self._build, self.dt_s)
         manager = self._fdm.get_property_manager()
         self._node = {name: manager.get_node(name) for name in self._names}
-        self._record_getters = tuple(
-            (self._node[name].get_double_value, scale) for _, name, scale in _RECORD
-        )
+        self._record_nodes = tuple(self._node[name] for _, name, _ in _RECORD)
 
     def _set(self, name: str, value: float) -> None:
         self._node[name].set_double_value(float(value))
@@ -333,24 +334,26 @@ class Aircraft:
             raise FlightModelError(f"{self.profile.source}: JSBSim failed: {message}") from None
 
     def state_vector(self) -> tuple[float, float, float, float, float, float, float]:
-        """``(n_m, e_m, d_m, bank, gamma, course, airspeed_mps)`` from :meth:`record_vector`."""
-        rec = self.record_vector()
-        return tuple(rec[i] for i in _STATE_VECTOR)  # type: ignore[return-value]
+        """``(n_m, e_m, d_m, bank, gamma, course, airspeed_mps)``, SI."""
+        rec = self.raw_record()
+        return tuple(rec[i] * RECORD_TO_SI[i] for i in _STATE_VECTOR)  # type: ignore[return-value]
 
-    def record_vector(self) -> list[float]:
-        """Everything a flight records, as one flat list in :data:`RECORD_FIELDS` order (SI),
-        then the position in the start's NED frame ``[north_m, east_m, down_m]``.
+    def raw_record(self) -> list[float]:
+        """Everything a flight records, as one flat list in :data:`RECORD_FIELDS` order, in
+        JSBSim's units (times :data:`RECORD_TO_SI` is SI), then the position in the start's
+        NED frame ``[north_m, east_m, down_m]`` in metres.
 
-        Reads property handles only: cheap enough for every guidance step.
+        Reads property handles only (under a microsecond): cheap enough for every guidance
+        step; the conversion to SI is left to whoever keeps the numbers, for whole arrays.
         """
-        rec = [get() * scale for get, scale in self._record_getters]
+        rec = list(map(_GET, self._record_nodes))
         ref = self._ref
         lon = rec[2] - ref.lon_rad
         lon = (lon + math.pi) % (2.0 * math.pi) - math.pi
         rec += (
             (rec[1] - ref.lat_rad) * self._north_per_rad,
             lon * self._east_per_rad,
-            ref.h_m - rec[3],
+            ref.h_m - rec[3] * FT_TO_M,
         )
         return rec
 

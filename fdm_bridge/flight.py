@@ -3,29 +3,43 @@
 Every ``1 / guidance_rate_hz`` seconds: read the aircraft, evaluate the law (eq. 4) on
 ``[p / metres_per_unit, bank, gamma, course]``, translate the command
 (:mod:`fdm_bridge.guidance`), write the references; the inner loop inside JSBSim flies
-them between guidance steps.
+them between guidance steps. Each sample is packed into one flat float64 buffer
+(:data:`SAMPLE_FIELDS`); the result's arrays, and the blocks an observer receives, are
+views of it converted to SI at once.
 """
 
 from __future__ import annotations
 
 import math
+from array import array
 from collections.abc import Callable
-from itertools import chain
 
 import numpy as np
 
-from fdm_bridge.aircraft import RECORD_FIELDS, Aircraft, InitialCondition
+from fdm_bridge.aircraft import RECORD_FIELDS, RECORD_TO_SI, Aircraft, InitialCondition
 from fdm_bridge.flight_result import FlightResult, capture_settings
 from fdm_bridge.frames import GeoReference
 from fdm_bridge.guidance import GuidanceLimits, GuidanceSettings, Reference, translate
 from fdm_bridge.profile import AircraftProfile
 from nav import Command, Controller, DipolarNavigationFunction, Scenario, ScenarioError
 from nav.scenario import DEFAULT_FLIGHT_DURATION_S
-from nav.simulate import segment_clearances
+from nav.simulate import chord_clearances, segment_clearances
 
-_COL = {name: i for i, name in enumerate(RECORD_FIELDS)}
+SAMPLE_FIELDS: tuple[str, ...] = (
+    RECORD_FIELDS + Command._fields + tuple(f"ref_{f}" for f in Reference._fields)
+)
+"""One guidance sample: the aircraft record, the law's command, the references and flags
+(``ref_`` + the :class:`~fdm_bridge.guidance.Reference` fields)."""
+SAMPLE_TO_SI = np.concatenate(
+    [RECORD_TO_SI, np.ones(len(Command._fields) + len(Reference._fields))]
+)
+_COL = {name: i for i, name in enumerate(SAMPLE_FIELDS)}
+_LAW = slice(len(RECORD_FIELDS), len(RECORD_FIELDS) + len(Command._fields))
+_REF = slice(_LAW.stop, len(SAMPLE_FIELDS))
+_P_NED = slice(_COL["north_m"], _COL["down_m"] + 1)
+_SAFETY = 1.0 - 1e-9  # on the clearance left after a chord check (rounding of the travel sum)
 
-FlightObserver = Callable[..., None]
+FlightObserver = Callable[[np.ndarray], None]
 
 
 def limits_of(profile: AircraftProfile) -> GuidanceLimits:
@@ -53,6 +67,23 @@ def geo_reference(scenario: Scenario, profile: AircraftProfile, mpu: float) -> G
     return GeoReference(h_m=profile.trim.altitude_m + scenario.start_ned[2] * mpu)
 
 
+def clearances(
+    scenario: Scenario, mpu: float, p_ned_m: np.ndarray, previous: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Clearances (units) of the guidance steps ending at the rows of ``p_ned_m`` (N, 3):
+    ``(N, m)`` to each obstacle over the chord from the previous row (from ``previous``, the
+    sample before the first row, if given; else the first is a point), ``(N,)`` to the
+    boundary. Bit for bit the numbers the loop decides collisions on."""
+    ws = scenario.workspace
+    p = p_ned_m * (1.0 / mpu)
+    before = np.concatenate([p[:1] if previous is None else previous * (1.0 / mpu), p[:-1]])
+    centers = [tuple(o.center_ned) for o in ws.obstacles]
+    radii_sum = [ws.vehicle_radius + o.radius for o in ws.obstacles]
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    bound = (ws.radius - ws.vehicle_radius) - np.sqrt(x * x + y * y + z * z)
+    return chord_clearances(before, p, centers, radii_sum), bound
+
+
 def fly(
     scenario: Scenario,
     profile: AircraftProfile,
@@ -63,11 +94,11 @@ def fly(
 
     Parameters
     ----------
-    observer : called at every guidance sample as
-        ``observer(record, command, reference, clear_obs, clear_bound)``
-        (``record`` in :data:`fdm_bridge.aircraft.RECORD_FIELDS` order, the law's
-        :class:`nav.Command`, the :class:`~fdm_bridge.guidance.Reference`); pass it to
-        :func:`flight_row` for a ``{FlightResult attribute: value}`` row.
+    observer : called with each new block of samples, an ``(k, len(SAMPLE_FIELDS))`` SI
+        array in :data:`SAMPLE_FIELDS` order: once per simulated second and with the last
+        ones when the flight ends, also when it ends in an exception (a streaming log
+        keeps everything flown). :func:`clearances` and :func:`flight_row` turn a block's
+        rows into ``{FlightResult attribute: value}`` rows.
     aircraft : an :class:`Aircraft` of ``profile`` to reuse (a new one otherwise).
 
     Statuses: ``arrived`` / ``captured`` (first entry into the capture sphere, aligned or
@@ -87,6 +118,7 @@ def fly(
     law = Controller(DipolarNavigationFunction.from_scenario(scenario), scenario.control)
     own = aircraft is None
     ac = Aircraft(profile) if own else aircraft
+    samples = array("d")
     try:
         ac.start(
             InitialCondition(
@@ -96,14 +128,22 @@ def fly(
                 gamma_rad=scenario.start_attitude[1],
             )
         )
-        rows = _loop(scenario, profile, ac, law, mpu, observer)
+        status, detail = _loop(scenario, profile, ac, law, mpu, samples, observer)
     finally:
         if own:
             ac.close()
-    return _to_result(scenario, profile, mpu, *rows)
+    return _to_result(scenario, profile, mpu, status, detail, _as_si(samples))
 
 
-def _loop(scenario, profile, ac, law, mpu, observer):
+def _as_si(samples: array, start: int = 0) -> np.ndarray:
+    """Rows ``start:`` of the packed buffer as an SI array (a copy: the buffer may grow)."""
+    width = len(SAMPLE_FIELDS)
+    flat = np.frombuffer(samples, offset=start * width * samples.itemsize)
+    return flat.reshape(-1, width) * SAMPLE_TO_SI
+
+
+def _loop(scenario, profile, ac, law, mpu, samples, observer):
+    """The guidance loop; appends every sample to ``samples``, returns (status, detail)."""
     fl, env = scenario.flight, profile.envelope
     steps = round(1.0 / (fl.guidance_rate_hz * ac.dt_s))
     if steps < 1 or abs(steps * fl.guidance_rate_hz * ac.dt_s - 1.0) > 1e-9:
@@ -117,6 +157,7 @@ def _loop(scenario, profile, ac, law, mpu, observer):
     )
     duration = fl.duration or DEFAULT_FLIGHT_DURATION_S
     n_max = math.ceil(duration / (steps * ac.dt_s))
+    block = max(1, round(fl.guidance_rate_hz))  # samples per observer call: 1 s
     ws = scenario.workspace
     centers = [tuple(o.center_ned) for o in ws.obstacles]
     radii_sum = [ws.vehicle_radius + o.radius for o in ws.obstacles]
@@ -125,84 +166,103 @@ def _loop(scenario, profile, ac, law, mpu, observer):
     capture_radius, hdg_tol, gam_tol = capture_settings(scenario, profile)
     capture2 = capture_radius**2
     psi_d = scenario.target_azimuth
-    bank_limit, nz_min, nz_max = env.upset_bank_rad, env.min_load_factor, env.max_load_factor
-    c = _COL
+    max_alpha, bank_limit = env.max_alpha_rad, env.upset_bank_rad
+    nz_min, nz_max = env.min_load_factor, env.max_load_factor
+    c, si = _COL, RECORD_TO_SI
     i_t, i_agl, i_wow, i_gear = c["t_s"], c["h_agl_m"], c["weight_on_wheels"], c["gear_force_n"]
     i_alpha, i_nz, i_phi, i_gamma = c["alpha_rad"], c["load_factor"], c["phi_rad"], c["gamma_rad"]
-    i_chi, i_tas, i_cas, i_n = (
-        c["course_rad"], c["airspeed_mps"], c["calibrated_airspeed_mps"], c["north_m"]
-    )  # fmt: skip
-    record, set_refs, run = ac.record_vector, ac.set_references, ac.run
-    inv_mpu, isfinite = 1.0 / mpu, math.isfinite
+    i_chi, i_n = c["course_rad"], c["north_m"]
+    i_tas, i_cas = c["airspeed_mps"], c["calibrated_airspeed_mps"]
+    tas_si, cas_si = float(si[i_tas]), float(si[i_cas])
+    gear_sign = math.copysign(1.0, si[i_gear])  # the SI gear force is positive on the ground
+    record, set_refs, run, extend = ac.raw_record, ac.set_references, ac.run, samples.extend
+    inv_mpu, isfinite, sqrt = 1.0 / mpu, math.isfinite, math.sqrt
     airspeed_ref = None
-    rows: list[tuple] = []
     status, detail = "timeout", f"duration {duration:g} s reached"
     prev = None
-    for i in range(n_max + 1):
-        rec = record()
-        t = rec[i_t]
-        bank, gamma, course = rec[i_phi], rec[i_gamma], rec[i_chi]
-        n = (
-            rec[i_n] * inv_mpu,
-            rec[i_n + 1] * inv_mpu,
-            rec[i_n + 2] * inv_mpu,
-            bank,
-            gamma,
-            course,
-        )
-        if not isfinite(sum(rec)):
-            status, detail = "diverged", f"non-finite aircraft state at t = {t:.2f} s"
-            break
-        cmd = law(n)
-        tas = rec[i_tas]
-        if airspeed_ref is None:
-            airspeed_ref = tas  # the trimmed airspeed: the reference slews from there
-        r = translate(cmd, course, tas, tas / max(rec[i_cas], 1.0), airspeed_ref, settings)
-        airspeed_ref = r.airspeed_mps
-        clear_obs = segment_clearances(prev or n, n, centers, radii_sum)
-        clear_bound = r_bound - math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
-        rows.append((rec, cmd, r, clear_obs, clear_bound))
-        if observer is not None:
-            observer(rec, cmd, r, clear_obs, clear_bound)
-        prev = n
-        if clear_bound <= 0.0 or (clear_obs and min(clear_obs) <= 0.0):
-            hit = [j for j, v in enumerate(clear_obs) if v <= 0.0]
-            status = "collision"
-            detail = f"obstacles[{hit[0]}]" if hit else "boundary"
-            break
-        if rec[i_agl] <= 0.0 or rec[i_wow] > 0.5 or rec[i_gear] > 0.0:
-            status, detail = "ground", f"ground contact at t = {t:.2f} s"
-            break
-        if rec[i_alpha] > env.max_alpha_rad:
-            status = "stall"
-            detail = f"alpha {math.degrees(rec[i_alpha]):.1f} deg at t = {t:.2f} s"
-            break
-        nz = rec[i_nz]
-        if not nz_min <= nz <= nz_max or abs(bank) > bank_limit:
-            status = "upset"
-            detail = f"n_z {nz:.2f} g, bank {math.degrees(bank):.0f} deg at t = {t:.2f} s"
-            break
-        dx, dy, dz = n[0] - tx, n[1] - ty, n[2] - tz
-        if dx * dx + dy * dy + dz * dz <= capture2:
-            hdg = abs(math.remainder(course - psi_d, math.tau))
-            aligned = hdg <= hdg_tol and abs(gamma) <= gam_tol
-            status = "arrived" if aligned else "captured"
-            detail = (
-                f"entered the {capture_radius:g}-unit sphere at t = {t:.2f} s with heading "
-                f"error {math.degrees(hdg):.1f} deg, gamma {math.degrees(gamma):.1f} deg"
+    clear = 0.0  # obstacle clearance certainly left: the last chord check less the travel since
+    emitted = 0
+    try:
+        for i in range(n_max + 1):
+            rec = record()
+            t = rec[i_t]
+            bank, gamma, course = rec[i_phi], rec[i_gamma], rec[i_chi]
+            n = (
+                rec[i_n] * inv_mpu,
+                rec[i_n + 1] * inv_mpu,
+                rec[i_n + 2] * inv_mpu,
+                bank,
+                gamma,
+                course,
             )
-            break
-        if i == n_max:
-            break
-        set_refs(r.course_rad, r.gamma_rad, r.bank_rad, r.airspeed_mps, False)
-        run(steps)
-    return status, detail, rows
+            if not isfinite(sum(rec)):
+                status, detail = "diverged", f"non-finite aircraft state at t = {t:.2f} s"
+                break
+            cmd = law(n)
+            tas = rec[i_tas] * tas_si
+            if airspeed_ref is None:
+                airspeed_ref = tas  # the trimmed airspeed: the reference slews from there
+            r = translate(cmd, course, tas, tas / max(rec[i_cas] * cas_si, 1.0), airspeed_ref,
+                          settings)  # fmt: skip
+            airspeed_ref = r[3]
+            extend(rec)
+            extend(cmd)
+            extend(r)
+            if observer is not None and i - emitted + 1 >= block:
+                observer(_as_si(samples, emitted))
+                emitted = i + 1
+            if prev is not None:
+                dx, dy, dz = n[0] - prev[0], n[1] - prev[1], n[2] - prev[2]
+                clear -= sqrt(dx * dx + dy * dy + dz * dz)
+            if clear <= 0.0 and centers:  # the chord may reach an obstacle: check it
+                chord = segment_clearances(prev or n, n, centers, radii_sum)
+                clear = min(chord)
+                if clear <= 0.0:
+                    hit = next(j for j, v in enumerate(chord) if v <= 0.0)
+                    status, detail = "collision", f"obstacles[{hit}]"
+                    break
+                clear *= _SAFETY
+            prev = n
+            if r_bound - sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) <= 0.0:
+                status, detail = "collision", "boundary"
+                break
+            if rec[i_agl] <= 0.0 or rec[i_wow] > 0.5 or rec[i_gear] * gear_sign > 0.0:
+                status, detail = "ground", f"ground contact at t = {t:.2f} s"
+                break
+            if rec[i_alpha] > max_alpha:
+                status = "stall"
+                detail = f"alpha {math.degrees(rec[i_alpha]):.1f} deg at t = {t:.2f} s"
+                break
+            nz = rec[i_nz]
+            if not nz_min <= nz <= nz_max or abs(bank) > bank_limit:
+                status = "upset"
+                detail = f"n_z {nz:.2f} g, bank {math.degrees(bank):.0f} deg at t = {t:.2f} s"
+                break
+            dx, dy, dz = n[0] - tx, n[1] - ty, n[2] - tz
+            if dx * dx + dy * dy + dz * dz <= capture2:
+                hdg = abs(math.remainder(course - psi_d, math.tau))
+                aligned = hdg <= hdg_tol and abs(gamma) <= gam_tol
+                status = "arrived" if aligned else "captured"
+                detail = (
+                    f"entered the {capture_radius:g}-unit sphere at t = {t:.2f} s with heading "
+                    f"error {math.degrees(hdg):.1f} deg, gamma {math.degrees(gamma):.1f} deg"
+                )
+                break
+            if i == n_max:
+                break
+            set_refs(r[0], r[1], r[2], r[3], False)
+            run(steps)
+    finally:
+        if observer is not None and len(samples) > emitted * len(SAMPLE_FIELDS):
+            observer(_as_si(samples, emitted))
+    return status, detail
 
 
-# FlightResult attribute -> index (1-D) or indices (2-D) of its record columns
-_FROM_RECORD: dict[str, int | list[int]] = {
+# FlightResult attribute -> index (1-D) or indices (2-D) of its sample columns
+_FROM_SAMPLE: dict[str, int | list[int]] = {
     attr: [_COL[c] for c in cols] if isinstance(cols, tuple) else _COL[cols]
     for attr, cols in {
+        "t": "t_s",
         "p_ned_m": ("north_m", "east_m", "down_m"),
         "geodetic": ("lat_rad", "lon_rad", "h_msl_m"),
         "h_agl_m": "h_agl_m",
@@ -220,45 +280,38 @@ _FROM_RECORD: dict[str, int | list[int]] = {
 }
 
 
-def flight_row(rec, cmd, r, clear_obs, clear_bound) -> dict:
-    """One guidance sample (the observer's arguments) as ``{FlightResult attribute: value}``,
-    the row a log streams."""
+def flight_row(sample, clear_obs, clear_bound) -> dict:
+    """One guidance sample (a row of an observer's block, and its :func:`clearances`) as
+    ``{FlightResult attribute: value}``, the row a log streams."""
     row = {
-        attr: rec[i] if isinstance(i, int) else [rec[j] for j in i]
-        for attr, i in _FROM_RECORD.items()
+        attr: sample[i] if isinstance(i, int) else [sample[j] for j in i]
+        for attr, i in _FROM_SAMPLE.items()
+        if attr != "t"
     }
+    refs = sample[_REF]
     row |= {
-        "law": cmd,
-        "references": r[:5],
-        "flags": [float(f) for f in r[5:]],
+        "law": sample[_LAW],
+        "references": refs[:5],
+        "flags": refs[5:],
         "clearance_obstacles": clear_obs,
         "clearance_boundary": clear_bound,
     }
     return row
 
 
-def _stack(rows, width: int) -> np.ndarray:
-    """(len(rows), width) float array of equal-length float rows (bools become 0.0 / 1.0);
-    one pass over the flattened values, about twice as fast as ``np.array(rows)``."""
-    flat = np.fromiter(chain.from_iterable(rows), dtype=float, count=len(rows) * width)
-    return flat.reshape(len(rows), width)
-
-
-def _to_result(scenario, profile, mpu, status, detail, rows) -> FlightResult:
-    recs, cmds, refs, clear_obs, clear_bound = zip(*rows, strict=True)
-    rec = _stack(recs, len(RECORD_FIELDS))
-    refs = _stack(refs, len(Reference._fields))
+def _to_result(scenario, profile, mpu, status, detail, samples: np.ndarray) -> FlightResult:
+    clear_obs, clear_bound = clearances(scenario, mpu, samples[:, _P_NED])
+    refs = samples[:, _REF]
     return FlightResult(
         scenario=scenario,
         profile=profile,
         metres_per_unit=mpu,
         status=status,
         detail=detail,
-        t=rec[:, _COL["t_s"]],
-        **{attr: rec[:, i] for attr, i in _FROM_RECORD.items()},
-        law=_stack(cmds, len(Command._fields)),
-        references=refs[:, :5].astype(float),
+        **{attr: samples[:, i] for attr, i in _FROM_SAMPLE.items()},
+        law=samples[:, _LAW],
+        references=refs[:, :5],
         flags=refs[:, 5:].astype(bool),
-        clearance_obstacles=np.array(clear_obs).reshape(len(rows), -1),
-        clearance_boundary=np.array(clear_bound),
+        clearance_obstacles=clear_obs,
+        clearance_boundary=clear_bound,
     )

@@ -37,6 +37,23 @@ def segment_clearances(a, b, centers, radii_sum):
     return tuple(out)
 
 
+def chord_clearances(a: np.ndarray, b: np.ndarray, centers, radii_sum) -> np.ndarray:
+    """:func:`segment_clearances` of many chords at once: ``(N, 3)`` starts and ends give
+    ``(N, m)`` clearances, bit for bit the scalar function's (same operations, same order)."""
+    out = np.empty((len(a), len(radii_sum)))
+    ax, ay, az = a[:, 0], a[:, 1], a[:, 2]
+    ux, uy, uz = b[:, 0] - ax, b[:, 1] - ay, b[:, 2] - az
+    uu = ux * ux + uy * uy + uz * uz
+    moving = uu > 0.0
+    for j, ((cx, cy, cz), rr) in enumerate(zip(centers, radii_sum, strict=True)):
+        wx, wy, wz = cx - ax, cy - ay, cz - az
+        s = np.divide(wx * ux + wy * uy + wz * uz, uu, out=np.zeros_like(uu), where=moving)
+        s = np.minimum(np.maximum(s, 0.0), 1.0)
+        ex, ey, ez = wx - s * ux, wy - s * uy, wz - s * uz
+        out[:, j] = np.sqrt(ex * ex + ey * ey + ez * ez) - rr
+    return out
+
+
 def simulate(scenario: Scenario, observer: Observer | None = None) -> KinematicResult:
     """Run the kinematic model of eq. (2) under the law of eq. (4) from the scenario's start.
 

@@ -108,3 +108,16 @@ def test_collision_check_covers_the_chord_between_samples():
     assert segment_clearances(a, a, centers, radii_sum)[0] > 0
     assert segment_clearances(b, b, centers, radii_sum)[0] > 0
     assert segment_clearances(a, b, centers, radii_sum)[0] == pytest.approx(2.0 - 2.3)
+
+
+def test_chord_clearances_equal_the_scalar_ones_bit_for_bit():
+    from nav.simulate import chord_clearances, segment_clearances
+
+    rng = np.random.default_rng(7)
+    a = rng.uniform(-100, 100, (500, 3))
+    b = a + rng.normal(0, 3, (500, 3))
+    b[::7] = a[::7]  # degenerate chords (a flight's first sample)
+    centers = [tuple(c) for c in rng.uniform(-80, 80, (4, 3))]
+    radii_sum = list(rng.uniform(1, 20, 4))
+    scalar = [segment_clearances(p, q, centers, radii_sum) for p, q in zip(a, b, strict=True)]
+    assert np.array_equal(chord_clearances(a, b, centers, radii_sum), np.array(scalar))
