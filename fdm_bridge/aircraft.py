@@ -68,6 +68,7 @@ RECORD_FIELDS: tuple[str, ...] = (*(f for f, _, _ in _RECORD), "north_m", "east_
 RECORD_TO_SI = np.array([scale for _, _, scale in _RECORD] + [1.0, 1.0, 1.0])
 """Multiply a :meth:`Aircraft.raw_record` by this for :data:`RECORD_FIELDS` in SI."""
 _GET = jsbsim.FGPropertyNode.get_double_value
+_SET = jsbsim.FGPropertyNode.set_double_value
 _STATE_VECTOR = tuple(
     RECORD_FIELDS.index(f)
     for f in ("north_m", "east_m", "down_m", "phi_rad", "gamma_rad", "course_rad", "airspeed_mps")
@@ -221,6 +222,8 @@ class Aircraft:
         manager = self._fdm.get_property_manager()
         self._node = {name: manager.get_node(name) for name in self._names}
         self._record_nodes = tuple(self._node[name] for _, name, _ in _RECORD)
+        refs = (REF.course_rad, REF.gamma_rad, REF.bank_rad, REF.airspeed_mps, REF.course_enable)
+        self._ref_nodes = tuple(self._node[name] for name in refs)
 
     def _set(self, name: str, value: float) -> None:
         self._node[name].set_double_value(float(value))
@@ -306,12 +309,12 @@ class Aircraft:
         course_gain_enabled: bool = True,
     ) -> None:
         """Write the inner-loop references (radians, true airspeed in m/s)."""
-        node = self._node
-        node[REF.course_rad].set_double_value(course_rad)
-        node[REF.gamma_rad].set_double_value(gamma_rad)
-        node[REF.bank_rad].set_double_value(bank_rad)
-        node[REF.airspeed_mps].set_double_value(airspeed_mps)
-        node[REF.course_enable].set_double_value(1.0 if course_gain_enabled else 0.0)
+        course, gamma, bank, airspeed, enable = self._ref_nodes
+        _SET(course, course_rad)
+        _SET(gamma, gamma_rad)
+        _SET(bank, bank_rad)
+        _SET(airspeed, airspeed_mps)
+        _SET(enable, 1.0 if course_gain_enabled else 0.0)
 
     def run(self, n_steps: int) -> None:
         """Advance JSBSim ``n_steps`` steps of ``dt_s``.

@@ -42,6 +42,7 @@ from nav.control import clamp
 
 G0_MPS2 = 9.80665
 TAU = math.tau
+_new = tuple.__new__
 # speed before climb: the climb limit ramps from the sustained descent at e = -0.7 to the
 # sustained climb at e = 0.3, e = (calibrated airspeed - v_floor) / (v_floor - v_min)
 CLIMB_RAMP = (-0.7, 0.3)
@@ -102,6 +103,25 @@ class GuidanceSettings:
     dt_s: float
     bank_mode: str = "coordinated"
 
+    @cached_property
+    def constants(self) -> tuple:
+        """What :func:`translate` reads, unpacked once per call (cheaper than attributes)."""
+        lim = self.limits
+        return (
+            lim.floor_airspeed_mps,
+            lim.min_airspeed_mps,
+            lim.cruise_airspeed_mps,
+            lim.airspeed_rate_mps2 * self.dt_s,
+            lim.max_climb_gamma_rad,
+            lim.max_descent_gamma_rad,
+            lim.g_tan_max_bank,
+            lim.max_turn_rate_rps,
+            lim.max_bank_rad,
+            self.metres_per_unit,
+            self.k_phi3,
+            self.bank_mode == "coordinated",
+        )
+
 
 def translate(
     cmd: Command,
@@ -121,35 +141,30 @@ def translate(
     airspeed_ref_mps : the true-airspeed reference written at the previous step.
     settings : the run's constants.
     """
-    limits = settings.limits
-    v_floor = limits.floor_airspeed_mps  # calibrated
+    (v_floor, v_min, v_cruise, step, max_climb, max_descent, g_tan_max_bank, max_rate,
+     max_bank, mpu, k_phi3, coordinated) = settings.constants  # fmt: skip
     front_side = cmd.x_along >= 0.0
     chi_d = cmd.phi3_d + math.pi if front_side else cmd.phi3_d
     gamma_d = -cmd.phi2_d if front_side else cmd.phi2_d
     reversing = cmd.u < 0.0
-    demand = v_floor if reversing else cmd.u * settings.metres_per_unit / tas_per_cas
-    target = clamp(demand, v_floor, limits.cruise_airspeed_mps)
+    demand = v_floor if reversing else cmd.u * mpu / tas_per_cas  # calibrated
+    target = clamp(demand, v_floor, v_cruise)
     speed_clipped = not reversing and target != demand
-    step = limits.airspeed_rate_mps2 * settings.dt_s
     target *= tas_per_cas
     airspeed = clamp(target, airspeed_ref_mps - step, airspeed_ref_mps + step)
     calibrated = airspeed_mps / tas_per_cas
-    energy = (calibrated - v_floor) / (v_floor - limits.min_airspeed_mps)
+    energy = (calibrated - v_floor) / (v_floor - v_min)
     lo, hi = CLIMB_RAMP
     w = clamp((energy - lo) / (hi - lo), 0.0, 1.0)
-    climb = w * limits.max_climb_gamma_rad - (1.0 - w) * limits.max_descent_gamma_rad
-    gamma = clamp(gamma_d, -limits.max_descent_gamma_rad, climb)
+    climb = w * max_climb - (1.0 - w) * max_descent
+    gamma = clamp(gamma_d, -max_descent, climb)
     v = max(airspeed_mps, MIN_AIRSPEED_FOR_RATES_MPS)
-    rate_cap = min(limits.g_tan_max_bank / v, limits.max_turn_rate_rps)
-    rate = settings.k_phi3 * math.remainder(chi_d - course_rad, TAU)  # k_phi3 wrap(chi_d - chi)
+    rate_cap = min(g_tan_max_bank / v, max_rate)
+    rate = k_phi3 * math.remainder(chi_d - course_rad, TAU)  # k_phi3 wrap(chi_d - chi)
     rate_capped = abs(rate) > rate_cap
     rate = clamp(rate, -rate_cap, rate_cap)
-    if settings.bank_mode == "coordinated":
-        bank = math.atan(v * rate * math.cos(gamma) / G0_MPS2)
-    else:
-        bank = cmd.phi1_d
-    max_bank = limits.max_bank_rad
+    bank = math.atan(v * rate * math.cos(gamma) / G0_MPS2) if coordinated else cmd.phi1_d
     bank = clamp(bank, -max_bank, max_bank)
-    # positional: this runs at every guidance step
-    return Reference(wrap_angle(chi_d), gamma, bank, airspeed, rate, speed_clipped, reversing,
-                     rate_capped, gamma != gamma_d, front_side)  # fmt: skip
+    # tuple.__new__, positional: this runs at every guidance step
+    return _new(Reference, (wrap_angle(chi_d), gamma, bank, airspeed, rate, speed_clipped,
+                            reversing, rate_capped, gamma != gamma_d, front_side))  # fmt: skip

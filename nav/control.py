@@ -78,6 +78,9 @@ class Command(NamedTuple):
     u_raw: float  # u of (4a) before the cap, units/s
 
 
+_new = tuple.__new__
+
+
 def clamp(x: float, lo: float, hi: float) -> float:
     """``x`` clipped to ``[lo, hi]``: ``min(max(x, lo), hi)`` for the hot paths (two plain
     comparisons cost a third of the builtins' calls)."""
@@ -105,31 +108,43 @@ class Controller:
         self.nf = nf
         self.params = params
         self._grad = nf.scalar_gradient()
-        self._target = tuple(float(c) for c in nf.target_ned)
-        self._jid = (math.cos(nf.target_azimuth), math.sin(nf.target_azimuth))
+        u_max = math.inf if params.u_max is None else params.u_max
+        # the constants of __call__, unpacked once per call (cheaper than attribute lookups)
+        self._constants = (
+            *(float(c) for c in nf.target_ned),
+            math.cos(nf.target_azimuth),
+            math.sin(nf.target_azimuth),
+            params.k_u,
+            params.k_z,
+            u_max,
+            *params.k_phi,
+            params.bank_law == "faded",
+            params.bank_fade,
+        )
 
     def __call__(self, n) -> Command:
         """Evaluate the law at state ``n = (x, y, z, phi1, phi2, phi3)`` (NED units, rad)."""
         x, y, z, phi1, phi2, phi3 = n
-        p = self.params
+        tx, ty, tz, jx, jy, k_u, k_z, u_max, k1, k2, k3, faded, fade = self._constants
         v, vx, vy, vz = self._grad(x, y, z)
-        dx, dy, dz = x - self._target[0], y - self._target[1], z - self._target[2]
-        x_along = dx * self._jid[0] + dy * self._jid[1]
+        dx, dy, dz = x - tx, y - ty, z - tz
+        x_along = dx * jx + dy * jy
         s = 1.0 if x_along >= 0.0 else -1.0  # sgn(x), sgn(0) = 1
         c2 = math.cos(phi2)
         # J_I^T dV/dn1: projection of the gradient on the body axis l_1
         proj = math.cos(phi3) * c2 * vx + math.sin(phi3) * c2 * vy - math.sin(phi2) * vz
-        f1 = p.k_u * (vx * vx + vy * vy + vz * vz) + p.k_z * (dx * dx + dy * dy + dz * dz)
+        f1 = k_u * (vx * vx + vy * vy + vz * vz) + k_z * (dx * dx + dy * dy + dz * dz)
         u_raw = -f1 if proj >= 0.0 else f1  # eq. (4a)
-        u = u_raw if p.u_max is None else clamp(u_raw, -p.u_max, p.u_max)
+        u = clamp(u_raw, -u_max, u_max)
         phi3_d = math.atan2(s * vy, s * vx)
         phi2_d = math.atan2(-s * vz, math.hypot(vx, vy))
-        k1, k2, k3 = p.k_phi
         w2 = k2 * wrap_angle(phi2_d - phi2)  # eq. (4b)
         w3 = k3 * wrap_angle(phi3_d - phi3)  # eq. (4b)
         phi1_d = math.atan2(s * c2 * w3, s * w2)
-        if p.bank_law == "faded":  # fade the bank vector (not the angle: no 2 pi jumps)
-            c = min(1.0, math.hypot(w2, c2 * w3) / p.bank_fade)
+        if faded:  # fade the bank vector (not the angle: no 2 pi jumps)
+            c = min(1.0, math.hypot(w2, c2 * w3) / fade)
             phi1_d = math.atan2(c * math.sin(phi1_d), 1.0 - c + c * math.cos(phi1_d))
         w1 = k1 * wrap_angle(phi1_d - phi1)  # eq. (4b)
-        return Command(u, w1, w2, w3, phi1_d, phi2_d, phi3_d, v, vx, vy, vz, x_along, u_raw)
+        # tuple.__new__: half the cost of Command(...) (this runs at every sample)
+        return _new(Command, (u, w1, w2, w3, phi1_d, phi2_d, phi3_d, v, vx, vy, vz, x_along,
+                              u_raw))  # fmt: skip
