@@ -7,9 +7,10 @@ survive a shared, noisy machine), over the same simulated time at the same dt (1
   :meth:`fdm_bridge.Aircraft.start` trims it at the scenario's start, ``fdm.run()`` in a loop;
 * ``built``: the profile's built model (inner-loop ``<system>`` active), ``fdm.run()`` only;
 * ``fly``: ``fdm_bridge.flight.fly(scenario, profile, aircraft=...)``, the whole closed loop
-  (start and trim, law, translation, recording, result arrays), reusing one Aircraft;
+  (start: a freshly loaded model and its trim; law, translation, recording, result arrays),
+  reusing one Aircraft (its build folder);
 * ``fly + log``: the same streaming every guidance sample to ``run.mcap`` as ``dnfsim run``
-  does (:func:`dnfsim.logproc.open_log`).
+  does (:func:`dnfsim.logproc.open_log`), from opening the log to the finished file.
 
 ``ratio = (fly sim-s per wall-s) / (stock sim-s per wall-s)``; target >= 0.6. The scenario is
 scenarios/paper.toml with ``flight.duration = 120`` and ``capture_radius = 0.001`` so that it
@@ -41,7 +42,7 @@ from nav import load_scenario
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper.toml"
 SIM_S = 120.0
 DT_S = 1.0 / 120.0
-REPEATS = 5
+REPEATS = 9
 RATIO_TARGET = 0.6
 FT_TO_M = 0.3048
 FALLBACK = {"start": {"position": [-120.0, 0.0, 0.0], "attitude": [0.0, 0.0, 0.0]}}
@@ -184,17 +185,21 @@ def instrumented_fly(scenario, profile, aircraft: Aircraft) -> tuple[Breakdown, 
 # --- the benchmark ------------------------------------------------------------------------
 
 
-def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> float:
-    """Wall time of fly() streaming to run.mcap exactly as ``dnfsim run`` does."""
+def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> tuple[float, ...]:
+    """Wall times of fly() streaming to run.mcap exactly as ``dnfsim run`` does:
+    (total, opening the log, the flight, summary and finishing the file)."""
     mpu = flight.metres_per_unit(scenario, profile)
     params = {"aircraft": profile.name, "metres_per_unit": mpu}
     text = Path(profile.source).read_text()
     t0 = time.perf_counter()
     with open_log(path, scenario, parameters=params, aircraft_profile=text) as log:
+        t1 = time.perf_counter()
         flown = flight.fly(scenario, profile, observer=log.flight_observer(mpu), aircraft=aircraft)
+        t2 = time.perf_counter()
         log.end("jsbsim", flown.status, flown.detail)
         log.finish(flown.summary())
-    return time.perf_counter() - t0
+    t3 = time.perf_counter()
+    return t3 - t0, t1 - t0, t2 - t1, t3 - t2
 
 
 def bench(name: str) -> dict:
@@ -206,7 +211,8 @@ def bench(name: str) -> dict:
         sim_s = float(result.t[-1])
         n_steps = round(sim_s / DT_S)
         guidance_samples = len(result.t)
-        stock = built = fly = logged = start = math.inf
+        stock = built = fly = start = math.inf
+        logged = (math.inf,) * 4
         log_path = Path(tempfile.mkdtemp()) / "bench.mcap"
         for _ in range(REPEATS):  # interleaved: a load spike hits all sides alike
             fdm = stock_fdm(profile, initial)
@@ -226,6 +232,7 @@ def bench(name: str) -> dict:
         log_bytes = log_path.stat().st_size
         bd, bd_wall, _ = instrumented_fly(scenario, profile, aircraft)
 
+    logged, log_open, log_fly, log_finish = logged
     loop = fly - start  # fly() without its start/trim (the bare loops are timed trimmed)
     parts = {}
     for part in PARTS:
@@ -272,6 +279,9 @@ def bench(name: str) -> dict:
         "ratio_fly_vs_built": rate["fly"] / rate["built"],
         "ratio_pass": rate["fly"] / rate["stock"] >= RATIO_TARGET,
         "logged_s": logged,
+        "log_open_s": log_open,
+        "log_fly_s": log_fly,
+        "log_finish_s": log_finish,
         "logged_steps_per_s": n_steps / logged,
         "logged_real_time_factor": rate["logged"],
         "ratio_logged": rate["logged"] / rate["stock"],
@@ -312,6 +322,12 @@ def report(r: dict) -> None:
         f"  ratio (fly + log)/stock {r['ratio_logged']:.3f} [{ok_logged}: target >= "
         f"{RATIO_TARGET}]; log size {r['log_bytes_per_sim_minute'] / 1e6:.2f} MB per simulated "
         "minute"
+    )
+    print(
+        f"    of which: opening the log (writer process) {r['log_open_s'] * 1e3:.1f} ms, the "
+        f"flight streaming to it {r['log_fly_s'] * 1e3:.1f} ms (plain fly() "
+        f"{r['fly_s'] * 1e3:.1f} ms), summary and finishing the file "
+        f"{r['log_finish_s'] * 1e3:.1f} ms"
     )
     print(
         f"  breakdown of one instrumented fly() ({r['breakdown_wall_s'] * 1e3:.1f} ms wall, "

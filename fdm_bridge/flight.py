@@ -3,15 +3,14 @@
 Every ``1 / guidance_rate_hz`` seconds: read the aircraft, evaluate the law (eq. 4) on
 ``[p / metres_per_unit, bank, gamma, course]``, translate the command
 (:mod:`fdm_bridge.guidance`), write the references; the inner loop inside JSBSim flies
-them between guidance steps. Each sample is packed into one flat float64 buffer
-(:data:`SAMPLE_FIELDS`); the result's arrays, and the blocks an observer receives, are
-views of it converted to SI at once.
+them between guidance steps. Each sample is packed flat (:data:`SAMPLE_FIELDS`, JSBSim
+units); once per simulated second the pending samples become one SI block, which an observer
+receives and the result's arrays are made of.
 """
 
 from __future__ import annotations
 
 import math
-from array import array
 from collections.abc import Callable
 
 import numpy as np
@@ -118,7 +117,7 @@ def fly(
     law = Controller(DipolarNavigationFunction.from_scenario(scenario), scenario.control)
     own = aircraft is None
     ac = Aircraft(profile) if own else aircraft
-    samples = array("d")
+    blocks: list[np.ndarray] = []
     try:
         ac.start(
             InitialCondition(
@@ -128,22 +127,17 @@ def fly(
                 gamma_rad=scenario.start_attitude[1],
             )
         )
-        status, detail = _loop(scenario, profile, ac, law, mpu, samples, observer)
+        status, detail = _loop(scenario, profile, ac, law, mpu, blocks, observer)
     finally:
         if own:
             ac.close()
-    return _to_result(scenario, profile, mpu, status, detail, _as_si(samples))
+    samples = np.concatenate(blocks) if blocks else np.empty((0, len(SAMPLE_FIELDS)))
+    return _to_result(scenario, profile, mpu, status, detail, samples)
 
 
-def _as_si(samples: array, start: int = 0) -> np.ndarray:
-    """Rows ``start:`` of the packed buffer as an SI array (a copy: the buffer may grow)."""
-    width = len(SAMPLE_FIELDS)
-    flat = np.frombuffer(samples, offset=start * width * samples.itemsize)
-    return flat.reshape(-1, width) * SAMPLE_TO_SI
-
-
-def _loop(scenario, profile, ac, law, mpu, samples, observer):
-    """The guidance loop; appends every sample to ``samples``, returns (status, detail)."""
+def _loop(scenario, profile, ac, law, mpu, blocks, observer):
+    """The guidance loop; appends the samples to ``blocks`` (and hands each block to
+    ``observer``), returns (status, detail)."""
     fl, env = scenario.flight, profile.envelope
     steps = round(1.0 / (fl.guidance_rate_hz * ac.dt_s))
     if steps < 1 or abs(steps * fl.guidance_rate_hz * ac.dt_s - 1.0) > 1e-9:
@@ -175,13 +169,22 @@ def _loop(scenario, profile, ac, law, mpu, samples, observer):
     i_tas, i_cas = c["airspeed_mps"], c["calibrated_airspeed_mps"]
     tas_si, cas_si = float(si[i_tas]), float(si[i_cas])
     gear_sign = math.copysign(1.0, si[i_gear])  # the SI gear force is positive on the ground
-    record, set_refs, run, extend = ac.raw_record, ac.set_references, ac.run, samples.extend
+    record, set_refs, run = ac.raw_record, ac.set_references, ac.run
+    pending: list = []  # flat samples of the current block (a list extends fastest)
+    block_len = block * len(SAMPLE_FIELDS)
+
+    def emit() -> None:
+        flat = np.fromiter(pending, dtype=float, count=len(pending))
+        blocks.append(flat.reshape(-1, len(SAMPLE_FIELDS)) * SAMPLE_TO_SI)
+        pending.clear()
+        if observer is not None:
+            observer(blocks[-1])
+
     inv_mpu, isfinite, sqrt = 1.0 / mpu, math.isfinite, math.sqrt
     airspeed_ref = None
     status, detail = "timeout", f"duration {duration:g} s reached"
     prev = None
     clear = 0.0  # obstacle clearance certainly left: the last chord check less the travel since
-    emitted = 0
     try:
         for i in range(n_max + 1):
             rec = record()
@@ -205,12 +208,11 @@ def _loop(scenario, profile, ac, law, mpu, samples, observer):
             r = translate(cmd, course, tas, tas / max(rec[i_cas] * cas_si, 1.0), airspeed_ref,
                           settings)  # fmt: skip
             airspeed_ref = r[3]
-            extend(rec)
-            extend(cmd)
-            extend(r)
-            if observer is not None and i - emitted + 1 >= block:
-                observer(_as_si(samples, emitted))
-                emitted = i + 1
+            pending += rec
+            pending += cmd
+            pending += r
+            if len(pending) >= block_len:
+                emit()
             if prev is not None:
                 dx, dy, dz = n[0] - prev[0], n[1] - prev[1], n[2] - prev[2]
                 clear -= sqrt(dx * dx + dy * dy + dz * dz)
@@ -253,8 +255,8 @@ def _loop(scenario, profile, ac, law, mpu, samples, observer):
             set_refs(r[0], r[1], r[2], r[3], False)
             run(steps)
     finally:
-        if observer is not None and len(samples) > emitted * len(SAMPLE_FIELDS):
-            observer(_as_si(samples, emitted))
+        if pending:
+            emit()
     return status, detail
 
 
