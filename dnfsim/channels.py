@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -92,6 +93,11 @@ class ChannelSpec:
     def schema_bytes(self) -> bytes:
         """:meth:`schema` encoded for the MCAP schema record."""
         return orjson.dumps(self.schema())
+
+    @cached_property
+    def plan(self) -> tuple[tuple[str, str, int | None], ...]:
+        """``(key, attr, col)`` of every field, for :func:`messages_for_sample`."""
+        return tuple((f.key, f.attr, f.col) for f in self.fields)
 
 
 @dataclass(frozen=True)
@@ -362,17 +368,13 @@ def messages_for_sample(
 ) -> list[tuple[str, bytes]]:
     """Encode one sample row as ``[(topic, JSON bytes), ...]``, one per channel of ``model``."""
     out = []
+    dumps = orjson.dumps
     for ch in model.channels:
         msg: dict[str, Any] = {"t": t}
-        for f in ch.fields:
-            value = row[f.attr]
-            if f.col is None:
-                msg[f.key] = value
-            elif f.col == -1:
-                msg[f.key] = list(value)
-            else:
-                msg[f.key] = value[f.col]
-        out.append((ch.topic, orjson.dumps(msg, option=_JSON_OPTS)))
+        for key, attr, col in ch.plan:
+            value = row[attr]
+            msg[key] = value if col is None else list(value) if col == -1 else value[col]
+        out.append((ch.topic, dumps(msg, option=_JSON_OPTS)))
     return out
 
 

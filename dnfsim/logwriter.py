@@ -45,8 +45,9 @@ import struct
 import subprocess
 import threading
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from importlib import metadata as _importlib_metadata
+from itertools import chain
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -54,6 +55,7 @@ from typing import Any
 import numpy as np
 import orjson
 import tomli_w
+from mcap.opcode import Opcode
 from mcap.records import MessageIndex
 from mcap.writer import CompressionType, Writer
 
@@ -74,10 +76,23 @@ _MESSAGE_HEADER = struct.Struct("<BQHIQQ")  # opcode, record length, channel, se
 _MESSAGE_OPCODE = 0x05
 
 
+class _MessageIndex(MessageIndex):
+    """:class:`mcap.records.MessageIndex` written with one ``struct.pack`` (the stock one
+    writes every (time, offset) entry field by field); same bytes."""
+
+    def write(self, stream) -> None:
+        stream.start_record(Opcode.MESSAGE_INDEX)
+        stream.write2(self.channel_id)
+        stream.write4(len(self.records) * 16)
+        stream.write(struct.pack(f"<{2 * len(self.records)}Q", *chain.from_iterable(self.records)))
+        stream.finish_record()
+
+
 class FastWriter(Writer):
-    """:class:`mcap.writer.Writer` with a lean :meth:`add_message` (a sample writes several
-    messages, and the stock one costs about 3 us each). The bytes written are identical to the
-    stock writer's (tested); it relies on the writer's private chunk builder and statistics.
+    """:class:`mcap.writer.Writer` with a lean :meth:`add_message` and message indexes packed
+    at once (a sample writes several messages, and the stock path costs about 3 us each).
+    The bytes written are identical to the stock writer's (tested); it relies on the
+    writer's private chunk builder and statistics.
     """
 
     def add_message(
@@ -97,7 +112,7 @@ class FastWriter(Writer):
             chunk.message_end_time = log_time
         index = chunk.message_indices.get(channel_id)
         if index is None:
-            index = chunk.message_indices[channel_id] = MessageIndex(channel_id, [])
+            index = chunk.message_indices[channel_id] = _MessageIndex(channel_id, [])
         records = chunk.record_writer
         index.records.append((log_time, records.count))
         chunk.num_messages += 1
@@ -163,13 +178,23 @@ class ModelStream:
 
     def sample(self, t: float, row: Mapping[str, Any]) -> None:
         """Log one sample (every ``decimation``-th one; the last one is kept by :meth:`end`)."""
+        with self._log.atomic():
+            self._sample(t, row)
+
+    def samples(self, rows: Iterable[tuple[float, Mapping[str, Any]]]) -> None:
+        """:meth:`sample` for each ``(t, row)``, Ctrl-C deferred once for all of them."""
+        with self._log.atomic():
+            for t, row in rows:
+                self._sample(t, row)
+
+    def _sample(self, t: float, row: Mapping[str, Any]) -> None:
         i = self._count
         self._count += 1
         if i % self._log.decimation:
             self._pending = (t, row)
             return
         self._pending = None
-        self._write(t, row)
+        self._write_records(t, row)
 
     def _write(self, t: float, row: Mapping[str, Any]) -> None:
         with self._log.atomic():
@@ -449,7 +474,7 @@ class RunLog(LogBase):
         from fdm_bridge.flight import SAMPLE_FIELDS, clearances, flight_row
         from fdm_bridge.guidance import FLAGS
 
-        sample = self.stream("jsbsim", metres_per_unit=metres_per_unit).sample
+        samples = self.stream("jsbsim", metres_per_unit=metres_per_unit).samples
         col = {name: i for i, name in enumerate(SAMPLE_FIELDS)}
         i_flags = len(SAMPLE_FIELDS) - len(FLAGS)
         state: dict[str, Any] = {}  # the last position and flags of the previous block
@@ -460,9 +485,10 @@ class RunLog(LogBase):
                 self.scenario, metres_per_unit, p_ned_m, state.get("p_ned_m")
             )
             state["p_ned_m"] = p_ned_m[-1:]
-            for row, obs, bound in zip(
-                block.tolist(), clear_obs.tolist(), clear_bound.tolist(), strict=True
-            ):
+            samples(rows(block.tolist(), clear_obs.tolist(), clear_bound.tolist()))
+
+        def rows(block: list, clear_obs: list, clear_bound: list):
+            for row, obs, bound in zip(block, clear_obs, clear_bound, strict=True):
                 t = row[0]
                 flags = row[i_flags:]
                 if "flags" not in state:
@@ -477,7 +503,7 @@ class RunLog(LogBase):
                     if bool(now) != bool(was):
                         self.event(t, "info", f"jsbsim: {name} {'on' if now else 'off'}")
                 state["flags"] = flags
-                sample(t, flight_row(row, obs, bound))
+                yield t, flight_row(row, obs, bound)
 
         return observe
 

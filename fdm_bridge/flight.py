@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from operator import itemgetter
 
 import numpy as np
 
@@ -282,14 +283,18 @@ _FROM_SAMPLE: dict[str, int | list[int]] = {
 }
 
 
+# the same, as (attribute, getter of its value from a sample row) for flight_row
+_ROW_GETTERS = tuple(
+    (attr, itemgetter(i) if isinstance(i, int) else itemgetter(*i))
+    for attr, i in _FROM_SAMPLE.items()
+    if attr != "t"
+)
+
+
 def flight_row(sample, clear_obs, clear_bound) -> dict:
     """One guidance sample (a row of an observer's block, and its :func:`clearances`) as
     ``{FlightResult attribute: value}``, the row a log streams."""
-    row = {
-        attr: sample[i] if isinstance(i, int) else [sample[j] for j in i]
-        for attr, i in _FROM_SAMPLE.items()
-        if attr != "t"
-    }
+    row = {attr: get(sample) for attr, get in _ROW_GETTERS}
     refs = sample[_REF]
     row |= {
         "law": sample[_LAW],
