@@ -297,6 +297,14 @@ class Aircraft:
             self._get(STATE.vt_fps) * FT_TO_M,
         )
         self._set(REF.enable, 1.0)
+        # One pass with integration suspended (dt = 0: no time, no motion): the loops'
+        # actuators take the trimmed commands as their first value, so that the rate
+        # limits hold from the first step on (an actuator's first run is not rate limited).
+        self._fdm.suspend_integration()
+        try:
+            self._fdm.run()
+        finally:
+            self._fdm.resume_integration()
         return self.state()
 
     # -- hot path ----------------------------------------------------------------------

@@ -16,8 +16,9 @@ the aircraft's own and the loop's components cost nothing.
 Each loop is one ``<pid>`` (the rate damping is its D term on the measured rate,
 ``<pvdot>``) whose integrator starts at the trimmed command
 (``.../initial-integrator-value``, written by :meth:`fdm_bridge.Aircraft.start`), then one
-``<actuator>`` that rate limits and clips it and writes the pilot command. Integrators hold
-while their actuator is saturated (anti-windup).
+``<actuator>`` that rate limits and clips it and writes the pilot command (its first value,
+which JSBSim does not rate limit, is the trimmed command: ``start`` runs the enabled loop
+once at dt = 0). Integrators hold while their actuator is saturated (anti-windup).
 
 Sign conventions, measured on all four bundled models: +aileron rolls right, +elevator
 pitches nose down, +rudder yaws nose left.

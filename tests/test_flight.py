@@ -88,6 +88,17 @@ def test_c172p_arrives_aligned_on_the_approach_scenario(approach_flight):
     assert s["max_load_factor"] < 3.0 and s["max_alpha_deg"] < 15.0
 
 
+def test_surface_rate_limits_hold_from_the_first_step(approach_flight):
+    """The inner loop's actuators start at the trimmed commands: no sample-to-sample change
+    of a surface command beyond its rate limit, the first one included."""
+    act = approach_flight.profile.actuators
+    rates = [act.aileron_rate_per_s, act.elevator_rate_per_s, act.rudder_rate_per_s,
+             act.throttle_rate_per_s]  # fmt: skip
+    change = np.abs(np.diff(approach_flight.surfaces, axis=0)) / np.diff(approach_flight.t)[:, None]
+    assert np.all(change <= np.array(rates) * (1 + 1e-9))
+    assert change[0, 0] > 0.5 * act.aileron_rate_per_s  # the first step does move the aileron
+
+
 def test_comparison_on_the_approach_scenario(approach_flight):
     kin = nav.simulate(approach_flight.scenario)
     c = compare(kin, approach_flight)
