@@ -26,7 +26,8 @@ File layout
   model with geodetic position.
 
 Crash safety: the open chunk is closed and the file flushed at the first sample and then
-every ``flush_period_s`` of simulated time, so a SIGKILL loses at most that much; the reader
+every ``flush_period_s`` of simulated time, so a SIGKILL loses at most that much (a flight
+hands its samples over once per simulated second: up to a second more); the reader
 recovers everything before the cut (:func:`dnfsim.logreader.load_run`). On Ctrl-C, call
 :meth:`RunLog.close` with ``status="interrupted"`` (leaving the ``with`` block on an exception
 does that too): the summary is regenerated from the logged samples and the file is finished.
@@ -470,7 +471,8 @@ class RunLog(LogBase):
     def flight_observer(self, metres_per_unit: float):
         """An observer for ``fdm_bridge.flight.fly(..., observer=...)`` logging every sample
         of each block it receives, with ``/events`` for the trimmed start and each
-        translation switching on or off."""
+        translation switching on or off. The clearances are computed here, against the
+        log's scenario: fly that one."""
         from fdm_bridge.flight import SAMPLE_FIELDS, clearances, flight_row
         from fdm_bridge.guidance import FLAGS
 

@@ -73,6 +73,7 @@ _STATE_VECTOR = tuple(
     RECORD_FIELDS.index(f)
     for f in ("north_m", "east_m", "down_m", "phi_rad", "gamma_rad", "course_rad", "airspeed_mps")
 )
+_STATE_VECTOR_TO_SI = tuple(float(RECORD_TO_SI[i]) for i in _STATE_VECTOR)
 
 
 @dataclass(frozen=True)
@@ -317,12 +318,12 @@ class Aircraft:
         course_gain_enabled: bool = True,
     ) -> None:
         """Write the inner-loop references (radians, true airspeed in m/s)."""
-        course, gamma, bank, airspeed, enable = self._ref_nodes
+        course, gamma, bank, airspeed, course_gain = self._ref_nodes
         _SET(course, course_rad)
         _SET(gamma, gamma_rad)
         _SET(bank, bank_rad)
         _SET(airspeed, airspeed_mps)
-        _SET(enable, 1.0 if course_gain_enabled else 0.0)
+        _SET(course_gain, 1.0 if course_gain_enabled else 0.0)
 
     def run(self, n_steps: int) -> None:
         """Advance JSBSim ``n_steps`` steps of ``dt_s``.
@@ -347,7 +348,7 @@ class Aircraft:
     def state_vector(self) -> tuple[float, float, float, float, float, float, float]:
         """``(n_m, e_m, d_m, bank, gamma, course, airspeed_mps)``, SI."""
         rec = self.raw_record()
-        return tuple(rec[i] * RECORD_TO_SI[i] for i in _STATE_VECTOR)  # type: ignore[return-value]
+        return tuple(rec[i] * _STATE_VECTOR_TO_SI[k] for k, i in enumerate(_STATE_VECTOR))  # type: ignore[return-value]
 
     def raw_record(self) -> list[float]:
         """Everything a flight records, as one flat list in :data:`RECORD_FIELDS` order, in

@@ -34,10 +34,13 @@ SAMPLE_TO_SI = np.concatenate(
     [RECORD_TO_SI, np.ones(len(Command._fields) + len(Reference._fields))]
 )
 _COL = {name: i for i, name in enumerate(SAMPLE_FIELDS)}
+assert len(_COL) == len(SAMPLE_FIELDS)  # the names are unique
 _LAW = slice(len(RECORD_FIELDS), len(RECORD_FIELDS) + len(Command._fields))
 _REF = slice(_LAW.stop, len(SAMPLE_FIELDS))
 _P_NED = slice(_COL["north_m"], _COL["down_m"] + 1)
-_SAFETY = 1.0 - 1e-9  # on the clearance left after a chord check (rounding of the travel sum)
+# margins on the clearance left after a chord check (the rounding of the travel sum and of
+# the clearance itself): relative, and absolute in units
+_SAFETY, _SAFETY_UNITS = 1.0 - 1e-9, 1e-9
 
 FlightObserver = Callable[[np.ndarray], None]
 
@@ -172,14 +175,20 @@ def _loop(scenario, profile, ac, law, mpu, blocks, observer):
     gear_sign = math.copysign(1.0, si[i_gear])  # the SI gear force is positive on the ground
     record, set_refs, run = ac.raw_record, ac.set_references, ac.run
     pending: list = []  # flat samples of the current block (a list extends fastest)
-    block_len = block * len(SAMPLE_FIELDS)
+    width = len(SAMPLE_FIELDS)
+    block_len = block * width
+    observed = 0  # blocks handed to the observer
 
     def emit() -> None:
-        flat = np.fromiter(pending, dtype=float, count=len(pending))
-        blocks.append(flat.reshape(-1, len(SAMPLE_FIELDS)) * SAMPLE_TO_SI)
-        pending.clear()
-        if observer is not None:
-            observer(blocks[-1])
+        nonlocal observed
+        n = len(pending) - len(pending) % width  # a sample cut short by Ctrl-C is dropped
+        if n:
+            blocks.append(np.fromiter(pending, dtype=float, count=n).reshape(-1, width))
+            blocks[-1] *= SAMPLE_TO_SI
+        del pending[:]
+        while observer is not None and observed < len(blocks):
+            observed += 1
+            observer(blocks[observed - 1])
 
     inv_mpu, isfinite, sqrt = 1.0 / mpu, math.isfinite, math.sqrt
     airspeed_ref = None
@@ -224,7 +233,7 @@ def _loop(scenario, profile, ac, law, mpu, blocks, observer):
                     hit = next(j for j, v in enumerate(chord) if v <= 0.0)
                     status, detail = "collision", f"obstacles[{hit}]"
                     break
-                clear *= _SAFETY
+                clear = clear * _SAFETY - _SAFETY_UNITS
             prev = n
             if r_bound - sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) <= 0.0:
                 status, detail = "collision", "boundary"
@@ -256,8 +265,7 @@ def _loop(scenario, profile, ac, law, mpu, blocks, observer):
             set_refs(r[0], r[1], r[2], r[3], False)
             run(steps)
     finally:
-        if pending:
-            emit()
+        emit()  # the rest, also when the flight ends in an exception
     return status, detail
 
 
@@ -289,6 +297,7 @@ _ROW_GETTERS = tuple(
     for attr, i in _FROM_SAMPLE.items()
     if attr != "t"
 )
+assert all(isinstance(i, int) or len(i) > 1 for i in _FROM_SAMPLE.values())  # itemgetter(*i)
 
 
 def flight_row(sample, clear_obs, clear_bound) -> dict:

@@ -1,9 +1,11 @@
 """The inner loop as a JSBSim ``<system>``, generated from an aircraft profile.
 
-Four loops in two channels run inside JSBSim at the profile's ``loop_rate_hz`` (before the
-aircraft's own FCS), and only while ``dnf/ref/enable`` is 1 (the channels'
-``execute`` property): during the trim and with the loop off, every surface command is
-the aircraft's own and the loop's components cost nothing.
+Four loops in two channels (16 standard components) run inside JSBSim at the profile's
+``loop_rate_hz`` (before the aircraft's own FCS), and only while ``dnf/ref/enable`` is
+non-zero (the channels' ``execute`` property): the trim runs on the aircraft alone, and
+the loop's components cost nothing. (Switched off in flight, the commands would keep their
+last values and the integrators their state; nothing does that: each start reloads the
+model.)
 
 * lateral: ``bank_cmd = clip(bank_ref + course_enable * K_chi * wrap(course_ref - course),
   +-max_bank)``; aileron = PI on the bank error with roll-rate damping;
@@ -48,7 +50,7 @@ def _function(name: str, body: str, clip: tuple | None = None) -> str:
 
 def _loop(
     surface: str,
-    error: str,
+    error: str | None,
     kp: float,
     ki: float,
     rate: float,
@@ -56,19 +58,22 @@ def _loop(
     limits: tuple[float, float],
     damping: tuple[float, str] | None = None,
     feed_forward: str | None = None,
+    signed_input: str | None = None,
 ) -> str:
     """PI(D) on ``error`` (+ ``feed_forward``) -> rate limit -> clip -> ``command``.
 
-    ``damping = (kd, rate property)`` adds ``kd * rate``. The integrator holds while the
-    actuator sits on a limit: JSBSim's ``saturated`` flag where both limits are non-zero,
-    else (the throttle's idle stop at 0) a comparison of the command with its limits.
+    ``error`` is a function body; ``signed_input`` instead feeds a property (JSBSim's
+    ``-name`` negates it) to the pid directly. ``damping = (kd, rate property)`` adds
+    ``kd * rate``. The integrator holds while the actuator sits on a limit: JSBSim's
+    ``saturated`` flag where both limits are non-zero, else (the throttle's idle stop at 0)
+    a comparison of the command with its limits.
     """
     actuator = f"dnf/{surface}/command"
     pid = getattr(TRIM, surface).removesuffix(INTEGRATOR_START)
     parts = []
-    if not error.startswith("-"):
+    if signed_input is None:
         parts.append(_function(f"dnf/{surface}/error", error))
-        error = f"dnf/{surface}/error"
+        signed_input = f"dnf/{surface}/error"
     if 0.0 in limits:
         out = _prop(actuator)
         at_limit = f"<or><ge>{out}{_v(limits[1])}</ge><le>{out}{_v(limits[0])}</le></or>"
@@ -80,7 +85,7 @@ def _loop(
         trigger = f"{actuator}/saturated"
     kd, pvdot = damping or (0.0, "")
     parts.append(
-        f'<pid name="{pid}"><input>{error}</input><kp>{kp!r}</kp><ki>{ki!r}</ki>'
+        f'<pid name="{pid}"><input>{signed_input}</input><kp>{kp!r}</kp><ki>{ki!r}</ki>'
         f"<kd>{kd!r}</kd>{f'<pvdot>{pvdot}</pvdot>' if pvdot else ''}"
         f"<trigger>{trigger}</trigger></pid>"
     )
@@ -163,12 +168,13 @@ def system_xml(profile: AircraftProfile, dt_s: float) -> str:
     )
     rudder = _loop(
         "rudder",
-        f"-{STATE.beta_rad}",
+        None,
         g.sideslip_kp,
         g.sideslip_ki,
         act.rudder_rate_per_s,
         CONTROL.rudder_cmd_norm,
         (-1.0, 1.0),
+        signed_input=f"-{STATE.beta_rad}",
     )
     props = "".join(f'<property value="0">{name}</property>' for name in declared)
     on = f'execute="{REF.enable}" execrate="{execrate}"'

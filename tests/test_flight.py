@@ -160,3 +160,31 @@ def test_capture_settings_come_from_the_scenario_or_the_profile(c172p, tmp_path)
     bad.write_text(text)
     with pytest.raises(ProfileError, match=r"\[capture\] colour: unknown key"):
         load_profile(bad)
+
+
+def test_a_flight_model_failure_still_hands_every_sample_to_the_observer(c172p):
+    """JSBSim failing mid-flight (forced here after 67 guidance steps): the exception comes
+    through, and the observer has received every sample taken, in SI blocks."""
+    from fdm_bridge import FlightModelError
+    from fdm_bridge.flight import SAMPLE_FIELDS
+
+    s = nav.load_scenario(SCENARIOS / "c172p-approach.toml")
+    blocks = []
+    with Aircraft(c172p) as aircraft:
+        calls = 0
+        run = aircraft.run
+
+        def failing_run(n_steps):
+            nonlocal calls
+            calls += 1
+            if calls > 67:
+                raise FlightModelError("injected")
+            run(n_steps)
+
+        aircraft.run = failing_run
+        with pytest.raises(FlightModelError, match="injected"):
+            fly(s, c172p, observer=blocks.append, aircraft=aircraft)
+    samples = np.concatenate(blocks)
+    assert samples.shape == (68, len(SAMPLE_FIELDS))
+    assert [len(b) for b in blocks] == [20, 20, 20, 8]
+    np.testing.assert_allclose(np.diff(samples[:, 0]), 0.05)  # t, s
