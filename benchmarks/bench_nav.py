@@ -75,8 +75,9 @@ def numpy_law(nf: nav.DipolarNavigationFunction, params: nav.ControlParams):
         phi_d[1] = np.arctan2(-s * grad[2], np.hypot(grad[0], grad[1]))
         w = k_phi[1:] * _wrap(phi_d[1:] - att[1:])  # eq. (4b), omega2 and omega3
         phi_d[0] = np.arctan2(s * c[1] * w[1], s * w[0])
-        if params.bank_law == "faded":
-            phi_d[0] *= min(1.0, np.hypot(w[0], c[1] * w[1]) / params.bank_fade)
+        if params.bank_law == "faded":  # blend the bank vector towards wings level
+            fade = min(1.0, np.hypot(w[0], c[1] * w[1]) / params.bank_fade)
+            phi_d[0] = np.arctan2(fade * np.sin(phi_d[0]), 1.0 - fade + fade * np.cos(phi_d[0]))
         w1 = k_phi[0] * _wrap(phi_d[0] - att[0])
         return np.array([u, w1, w[0], w[1]])
 
