@@ -7,26 +7,61 @@ import numpy as np
 from fdm_bridge.flight_result import FlightResult
 from nav import KinematicResult
 
+MAX_PAIRS = 2_000_000  # candidate (point, segment) pairs evaluated at once
 
-def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 2048) -> tuple:
+
+def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 256) -> tuple:
     """For each point, the distance to a polyline and the index of its nearest segment start.
 
     Parameters
     ----------
     points : (N, 3); path : (M, 3) with M >= 1.
+
+    Exact, without testing every segment: a segment of length L is at least (its nearer
+    end's distance - L / 2) away, so only the segments with an end within (the nearest
+    vertex's distance + L_max / 2) can be the nearest; the vertex distances come from one
+    matrix product per chunk of points. Repeated vertices (a vehicle at rest) are merged
+    first; the index returned is then the first of the repeats.
     """
-    a = path[:-1] if len(path) > 1 else path
-    ab = (path[1:] - path[:-1]) if len(path) > 1 else np.zeros_like(path)
-    ab2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    keep = np.r_[True, np.any(path[1:] != path[:-1], axis=1)]
+    first = np.flatnonzero(keep)  # original index of each merged vertex
+    path = path[keep]
+    if len(path) > 1:
+        a, ab = path[:-1], path[1:] - path[:-1]
+    else:
+        a, ab = path, np.zeros_like(path)
+    geometry = (path, a, ab, np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300))
     dist = np.empty(len(points))
     index = np.empty(len(points), dtype=int)
     for lo in range(0, len(points), chunk):
-        p = points[lo : lo + chunk, None, :]
-        s = np.clip(np.einsum("nmj,mj->nm", p - a[None], ab) / ab2[None], 0.0, 1.0)
-        d = np.linalg.norm(p - (a[None] + s[..., None] * ab[None]), axis=2)
-        index[lo : lo + chunk] = np.argmin(d, axis=1)
-        dist[lo : lo + chunk] = d[np.arange(len(d)), index[lo : lo + chunk]]
-    return dist, index
+        hi = min(lo + chunk, len(points))
+        dist[lo:hi], index[lo:hi] = _nearest_segments(points[lo:hi], *geometry)
+    return dist, first[index]
+
+
+def _nearest_segments(p, path, a, ab, ab2) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`distance_to_path` for one chunk of points (split further if it has too many
+    candidate segments)."""
+    n_seg, n_vert = len(a), len(path)
+    vert2 = np.einsum("ij,ij->i", path, path)
+    d2 = np.einsum("ij,ij->i", p, p)[:, None] + vert2[None, :] - 2.0 * (p @ path.T)
+    reach = np.sqrt(np.maximum(d2.min(axis=1), 0.0)) + 0.5 * np.sqrt(ab2.max())
+    slack = 1e-9 * (np.einsum("ij,ij->i", p, p).max() + vert2.max())  # rounding of d2
+    near = d2 <= (reach * reach + slack)[:, None]
+    candidates = near[:, :n_seg] | near[:, n_vert - n_seg :]
+    if len(p) > 1 and np.count_nonzero(candidates) > MAX_PAIRS:
+        half = len(p) // 2
+        d_lo, i_lo = _nearest_segments(p[:half], path, a, ab, ab2)
+        d_hi, i_hi = _nearest_segments(p[half:], path, a, ab, ab2)
+        return np.r_[d_lo, d_hi], np.r_[i_lo, i_hi]
+    rows, cols = np.nonzero(candidates)  # row-major: each row's segments in order
+    s = np.clip(np.einsum("ij,ij->i", p[rows] - a[cols], ab[cols]) / ab2[cols], 0.0, 1.0)
+    d = np.linalg.norm(p[rows] - (a[cols] + s[:, None] * ab[cols]), axis=1)
+    starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
+    best = np.minimum.reduceat(d, starts)
+    at_best = np.flatnonzero(d == np.repeat(best, np.diff(np.r_[starts, len(d)])))
+    _, first = np.unique(rows[at_best], return_index=True)  # the first segment at the minimum
+    return best, cols[at_best[first]]
 
 
 def deviation(kin: KinematicResult, flight: FlightResult) -> tuple[np.ndarray, np.ndarray]:

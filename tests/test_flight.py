@@ -116,6 +116,24 @@ def test_distance_to_path_closed_form():
     np.testing.assert_array_equal(i, [0, 1, 0])
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_distance_to_path_equals_testing_every_segment(seed):
+    """The pruned search against the brute force over all segments, on random walks (some
+    with the vehicle at rest for half of them) and points near or far from them."""
+    rng = np.random.default_rng(seed)
+    path = np.cumsum(rng.normal(0.0, rng.uniform(0.05, 5.0), (300, 3)), axis=0)
+    if seed % 2:
+        path[150:] = path[150]
+    points = np.r_[rng.uniform(-100, 100, (200, 3)), path[::3] + rng.normal(0, 0.5, (100, 3))]
+    a, ab = path[:-1], path[1:] - path[:-1]
+    s = np.einsum("nmj,mj->nm", points[:, None] - a[None], ab)
+    s = np.clip(s / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0.0, 1.0)
+    brute = np.linalg.norm(points[:, None] - (a[None] + s[..., None] * ab[None]), axis=2)
+    d, i = distance_to_path(points, path, chunk=64)
+    np.testing.assert_allclose(d, brute.min(axis=1), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(brute[np.arange(len(points)), i], d, rtol=1e-12, atol=1e-12)
+
+
 def test_flight_is_deterministic(c172p):
     s = nav.load_scenario(SCENARIOS / "c172p-approach.toml").with_overrides(
         flight={"duration": 20.0}
