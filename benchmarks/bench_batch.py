@@ -96,7 +96,7 @@ def c172p_available(tmp: Path) -> str | None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=60, help="kinematic runs per family")
-    parser.add_argument("--c172p-count", type=int, default=12, help="c172p runs per family")
+    parser.add_argument("--c172p-count", type=int, default=40, help="c172p runs per family")
     parser.add_argument("--repeat", type=int, default=2)
     args = parser.parse_args()
     report: dict = {}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from fdm_bridge.flight_result import FlightResult
 from nav import KinematicResult
@@ -10,7 +11,7 @@ from nav import KinematicResult
 MAX_PAIRS = 2_000_000  # candidate (point, segment) pairs evaluated at once
 
 
-def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 256) -> tuple:
+def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 1024) -> tuple:
     """For each point, the distance to a polyline and the index of its nearest segment start.
 
     Parameters
@@ -19,9 +20,9 @@ def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 256) -> 
 
     Exact, without testing every segment: a segment of length L is at least (its nearer
     end's distance - L / 2) away, so only the segments with an end within (the nearest
-    vertex's distance + L_max / 2) can be the nearest; the vertex distances come from one
-    matrix product per chunk of points. Repeated vertices (a vehicle at rest) are merged
-    first; the index returned is then the first of the repeats.
+    vertex's distance + L_max / 2) can be the nearest; a k-d tree of the vertices finds
+    them. Repeated vertices (a vehicle at rest) are merged first; the index returned is
+    then the first of the repeats.
     """
     keep = np.r_[True, np.any(path[1:] != path[:-1], axis=1)]
     first = np.flatnonzero(keep)  # original index of each merged vertex
@@ -30,31 +31,37 @@ def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 256) -> 
         a, ab = path[:-1], path[1:] - path[:-1]
     else:
         a, ab = path, np.zeros_like(path)
-    geometry = (path, a, ab, np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300))
+    ab2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    tree = cKDTree(path)
+    half = 0.5 * float(np.sqrt(ab2.max()))
     dist = np.empty(len(points))
     index = np.empty(len(points), dtype=int)
     for lo in range(0, len(points), chunk):
         hi = min(lo + chunk, len(points))
-        dist[lo:hi], index[lo:hi] = _nearest_segments(points[lo:hi], *geometry)
+        dist[lo:hi], index[lo:hi] = _nearest_segments(points[lo:hi], tree, a, ab, ab2, half)
     return dist, first[index]
 
 
-def _nearest_segments(p, path, a, ab, ab2) -> tuple[np.ndarray, np.ndarray]:
+def _nearest_segments(p, tree, a, ab, ab2, half) -> tuple[np.ndarray, np.ndarray]:
     """:func:`distance_to_path` for one chunk of points (split further if it has too many
     candidate segments)."""
-    n_seg, n_vert = len(a), len(path)
-    vert2 = np.einsum("ij,ij->i", path, path)
-    d2 = np.einsum("ij,ij->i", p, p)[:, None] + vert2[None, :] - 2.0 * (p @ path.T)
-    reach = np.sqrt(np.maximum(d2.min(axis=1), 0.0)) + 0.5 * np.sqrt(ab2.max())
-    slack = 1e-9 * (np.einsum("ij,ij->i", p, p).max() + vert2.max())  # rounding of d2
-    near = d2 <= (reach * reach + slack)[:, None]
-    candidates = near[:, :n_seg] | near[:, n_vert - n_seg :]
-    if len(p) > 1 and np.count_nonzero(candidates) > MAX_PAIRS:
-        half = len(p) // 2
-        d_lo, i_lo = _nearest_segments(p[:half], path, a, ab, ab2)
-        d_hi, i_hi = _nearest_segments(p[half:], path, a, ab, ab2)
+    d_vertex, _ = tree.query(p)
+    reach = d_vertex * (1.0 + 1e-12) + half + 1e-12  # rounding of the distances
+    counts = tree.query_ball_point(p, reach, return_length=True)
+    if len(p) > 1 and 2 * int(counts.sum()) > MAX_PAIRS:
+        mid = len(p) // 2
+        d_lo, i_lo = _nearest_segments(p[:mid], tree, a, ab, ab2, half)
+        d_hi, i_hi = _nearest_segments(p[mid:], tree, a, ab, ab2, half)
         return np.r_[d_lo, d_hi], np.r_[i_lo, i_hi]
-    rows, cols = np.nonzero(candidates)  # row-major: each row's segments in order
+    vertices = np.concatenate(tree.query_ball_point(p, reach)).astype(int)
+    rows = np.repeat(np.arange(len(p)), counts)
+    # the segments ending and starting at each vertex near enough, once each, row-major
+    n_seg = len(a)
+    pairs = np.unique(
+        np.r_[rows * n_seg + np.clip(vertices - 1, 0, n_seg - 1),
+              rows * n_seg + np.minimum(vertices, n_seg - 1)]
+    )  # fmt: skip
+    rows, cols = np.divmod(pairs, n_seg)
     s = np.clip(np.einsum("ij,ij->i", p[rows] - a[cols], ab[cols]) / ab2[cols], 0.0, 1.0)
     d = np.linalg.norm(p[rows] - (a[cols] + s[:, None] * ab[cols]), axis=1)
     starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
