@@ -18,11 +18,12 @@ def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 1024) ->
     ----------
     points : (N, 3); path : (M, 3) with M >= 1.
 
-    Exact, without testing every segment: a segment of length L is at least (its nearer
-    end's distance - L / 2) away, so only the segments with an end within (the nearest
-    vertex's distance + L_max / 2) can be the nearest; a k-d tree of the vertices finds
-    them. Repeated vertices (a vehicle at rest) are merged first; the index returned is
-    then the first of the repeats.
+    Exact, without testing every segment: a segment of length L is at least (its
+    midpoint's distance - L / 2) away, and the nearest midpoint is an upper bound d of the
+    distance; so only segments with a midpoint within d + L / 2 can be the nearest. k-d
+    trees of the midpoints, one per class of segment lengths (a factor 4 apart), find them.
+    Repeated vertices (a vehicle at rest) are merged first; the index returned is then
+    the first of the repeats.
     """
     keep = np.r_[True, np.any(path[1:] != path[:-1], axis=1)]
     first = np.flatnonzero(keep)  # original index of each merged vertex
@@ -32,36 +33,40 @@ def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 1024) ->
     else:
         a, ab = path, np.zeros_like(path)
     ab2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
-    tree = cKDTree(path)
-    half = 0.5 * float(np.sqrt(ab2.max()))
+    length = np.sqrt(ab2)
+    size_class = np.floor(np.log(length / length.max()) / np.log(4.0)).clip(-12, 0)
+    classes = []  # (tree of the midpoints, their segment indices, half the longest)
+    for c in np.unique(size_class):
+        members = np.flatnonzero(size_class == c)
+        mid = a[members] + 0.5 * ab[members]
+        classes.append((cKDTree(mid), members, 0.5 * float(length[members].max())))
     dist = np.empty(len(points))
     index = np.empty(len(points), dtype=int)
     for lo in range(0, len(points), chunk):
         hi = min(lo + chunk, len(points))
-        dist[lo:hi], index[lo:hi] = _nearest_segments(points[lo:hi], tree, a, ab, ab2, half)
+        dist[lo:hi], index[lo:hi] = _nearest_segments(points[lo:hi], classes, a, ab, ab2)
     return dist, first[index]
 
 
-def _nearest_segments(p, tree, a, ab, ab2, half) -> tuple[np.ndarray, np.ndarray]:
+def _nearest_segments(p, classes, a, ab, ab2) -> tuple[np.ndarray, np.ndarray]:
     """:func:`distance_to_path` for one chunk of points (split further if it has too many
     candidate segments)."""
-    d_vertex, _ = tree.query(p)
-    reach = d_vertex * (1.0 + 1e-12) + half + 1e-12  # rounding of the distances
-    counts = tree.query_ball_point(p, reach, return_length=True)
-    if len(p) > 1 and 2 * int(counts.sum()) > MAX_PAIRS:
+    bound = np.min([tree.query(p)[0] for tree, _, _ in classes], axis=0) * (1.0 + 1e-12)
+    reach = [bound + half + 1e-12 for _, _, half in classes]  # 1e-12: rounding
+    counts = [tree.query_ball_point(p, r, return_length=True) for (tree, _, _), r in
+              zip(classes, reach, strict=True)]  # fmt: skip
+    if len(p) > 1 and int(np.sum(counts)) > MAX_PAIRS:
         mid = len(p) // 2
-        d_lo, i_lo = _nearest_segments(p[:mid], tree, a, ab, ab2, half)
-        d_hi, i_hi = _nearest_segments(p[mid:], tree, a, ab, ab2, half)
+        d_lo, i_lo = _nearest_segments(p[:mid], classes, a, ab, ab2)
+        d_hi, i_hi = _nearest_segments(p[mid:], classes, a, ab, ab2)
         return np.r_[d_lo, d_hi], np.r_[i_lo, i_hi]
-    vertices = np.concatenate(tree.query_ball_point(p, reach)).astype(int)
-    rows = np.repeat(np.arange(len(p)), counts)
-    # the segments ending and starting at each vertex near enough, once each, row-major
     n_seg = len(a)
-    pairs = np.unique(
-        np.r_[rows * n_seg + np.clip(vertices - 1, 0, n_seg - 1),
-              rows * n_seg + np.minimum(vertices, n_seg - 1)]
-    )  # fmt: skip
-    rows, cols = np.divmod(pairs, n_seg)
+    keys = [
+        np.repeat(np.arange(len(p)), n) * n_seg
+        + members[np.concatenate(tree.query_ball_point(p, r)).astype(int)]
+        for (tree, members, _), r, n in zip(classes, reach, counts, strict=True)
+    ]
+    rows, cols = np.divmod(np.unique(np.concatenate(keys)), n_seg)  # row-major, in order
     s = np.clip(np.einsum("ij,ij->i", p[rows] - a[cols], ab[cols]) / ab2[cols], 0.0, 1.0)
     d = np.linalg.norm(p[rows] - (a[cols] + s[:, None] * ab[cols]), axis=1)
     starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
