@@ -41,9 +41,9 @@ def every_segment(points: np.ndarray, path: np.ndarray, chunk: int = 256) -> np.
     return out
 
 
-def best_of(fn) -> tuple[float, object]:
+def best_of(fn, repeats: int = REPEATS) -> tuple[float, object]:
     best, value = math.inf, None
-    for _ in range(REPEATS):
+    for _ in range(repeats):
         t0 = time.perf_counter()
         value = fn()
         best = min(best, time.perf_counter() - t0)
@@ -52,7 +52,10 @@ def best_of(fn) -> tuple[float, object]:
 
 def bench(name: str, points: np.ndarray, path: np.ndarray) -> dict:
     tree_s, (d_tree, _) = best_of(lambda: distance_to_path(points, path))
-    brute_s, d_brute = best_of(lambda: every_segment(points, path))
+    # the reference once where it takes seconds
+    brute_s, d_brute = best_of(
+        lambda: every_segment(points, path), 1 if len(path) > 10**4 else REPEATS
+    )
     agree = float(np.max(np.abs(d_tree - d_brute)))
     if agree > 1e-9:
         raise RuntimeError(f"{name}: the two searches differ by {agree}")
