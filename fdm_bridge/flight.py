@@ -183,8 +183,8 @@ def _loop(scenario, profile, ac, law, mpu, blocks, observer):
         nonlocal observed
         n = len(pending) - len(pending) % width  # a sample cut short by Ctrl-C is dropped
         if n:
-            blocks.append(np.fromiter(pending, dtype=float, count=n).reshape(-1, width))
-            blocks[-1] *= SAMPLE_TO_SI
+            flat = np.fromiter(pending, dtype=float, count=n)
+            blocks.append(flat.reshape(-1, width) * SAMPLE_TO_SI)
         del pending[:]
         while observer is not None and observed < len(blocks):
             observed += 1
