@@ -473,16 +473,14 @@ class RunLog(LogBase):
         of each block it receives, with ``/events`` for the trimmed start and each
         translation switching on or off. The clearances are computed here, against the
         log's scenario: fly that one."""
-        from fdm_bridge.flight import SAMPLE_FIELDS, clearances, flight_row
+        from fdm_bridge.flight import P_NED, clearances, flight_row
         from fdm_bridge.guidance import FLAGS
 
         samples = self.stream("jsbsim", metres_per_unit=metres_per_unit).samples
-        col = {name: i for i, name in enumerate(SAMPLE_FIELDS)}
-        i_flags = len(SAMPLE_FIELDS) - len(FLAGS)
         state: dict[str, Any] = {}  # the last position and flags of the previous block
 
         def observe(block: np.ndarray) -> None:
-            p_ned_m = block[:, col["north_m"] : col["down_m"] + 1]
+            p_ned_m = block[:, P_NED]
             clear_obs, clear_bound = clearances(
                 self.scenario, metres_per_unit, p_ned_m, state.get("p_ned_m")
             )
@@ -490,22 +488,21 @@ class RunLog(LogBase):
             samples(rows(block.tolist(), clear_obs.tolist(), clear_bound.tolist()))
 
         def rows(block: list, clear_obs: list, clear_bound: list):
-            for row, obs, bound in zip(block, clear_obs, clear_bound, strict=True):
-                t = row[0]
-                flags = row[i_flags:]
+            for sample, obs, bound in zip(block, clear_obs, clear_bound, strict=True):
+                t, row = sample[0], flight_row(sample, obs, bound)
                 if "flags" not in state:
                     self.event(t, "info", (
-                        f"jsbsim: trimmed start, h = {row[col['h_msl_m']]:.0f} m, true "
-                        f"airspeed {row[col['airspeed_mps']]:.1f} m/s, course "
-                        f"{math.degrees(row[col['course_rad']]):.1f} deg, gamma "
-                        f"{math.degrees(row[col['gamma_rad']]):.1f} deg"
+                        f"jsbsim: trimmed start, h = {row['geodetic'][2]:.0f} m, true "
+                        f"airspeed {row['airspeed_mps'][0]:.1f} m/s, course "
+                        f"{math.degrees(row['course_rad']):.1f} deg, gamma "
+                        f"{math.degrees(row['gamma_rad']):.1f} deg"
                     ))  # fmt: skip
                     state["flags"] = [0.0] * len(FLAGS)
-                for name, was, now in zip(FLAGS, state["flags"], flags, strict=True):
+                for name, was, now in zip(FLAGS, state["flags"], row["flags"], strict=True):
                     if bool(now) != bool(was):
                         self.event(t, "info", f"jsbsim: {name} {'on' if now else 'off'}")
-                state["flags"] = flags
-                yield t, flight_row(row, obs, bound)
+                state["flags"] = row["flags"]
+                yield t, row
 
         return observe
 

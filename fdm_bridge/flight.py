@@ -37,7 +37,7 @@ _COL = {name: i for i, name in enumerate(SAMPLE_FIELDS)}
 assert len(_COL) == len(SAMPLE_FIELDS)  # the names are unique
 _LAW = slice(len(RECORD_FIELDS), len(RECORD_FIELDS) + len(Command._fields))
 _REF = slice(_LAW.stop, len(SAMPLE_FIELDS))
-_P_NED = slice(_COL["north_m"], _COL["down_m"] + 1)
+P_NED = slice(_COL["north_m"], _COL["down_m"] + 1)  # the NED position's columns of a sample
 # margins on the clearance left after a chord check (the rounding of the travel sum and of
 # the clearance itself): relative, and absolute in units
 _SAFETY, _SAFETY_UNITS = 1.0 - 1e-9, 1e-9
@@ -77,13 +77,11 @@ def clearances(
     ``(N, m)`` to each obstacle over the chord from the previous row (from ``previous``, the
     sample before the first row, if given; else the first is a point), ``(N,)`` to the
     boundary. Bit for bit the numbers the loop decides collisions on."""
-    ws = scenario.workspace
+    centers, radii_sum, r_bound = scenario.workspace.chord_geometry()
     p = p_ned_m * (1.0 / mpu)
     before = np.concatenate([p[:1] if previous is None else previous * (1.0 / mpu), p[:-1]])
-    centers = [tuple(o.center_ned) for o in ws.obstacles]
-    radii_sum = [ws.vehicle_radius + o.radius for o in ws.obstacles]
     x, y, z = p[:, 0], p[:, 1], p[:, 2]
-    bound = (ws.radius - ws.vehicle_radius) - np.sqrt(x * x + y * y + z * z)
+    bound = r_bound - np.sqrt(x * x + y * y + z * z)
     return chord_clearances(before, p, centers, radii_sum), bound
 
 
@@ -156,10 +154,7 @@ def _loop(scenario, profile, ac, law, mpu, blocks, observer):
     duration = fl.duration or DEFAULT_FLIGHT_DURATION_S
     n_max = math.ceil(duration / (steps * ac.dt_s))
     block = max(1, round(fl.guidance_rate_hz))  # samples per observer call: 1 s
-    ws = scenario.workspace
-    centers = [tuple(o.center_ned) for o in ws.obstacles]
-    radii_sum = [ws.vehicle_radius + o.radius for o in ws.obstacles]
-    r_bound = ws.radius - ws.vehicle_radius
+    centers, radii_sum, r_bound = scenario.workspace.chord_geometry()
     tx, ty, tz = scenario.target_ned
     capture_radius, hdg_tol, gam_tol = capture_settings(scenario, profile)
     capture2 = capture_radius**2
@@ -316,7 +311,7 @@ def flight_row(sample, clear_obs, clear_bound) -> dict:
 
 
 def _to_result(scenario, profile, mpu, status, detail, samples: np.ndarray) -> FlightResult:
-    clear_obs, clear_bound = clearances(scenario, mpu, samples[:, _P_NED])
+    clear_obs, clear_bound = clearances(scenario, mpu, samples[:, P_NED])
     refs = samples[:, _REF]
     return FlightResult(
         scenario=scenario,

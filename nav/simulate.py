@@ -72,12 +72,9 @@ def simulate(scenario: Scenario, observer: Observer | None = None) -> KinematicR
     """
     nf = DipolarNavigationFunction.from_scenario(scenario)
     law = Controller(nf, scenario.control)
-    ws = scenario.workspace
     h = 1.0 / scenario.control.rate_hz
     n_steps = math.floor(scenario.simulation.duration * scenario.control.rate_hz + 1e-9)
-    centers = [tuple(o.center_ned) for o in ws.obstacles]
-    radii_sum = [ws.vehicle_radius + o.radius for o in ws.obstacles]
-    r_bound = ws.radius - ws.vehicle_radius
+    centers, radii_sum, r_bound = scenario.workspace.chord_geometry()
     tx, ty, tz = scenario.target_ned
     pos_tol = scenario.simulation.position_tolerance
     ang_tol = math.radians(scenario.simulation.angle_tolerance_deg)

@@ -45,6 +45,13 @@ class Workspace:
         """Obstacle radii, (m,) array."""
         return np.array([o.radius for o in self.obstacles], dtype=float)
 
+    def chord_geometry(self) -> tuple[list[tuple[float, float, float]], list[float], float]:
+        """``(obstacle centres, vehicle + obstacle radii, radius - vehicle radius)`` as plain
+        floats: what :func:`nav.simulate.segment_clearances` and the boundary check take."""
+        centers = [tuple(float(c) for c in o.center_ned) for o in self.obstacles]
+        radii_sum = [self.vehicle_radius + o.radius for o in self.obstacles]
+        return centers, radii_sum, self.radius - self.vehicle_radius
+
     def clearances(self, p_ned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Surface clearances of positions ``p_ned`` (N, 3).
 
