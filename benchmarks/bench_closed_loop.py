@@ -3,8 +3,9 @@
 For each aircraft, in one process and interleaved (best of several repeats, so the ratios
 survive a shared, noisy machine), over the same simulated time at the same dt (1/120 s):
 
-* ``stock``: JSBSim's bundled model (no inner loop), trimmed as
-  :meth:`fdm_bridge.Aircraft.start` trims it at the scenario's start, ``fdm.run()`` in a loop;
+* ``stock``: JSBSim's bundled model (no inner loop), trimmed at the scenario's start by
+  :func:`fdm_bridge.aircraft.trim_start` (as ``Aircraft.start`` does), ``fdm.run()`` in a
+  loop;
 * ``built``: the profile's built model (inner-loop ``<system>`` active), ``fdm.run()`` only;
 * ``fly``: ``fdm_bridge.flight.fly(scenario, profile, aircraft=...)``, the whole closed loop
   (start: a freshly loaded model and its trim; law, translation, recording, result arrays),
@@ -31,12 +32,11 @@ from collections import defaultdict
 from pathlib import Path
 
 import jsbsim
-import numpy as np
 
 import fdm_bridge.flight as flight
 from dnfsim.logproc import open_log
 from fdm_bridge import Aircraft, InitialCondition, load_profile
-from fdm_bridge.frames import ned_to_geodetic
+from fdm_bridge.aircraft import trim_start
 from nav import load_scenario
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper.toml"
@@ -44,7 +44,6 @@ SIM_S = 120.0
 DT_S = 1.0 / 120.0
 REPEATS = 9
 RATIO_TARGET = 0.6
-FT_TO_M = 0.3048
 FALLBACK = {"start": {"position": [-120.0, 0.0, 0.0], "attitude": [0.0, 0.0, 0.0]}}
 
 
@@ -73,32 +72,13 @@ def initial_condition(scenario, profile) -> InitialCondition:
 
 
 def stock_fdm(profile, initial: InitialCondition) -> jsbsim.FGFDMExec:
-    """The bundled model, trimmed with the recipe of Aircraft.start at ``initial``."""
+    """The bundled model, trimmed as Aircraft.start trims it at ``initial``."""
     os.environ["JSBSIM_DEBUG"] = "0"
     fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
     fdm.set_debug_level(0)
     fdm.load_model(profile.model)
     fdm.set_dt(DT_S)
-    env = profile.envelope
-    gamma = min(max(initial.gamma_rad, -env.max_descent_gamma_rad), env.max_climb_gamma_rad)
-    lat, lon, h_m = ned_to_geodetic(np.asarray(initial.p_ned_m, dtype=float), initial.ref)
-    fdm["ic/lat-geod-deg"] = math.degrees(float(lat))
-    fdm["ic/long-gc-deg"] = math.degrees(float(lon))
-    fdm["ic/h-sl-ft"] = float(h_m) / FT_TO_M
-    fdm["ic/psi-true-deg"] = math.degrees(initial.course_rad)
-    fdm["ic/phi-deg"] = 0.0
-    fdm["ic/gamma-deg"] = math.degrees(gamma)
-    fdm["ic/vc-kts"] = profile.trim.calibrated_airspeed_kts
-    if not fdm.run_ic():
-        raise RuntimeError(f"{profile.model}: run_ic failed")
-    fdm["propulsion/set-running"] = -1
-    fdm["fcs/mixture-cmd-norm"] = 1.0
-    if profile.trim.engine == "piston":
-        fdm["propulsion/magneto_cmd"] = 3
-    fdm["propulsion/fuel_freeze"] = 1
-    gear = 1.0 if profile.trim.gear_down else 0.0
-    fdm["gear/gear-cmd-norm"] = fdm["gear/gear-pos-norm"] = gear
-    fdm["simulation/do_simple_trim"] = 1
+    trim_start(fdm, profile, initial)
     return fdm
 
 

@@ -177,6 +177,51 @@ def _captured_stdout() -> Iterator[Callable[[], str]]:
             text.append(sink.read().decode(errors="replace"))
 
 
+def trim_start(fdm: jsbsim.FGFDMExec, profile: AircraftProfile, initial: InitialCondition) -> None:
+    """Place a loaded executive of ``profile.model`` (built or stock) at ``initial``, wings
+    level with gamma clipped into the envelope, engine running, and trim it.
+
+    Raises
+    ------
+    TrimError
+        If JSBSim cannot trim at the requested condition (its report goes into the message).
+    FlightModelError
+        If JSBSim cannot initialise there.
+    """
+    env = profile.envelope
+    gamma = min(max(initial.gamma_rad, -env.max_descent_gamma_rad), env.max_climb_gamma_rad)
+    lat, lon, h_m = ned_to_geodetic(np.asarray(initial.p_ned_m, dtype=float), initial.ref)
+    fdm[IC.lat_geod_deg] = math.degrees(float(lat))
+    fdm[IC.long_gc_deg] = math.degrees(float(lon))
+    fdm[IC.h_sl_ft] = float(h_m) / FT_TO_M
+    fdm[IC.psi_true_deg] = math.degrees(initial.course_rad)
+    fdm[IC.phi_deg] = 0.0
+    fdm[IC.gamma_deg] = math.degrees(gamma)
+    if initial.airspeed_mps is None:
+        fdm[IC.vc_kts] = profile.trim.calibrated_airspeed_kts
+    else:
+        fdm[IC.vt_fps] = initial.airspeed_mps / FT_TO_M
+    if not fdm.run_ic():
+        raise FlightModelError(f"{profile.source}: JSBSim run_ic failed")
+    fdm[CONTROL.set_running] = -1.0
+    fdm[CONTROL.mixture_cmd_norm] = 1.0
+    if profile.trim.engine == "piston":
+        fdm[CONTROL.magneto_cmd] = 3.0
+    fdm[CONTROL.fuel_freeze] = 1.0
+    gear = 1.0 if profile.trim.gear_down else 0.0
+    fdm[CONTROL.gear_cmd_norm] = fdm[CONTROL.gear_pos_norm] = gear
+    try:
+        with _captured_stdout() as jsbsim_said:
+            fdm[CONTROL.do_simple_trim] = 1
+    except jsbsim.TrimFailureError as exc:
+        message = " ".join(f"{jsbsim_said()} {exc}".split()) or "trim did not converge"
+        raise TrimError(
+            f"{profile.source}: trim failed at h={float(h_m):.0f} m, "
+            f"course={math.degrees(initial.course_rad):.1f} deg, "
+            f"gamma={math.degrees(gamma):.1f} deg: {message}"
+        ) from None
+
+
 class Aircraft:
     """A JSBSim executive flying ``profile.model`` with the inner-loop system.
 
@@ -247,42 +292,10 @@ class Aircraft:
         TrimError
             If JSBSim cannot trim at the requested condition.
         """
-        prof, env = self.profile, self.profile.envelope
-        gamma = min(max(initial.gamma_rad, -env.max_descent_gamma_rad), env.max_climb_gamma_rad)
-        lat, lon, h_m = ned_to_geodetic(np.asarray(initial.p_ned_m, dtype=float), initial.ref)
         if self._started:
             self._load()
         self._started = True  # even a failed trim leaves state behind
-        self._set(IC.lat_geod_deg, math.degrees(float(lat)))
-        self._set(IC.long_gc_deg, math.degrees(float(lon)))
-        self._set(IC.h_sl_ft, float(h_m) / FT_TO_M)
-        self._set(IC.psi_true_deg, math.degrees(initial.course_rad))
-        self._set(IC.phi_deg, 0.0)
-        self._set(IC.gamma_deg, math.degrees(gamma))
-        if initial.airspeed_mps is None:
-            self._set(IC.vc_kts, prof.trim.calibrated_airspeed_kts)
-        else:
-            self._set(IC.vt_fps, initial.airspeed_mps / FT_TO_M)
-        if not self._fdm.run_ic():
-            raise FlightModelError(f"{prof.source}: JSBSim run_ic failed")
-        self._set(CONTROL.set_running, -1.0)
-        self._set(CONTROL.mixture_cmd_norm, 1.0)
-        if prof.trim.engine == "piston":
-            self._set(CONTROL.magneto_cmd, 3.0)
-        self._set(CONTROL.fuel_freeze, 1.0)
-        gear = 1.0 if prof.trim.gear_down else 0.0
-        self._set(CONTROL.gear_cmd_norm, gear)
-        self._set(CONTROL.gear_pos_norm, gear)
-        try:
-            with _captured_stdout() as jsbsim_said:
-                self._fdm[CONTROL.do_simple_trim] = 1
-        except jsbsim.TrimFailureError as exc:
-            message = " ".join(f"{jsbsim_said()} {exc}".split()) or "trim did not converge"
-            raise TrimError(
-                f"{prof.source}: trim failed at h={float(h_m):.0f} m, "
-                f"course={math.degrees(initial.course_rad):.1f} deg, "
-                f"gamma={math.degrees(gamma):.1f} deg: {message}"
-            ) from None
+        trim_start(self._fdm, self.profile, initial)
         self._ref = initial.ref
         r_n, r_e = radii_of_curvature_m(initial.ref.lat_rad)
         self._north_per_rad = r_n
