@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from fdm_bridge.build import load_fdm, make_build, remove_build
 from fdm_bridge.errors import FlightModelError, TrimError
-from fdm_bridge.frames import GeoReference, geodetic_to_ned, ned_to_geodetic, radii_of_curvature_m
+from fdm_bridge.frames import GeoReference, ned_to_geodetic, radii_of_curvature_m
 from fdm_bridge.profile import AircraftProfile
 from fdm_bridge.properties import (
     ALL_NAMES,
@@ -73,7 +73,8 @@ _STATE_VECTOR = tuple(
     RECORD_FIELDS.index(f)
     for f in ("north_m", "east_m", "down_m", "phi_rad", "gamma_rad", "course_rad", "airspeed_mps")
 )
-_STATE_VECTOR_TO_SI = tuple(float(RECORD_TO_SI[i]) for i in _STATE_VECTOR)
+_RECORD_TO_SI = tuple(RECORD_TO_SI.tolist())  # plain floats, for single records
+_STATE_VECTOR_TO_SI = tuple(_RECORD_TO_SI[i] for i in _STATE_VECTOR)
 
 
 @dataclass(frozen=True)
@@ -398,34 +399,29 @@ class Aircraft:
         """Full state in SI units (slower than :meth:`state_vector`)."""
         if self._ref is None:
             raise FlightModelError(f"{self.profile.source}: state() called before start()")
+        si = [v * s for v, s in zip(self.raw_record(), _RECORD_TO_SI, strict=True)]
+        r = dict(zip(RECORD_FIELDS, si, strict=True))
         g = self._get
-        lat, lon, h_msl = g(STATE.lat_geod_rad), g(STATE.long_gc_rad), g(STATE.h_sl_ft) * FT_TO_M
         return AircraftState(
-            t_s=g(STATE.sim_time_sec),
-            p_ned_m=geodetic_to_ned(lat, lon, h_msl, self._ref),
-            lat_rad=lat,
-            lon_rad=lon,
-            h_msl_m=h_msl,
-            h_agl_m=g(STATE.h_agl_ft) * FT_TO_M,
-            euler_rad=np.array([g(STATE.phi_rad), g(STATE.theta_rad), g(STATE.psi_rad)]),
-            course_rad=g(STATE.psi_gt_rad),
-            gamma_rad=g(STATE.gamma_rad),
-            v_ned_mps=np.array([g(STATE.v_north_fps), g(STATE.v_east_fps), g(STATE.v_down_fps)])
-            * FT_TO_M,
-            airspeed_mps=g(STATE.vt_fps) * FT_TO_M,
-            calibrated_airspeed_mps=g(STATE.vc_kts) * KT_TO_MPS,
-            alpha_rad=g(STATE.alpha_rad),
-            beta_rad=g(STATE.beta_rad),
-            pqr_rps=np.array([g(STATE.p_rad_sec), g(STATE.q_rad_sec), g(STATE.r_rad_sec)]),
-            load_factor=g(STATE.nz_g),
-            surfaces=Surfaces(
-                aileron=g(CONTROL.aileron_cmd_norm),
-                elevator=g(CONTROL.elevator_cmd_norm),
-                rudder=g(CONTROL.rudder_cmd_norm),
-                throttle=g(CONTROL.throttle_cmd_norm),
-            ),
-            gear_force_n=abs(g(STATE.fbz_gear_lbs)) * LBF_TO_N,
-            weight_on_wheels=g(STATE.wow) > 0.5,
+            t_s=r["t_s"],
+            p_ned_m=np.array([r["north_m"], r["east_m"], r["down_m"]]),
+            lat_rad=r["lat_rad"],
+            lon_rad=r["lon_rad"],
+            h_msl_m=r["h_msl_m"],
+            h_agl_m=r["h_agl_m"],
+            euler_rad=np.array([r["phi_rad"], r["theta_rad"], r["psi_rad"]]),
+            course_rad=r["course_rad"],
+            gamma_rad=r["gamma_rad"],
+            v_ned_mps=np.array([r["v_north_mps"], r["v_east_mps"], r["v_down_mps"]]),
+            airspeed_mps=r["airspeed_mps"],
+            calibrated_airspeed_mps=r["calibrated_airspeed_mps"],
+            alpha_rad=r["alpha_rad"],
+            beta_rad=r["beta_rad"],
+            pqr_rps=np.array([r["p_rps"], r["q_rps"], r["r_rps"]]),
+            load_factor=r["load_factor"],
+            surfaces=Surfaces(r["aileron"], r["elevator"], r["rudder"], r["throttle"]),
+            gear_force_n=r["gear_force_n"],
+            weight_on_wheels=r["weight_on_wheels"] > 0.5,
             references=self.references(),
             bank_cmd_rad=g(LOOP.bank_cmd_rad),
             gamma_cmd_rad=g(LOOP.gamma_cmd_rad),
