@@ -60,17 +60,6 @@ def scenario_for(profile) -> tuple:
     return fallback, "paper.toml, level start at [-120, 0, 0] on the target axis", paper_status
 
 
-def initial_condition(scenario, profile) -> InitialCondition:
-    """The InitialCondition fly() starts ``scenario`` from."""
-    mpu = flight.metres_per_unit(scenario, profile)
-    return InitialCondition(
-        ref=flight.geo_reference(scenario, profile, mpu),
-        p_ned_m=tuple(c * mpu for c in scenario.start_ned),
-        course_rad=scenario.start_attitude[2],
-        gamma_rad=scenario.start_attitude[1],
-    )
-
-
 def stock_fdm(profile, initial: InitialCondition) -> jsbsim.FGFDMExec:
     """The bundled model, trimmed as Aircraft.start trims it at ``initial``."""
     os.environ["JSBSIM_DEBUG"] = "0"
@@ -185,7 +174,7 @@ def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> tuple
 def bench(name: str) -> dict:
     profile = load_profile(name)
     scenario, label, paper_status = scenario_for(profile)
-    initial = initial_condition(scenario, profile)
+    initial = flight.initial_condition(scenario, profile)
     with Aircraft(profile, dt_s=DT_S) as aircraft:
         result = flight.fly(scenario, profile, aircraft=aircraft)
         sim_s = float(result.t[-1])

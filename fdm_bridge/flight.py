@@ -70,6 +70,17 @@ def geo_reference(scenario: Scenario, profile: AircraftProfile, mpu: float) -> G
     return GeoReference(h_m=profile.trim.altitude_m + scenario.start_ned[2] * mpu)
 
 
+def initial_condition(scenario: Scenario, profile: AircraftProfile) -> InitialCondition:
+    """Where :func:`fly` starts ``scenario``: its start position and attitude, scaled."""
+    mpu = metres_per_unit(scenario, profile)
+    return InitialCondition(
+        ref=geo_reference(scenario, profile, mpu),
+        p_ned_m=tuple(c * mpu for c in scenario.start_ned),
+        course_rad=scenario.start_attitude[2],
+        gamma_rad=scenario.start_attitude[1],
+    )
+
+
 def clearances(
     scenario: Scenario, mpu: float, p_ned_m: np.ndarray, previous: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -115,20 +126,12 @@ def fly(
         it ends the flight ``diverged``).
     """
     mpu = metres_per_unit(scenario, profile)
-    ref = geo_reference(scenario, profile, mpu)
     law = Controller(DipolarNavigationFunction.from_scenario(scenario), scenario.control)
     own = aircraft is None
     ac = Aircraft(profile) if own else aircraft
     blocks: list[np.ndarray] = []
     try:
-        ac.start(
-            InitialCondition(
-                ref=ref,
-                p_ned_m=tuple(c * mpu for c in scenario.start_ned),
-                course_rad=scenario.start_attitude[2],
-                gamma_rad=scenario.start_attitude[1],
-            )
-        )
+        ac.start(initial_condition(scenario, profile))
         status, detail = _loop(scenario, profile, ac, law, mpu, blocks, observer)
     finally:
         if own:
