@@ -11,7 +11,7 @@ survive a shared, noisy machine), over the same simulated time at the same dt (1
   (start: a freshly loaded model and its trim; law, translation, recording, result arrays),
   reusing one Aircraft (its build folder);
 * ``fly + log``: the same streaming every guidance sample to ``run.mcap`` as ``dnfsim run``
-  does (:func:`dnfsim.logproc.open_log`), from opening the log to the finished file.
+  does (:func:`dnfsim.log.proc.open_log`), from opening the log to the finished file.
 
 ``ratio = (fly sim-s per wall-s) / (stock sim-s per wall-s)``; target >= 0.6. The scenario is
 scenarios/paper.toml with ``flight.duration = 120`` and ``capture_radius = 0.001`` so that it
@@ -34,7 +34,7 @@ from pathlib import Path
 import jsbsim
 
 import fdm_bridge.flight as flight
-from dnfsim.logproc import open_log
+from dnfsim.log.proc import open_log
 from fdm_bridge import Aircraft, InitialCondition, load_profile
 from fdm_bridge.aircraft import trim_start
 from nav import load_scenario

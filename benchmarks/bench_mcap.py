@@ -1,6 +1,6 @@
 """MCAP logging cost on the kinematic paper run: wall time with and without the logger (in
 process, and in a forked child as ``dnfsim`` runs use it), log size per simulated minute,
-and read-back speed of :func:`dnfsim.logreader.load_channels`.
+and read-back speed of :func:`dnfsim.log.reader.load_channels`.
 
 Run: ``python benchmarks/bench_mcap.py [--repeat N]``. The last line printed is one JSON
 object with the figures.
@@ -17,9 +17,9 @@ from pathlib import Path
 import orjson
 
 import nav
-from dnfsim.logproc import BackgroundRunLog
-from dnfsim.logreader import load_channels
-from dnfsim.logwriter import RunLog
+from dnfsim.log.proc import BackgroundRunLog
+from dnfsim.log.reader import load_channels
+from dnfsim.log.writer import RunLog
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper.toml"
 

@@ -59,7 +59,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_plot(args: argparse.Namespace) -> int:
     from dnfsim import plots
-    from dnfsim.logreader import load_run
+    from dnfsim.log.reader import load_run
 
     run = load_run(args.log)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -78,7 +78,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    from dnfsim.logreader import load_run
+    from dnfsim.log.reader import load_run
 
     run = load_run(args.log)
     if not run.results:
@@ -117,7 +117,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from dnfsim.export import export_acmi, export_csv
+    from dnfsim.log.export import export_acmi, export_csv
 
     if args.csv is None and args.acmi is None:
         raise nav.InputError("export: give --csv DIR and/or --acmi FILE")
@@ -146,7 +146,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from dnfsim.batch_report import build_report
+    from dnfsim.batch.report import build_report
 
     print(build_report(args.dir))
     return 0

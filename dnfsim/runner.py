@@ -7,8 +7,8 @@ from pathlib import Path
 import nav
 from dnfsim.compare import closed_loop_summary
 from dnfsim.jsonio import write_json
-from dnfsim.logproc import BackgroundRunLog, open_log
-from dnfsim.logwriter import RunLog
+from dnfsim.log.proc import BackgroundRunLog, open_log
+from dnfsim.log.writer import RunLog
 from fdm_bridge import AircraftProfile, FlightModelError, load_profile
 from fdm_bridge.flight import fly, geo_reference, metres_per_unit
 from fdm_bridge.flight_result import FlightResult

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import settings
 
 import nav
-from dnfsim.logreader import LogError, load_channels
+from dnfsim.log.reader import LogError, load_channels
 
 # property tests draw the same examples on every run (CI included): a failure reproduces
 settings.register_profile("dnfsim", derandomize=True, print_blob=True)

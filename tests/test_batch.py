@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 import nav
-from dnfsim import batch_report, generator
-from dnfsim.batch import WORKER_PID, run_batch
-from dnfsim.batchfile import BatchError, load_batch
+from dnfsim.batch import WORKER_PID, generator, run_batch
+from dnfsim.batch import report as batch_report
+from dnfsim.batch.file import BatchError, load_batch
 from dnfsim.jsonio import read_json
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -7,10 +7,10 @@ import pytest
 
 import nav
 from dnfsim import plots
-from dnfsim.channels import regenerated_summary
 from dnfsim.compare import closed_loop_summary
-from dnfsim.logproc import open_log
-from dnfsim.logreader import load_run
+from dnfsim.log.channels import regenerated_summary
+from dnfsim.log.proc import open_log
+from dnfsim.log.reader import load_run
 from fdm_bridge import load_profile
 from fdm_bridge.flight import fly
 from fdm_bridge.flight_result import FlightResult

@@ -17,11 +17,11 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 import nav
-from dnfsim import channels as ch
-from dnfsim import foxglove as fx
-from dnfsim.export import export_acmi, export_csv
-from dnfsim.logreader import LogError, load_channels, load_run
-from dnfsim.logwriter import RunLog
+from dnfsim.log import channels as ch
+from dnfsim.log import foxglove as fx
+from dnfsim.log.export import export_acmi, export_csv
+from dnfsim.log.reader import LogError, load_channels, load_run
+from dnfsim.log.writer import RunLog
 from tests.conftest import wait_for_logged_time
 
 REPO = Path(__file__).resolve().parents[1]
@@ -157,7 +157,7 @@ WRITER_SCRIPT = textwrap.dedent(
     """
     import sys
     import nav
-    from dnfsim.logwriter import RunLog
+    from dnfsim.log.writer import RunLog
 
     scenario = nav.load_scenario(sys.argv[1]).with_overrides(**{overrides!r})
     log = RunLog(sys.argv[2], scenario)
@@ -267,10 +267,10 @@ def test_foxglove_layout_paths_exist():
 
 
 def test_fast_writer_writes_the_bytes_of_the_stock_writer():
-    """dnfsim.logwriter.FastWriter only speeds up add_message: same file, byte for byte."""
+    """dnfsim.log.writer.FastWriter only speeds up add_message: same file, byte for byte."""
     import io
 
-    from dnfsim.logwriter import FastWriter
+    from dnfsim.log.writer import FastWriter
 
     def write(cls) -> bytes:
         out = io.BytesIO()

@@ -7,7 +7,7 @@ import subprocess
 import sys
 import time
 
-from dnfsim.logreader import load_run
+from dnfsim.log.reader import load_run
 from tests.conftest import ROOT, SCENARIOS, wait_for_logged_time
 
 # the c172p flying the paper's scenario for a long time (tens of wall seconds)

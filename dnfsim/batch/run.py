@@ -7,7 +7,7 @@ Output folder ``DIR``::
     DIR/cases/<case>/<model>/summary.json run_case outputs (and run.mcap unless no logs)
     DIR/cases/<case>/<model>/result.json  status, error, summary: written atomically by the
                                           parent as each run finishes (the results index)
-    DIR/results.csv, results.parquet, report.md, figures/   (:mod:`dnfsim.batch_report`)
+    DIR/results.csv, results.parquet, report.md, figures/   (:mod:`dnfsim.batch.report`)
 
 A run is finished when its ``result.json`` exists; rerunning into the same ``DIR`` skips
 finished runs, errors included unless ``retry_errors``. Each worker receives the scenario
@@ -37,8 +37,9 @@ import tomli_w
 from tqdm import tqdm
 
 import nav
-from dnfsim import batch_report, generator
-from dnfsim.batchfile import BatchError, BatchSpec, Scalar, load_batch, overrides
+from dnfsim.batch import generator
+from dnfsim.batch import report as batch_report
+from dnfsim.batch.file import BatchError, BatchSpec, Scalar, load_batch, overrides
 from dnfsim.jsonio import read_json, write_json
 from dnfsim.runner import run_case
 from fdm_bridge import load_profile
@@ -278,7 +279,7 @@ def _run_local(tasks: list[Task], workers: int, record: Record) -> None:
     the other unfinished runs are resubmitted.
     """
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["dnfsim.batch"])
+    ctx.set_forkserver_preload(["dnfsim.batch.run"])
     todo = tasks
     while todo:
         pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 import nav
-from dnfsim.batchfile import BatchError, GeneratorSpec, Range
+from dnfsim.batch.file import BatchError, GeneratorSpec, Range
 
 MAX_TRIES = 2000  # per obstacle (and for the start)
 MAX_RESTARTS = 50  # whole fields, when an obstacle cannot be placed

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from dnfsim.batchfile import BatchError
+from dnfsim.batch.file import BatchError
 from dnfsim.jsonio import read_json
 
 TIMING_KEYS = frozenset({"elapsed_s", "wall_time", "wall_time_s", "real_time_factor"})

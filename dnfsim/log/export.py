@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import orjson
 
-from dnfsim import channels as ch
-from dnfsim.logreader import load_channels, load_run
+from dnfsim.log import channels as ch
+from dnfsim.log.reader import load_channels, load_run
 from fdm_bridge.frames import GeoReference, ned_to_geodetic
 
 DEFAULT_METRES_PER_UNIT = 36.0
@@ -46,7 +46,7 @@ def _csv_columns(cols: dict[str, np.ndarray]) -> tuple[list[str], list[list]]:
 def export_csv(path: str | Path, out_dir: str | Path) -> list[Path]:
     """Write ``out_dir/<topic>.csv`` (``/kinematic/state`` -> ``kinematic_state.csv``).
 
-    One header row of column names (see :func:`dnfsim.logreader.load_channels`), then one row
+    One header row of column names (see :func:`dnfsim.log.reader.load_channels`), then one row
     per message; floats are written with ``repr`` (they read back exactly).
 
     Returns

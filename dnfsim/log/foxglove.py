@@ -1,7 +1,7 @@
 """Foxglove well-known messages (``foxglove.SceneUpdate``, ``FrameTransform``, ``LocationFix``,
 ``Log``) as plain dicts, with every required field of Foxglove's published JSON schemas.
 
-The schemas (``dnfsim/schemas/<Name>.json``) are copies of the foxglove-sdk
+The schemas (``dnfsim/log/schemas/<Name>.json``) are copies of the foxglove-sdk
 ``schemas/jsonschema`` files (MIT licence); they are registered in the log under their
 ``title`` with schema encoding ``jsonschema``; the messages are ``json``.
 

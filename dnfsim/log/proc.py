@@ -1,4 +1,4 @@
-"""A :class:`~dnfsim.logwriter.RunLog` in a child process, so that logging does not slow the run.
+"""A :class:`~dnfsim.log.writer.RunLog` in a child process, so that logging does not slow the run.
 
 Encoding JSON and writing MCAP costs more per sample than a JSBSim guidance step. With
 :class:`BackgroundRunLog` the run's loop only packs its numbers into float64 buffers (the
@@ -31,9 +31,9 @@ from typing import Any
 import numpy as np
 
 import nav
-from dnfsim import channels as ch
-from dnfsim.logreader import LogError
-from dnfsim.logwriter import LogBase, RunLog
+from dnfsim.log import channels as ch
+from dnfsim.log.reader import LogError
+from dnfsim.log.writer import LogBase, RunLog
 from fdm_bridge.flight import SAMPLE_FIELDS
 
 N_COMMAND = len(nav.Command._fields)  # width of the law's part of a packed kinematic sample
@@ -105,7 +105,7 @@ class BackgroundRunLog(LogBase):
         self.path = Path(path)
         self.flush_period_s = kwargs.get("flush_period_s", 1.0)
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["dnfsim.logproc"])  # imported once, in the server
+        ctx.set_forkserver_preload(["dnfsim.log.proc"])  # imported once, in the server
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(target=_serve, args=(child, self.path, scenario, kwargs))
         self._proc.start()

@@ -1,6 +1,6 @@
 """Read a dnfsim MCAP log back: numpy columns per channel, and the run's results.
 
->>> from dnfsim.logreader import load_channels, load_run
+>>> from dnfsim.log.reader import load_channels, load_run
 >>> cols = load_channels("out/run.mcap")            # {topic: {column: ndarray}}
 >>> cols["/kinematic/state"]["phi1"]                # (N,) bank, rad
 >>> cols["/kinematic/state"]["t"]                   # (N,) simulation time, s
@@ -36,7 +36,7 @@ from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Sche
 from mcap.stream_reader import CRCValidationError, StreamReader
 
 import nav
-from dnfsim import channels as ch
+from dnfsim.log import channels as ch
 
 _MAGIC = b"\x89MCAP0\r\n"
 _TRUNCATION_ERRORS = (

@@ -9,7 +9,7 @@ Usage (kinematic)::
 
 A model that is not run by ``nav.simulate`` streams its samples itself:
 ``stream = log.stream("flight", metres_per_unit=36.0)``, then ``stream.sample(t, row)`` with
-a sample row (see :mod:`dnfsim.channels`).
+a sample row (see :mod:`dnfsim.log.channels`).
 
 File layout
 -----------
@@ -28,7 +28,7 @@ File layout
 Crash safety: the open chunk is closed and the file flushed at the first sample and then
 every ``flush_period_s`` of simulated time, so a SIGKILL loses at most that much (a flight
 hands its samples over once per simulated second: up to a second more); the reader
-recovers everything before the cut (:func:`dnfsim.logreader.load_run`). On Ctrl-C, call
+recovers everything before the cut (:func:`dnfsim.log.reader.load_run`). On Ctrl-C, call
 :meth:`RunLog.close` with ``status="interrupted"`` (leaving the ``with`` block on an exception
 does that too): the summary is regenerated from the logged samples and the file is finished.
 While a log is open in the main thread (and SIGINT has Python's default handler), Ctrl-C is
@@ -62,8 +62,8 @@ from mcap.writer import CompressionType, Writer
 
 import dnfsim
 import nav
-from dnfsim import channels as ch
-from dnfsim import foxglove as fx
+from dnfsim.log import channels as ch
+from dnfsim.log import foxglove as fx
 from nav.simulate import Observer
 
 FORMAT_VERSION = "1"
@@ -442,7 +442,7 @@ class RunLog(LogBase):
     # --- models ----------------------------------------------------------------------
 
     def stream(self, model: str, *, metres_per_unit: float = 1.0) -> ModelStream:
-        """The sample stream of ``model`` (a key of :data:`dnfsim.channels.MODELS`).
+        """The sample stream of ``model`` (a key of :data:`dnfsim.log.channels.MODELS`).
 
         ``metres_per_unit`` scales a model whose position is in metres into the scene's units.
         """
@@ -530,12 +530,12 @@ class RunLog(LogBase):
         """Finish a run that did not reach :meth:`finish` (e.g. Ctrl-C).
 
         Every open stream ends with ``status``; the summary is regenerated from the logged
-        samples (the same way :func:`dnfsim.logreader.load_run` recovers a cut file) and
+        samples (the same way :func:`dnfsim.log.reader.load_run` recovers a cut file) and
         written; the file is finished. Returns that summary (``None`` if already closed).
         """
         if self.closed:
             return None
-        from dnfsim import logreader
+        from dnfsim.log import reader as logreader
 
         with self.atomic():
             for stream in self._streams.values():

@@ -7,7 +7,7 @@ both directions:
 * writing: a *sample row* (a mapping from result attribute to that attribute's value at one
   sample, e.g. ``{"state": n, "v": cmd.v, ...}``) becomes one JSON message per channel
   (:func:`messages_for_sample`);
-* reading: the channel columns (:func:`dnfsim.logreader.load_channels`) become the result
+* reading: the channel columns (:func:`dnfsim.log.reader.load_channels`) become the result
   arrays again (:func:`result_from_channels`), bit-equal to the live ones (orjson writes the
   shortest repr of every float64, which parses back to the same float).
 
