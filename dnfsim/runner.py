@@ -59,7 +59,7 @@ def run_case(
                 "metres_per_unit": mpu,
                 "geo_reference": [ref.lat_rad, ref.lon_rad, ref.h_m],  # the workspace centre
             }
-            text = Path(profile.source).read_text()
+            text = profile.text
         with open_log(out / "run.mcap", scenario, parameters=params, aircraft_profile=text,
                       decimation=log_every) as rl:  # fmt: skip
             kin, flight = _run(scenario, profile, rl)

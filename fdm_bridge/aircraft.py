@@ -2,6 +2,7 @@
 
 import contextlib
 import ctypes
+import dataclasses
 import math
 import os
 import sys
@@ -21,6 +22,7 @@ from fdm_bridge.profile import AircraftProfile
 from fdm_bridge.properties import (
     ALL_NAMES,
     CONTROL,
+    ENV,
     IC,
     LOOP,
     PISTON_ONLY,
@@ -63,6 +65,12 @@ _RECORD: tuple[tuple[str, str, float], ...] = (
     ("throttle", CONTROL.throttle_cmd_norm, 1.0),
     ("gear_force_n", STATE.fbz_gear_lbs, -LBF_TO_N),
     ("weight_on_wheels", STATE.wow, 1.0),
+    ("wind_north_mps", STATE.total_wind_north_fps, FT_TO_M),
+    ("wind_east_mps", STATE.total_wind_east_fps, FT_TO_M),
+    ("wind_down_mps", STATE.total_wind_down_fps, FT_TO_M),
+    ("turbulence_north_mps", STATE.turb_north_fps, FT_TO_M),
+    ("turbulence_east_mps", STATE.turb_east_fps, FT_TO_M),
+    ("turbulence_down_mps", STATE.turb_down_fps, FT_TO_M),
 )
 RECORD_FIELDS: tuple[str, ...] = (*(f for f, _, _ in _RECORD), "north_m", "east_m", "down_m")
 RECORD_TO_SI = np.array([scale for _, _, scale in _RECORD] + [1.0, 1.0, 1.0])
@@ -79,7 +87,7 @@ _STATE_VECTOR_TO_SI = tuple(_RECORD_TO_SI[i] for i in _STATE_VECTOR)
 
 @dataclass(frozen=True)
 class InitialCondition:
-    """Where and how the aircraft starts (trimmed, wings level).
+    """Where and how the aircraft starts, trimmed.
 
     Attributes
     ----------
@@ -88,18 +96,39 @@ class InitialCondition:
     p_ned_m
         Start position in that frame, shape (3,).
     course_rad
-        Initial course over ground (equals the heading in still air).
+        Initial course over ground (in wind the heading is crabbed so that the ground
+        track has this direction).
     gamma_rad
-        Initial flight-path angle, clipped into the profile's envelope.
+        Initial air-relative flight-path angle (the caller keeps it inside the envelope).
+    bank_rad
+        Initial bank; non-zero starts are trimmed in a steady turn.
     airspeed_mps
         True airspeed; ``None`` uses the profile's trim calibrated airspeed.
+    wind_ned_mps
+        Steady wind, the velocity of the air mass (the direction it blows **to**), NED.
     """
 
     ref: GeoReference
     p_ned_m: tuple[float, float, float] | NDArray[np.float64] = (0.0, 0.0, 0.0)
     course_rad: float = 0.0
     gamma_rad: float = 0.0
+    bank_rad: float = 0.0
     airspeed_mps: float | None = None
+    wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def describe(self) -> str:
+        """What was asked, for error messages."""
+        speed = "the profile's trim airspeed" if self.airspeed_mps is None else (
+            f"true airspeed {self.airspeed_mps:.1f} m/s"
+        )  # fmt: skip
+        wind = ""
+        if any(self.wind_ned_mps):
+            wind = ", wind NED [{:.1f}, {:.1f}, {:.1f}] m/s".format(*self.wind_ned_mps)
+        return (
+            f"course {math.degrees(self.course_rad):.1f} deg, "
+            f"gamma {math.degrees(self.gamma_rad):.1f} deg, "
+            f"bank {math.degrees(self.bank_rad):.1f} deg, {speed}{wind}"
+        )
 
 
 @dataclass(frozen=True)
@@ -178,32 +207,61 @@ def _captured_stdout() -> Iterator[Callable[[], str]]:
             text.append(sink.read().decode(errors="replace"))
 
 
+TRIM_FULL, TRIM_TURN = 1, 5  # simulation/do_simple_trim: straight flight, steady turn
+
+
 def trim_start(fdm: jsbsim.FGFDMExec, profile: AircraftProfile, initial: InitialCondition) -> None:
-    """Place a loaded executive of ``profile.model`` (built or stock) at ``initial``, wings
-    level with gamma clipped into the envelope, engine running, and trim it.
+    """Place a loaded executive of ``profile.model`` (built or stock) at ``initial``, engine
+    running, in the steady wind, and trim it (in a steady turn when the bank is non-zero).
+
+    The airspeed is written before the flight-path angle and the bank: JSBSim recomputes
+    the ``ic/`` velocities from whichever is written last, and a gamma written before
+    ``ic/vc-kts`` is lost. In wind, the crab angle makes the ground track follow the
+    course: with the still-air true airspeed V and the crosswind component w_x,
+    ``psi = course - asin(w_x / (V cos gamma))``; the wind goes into ``ic/vw-*`` and the
+    ground velocity (air velocity + wind) into ``ic/vn/ve/vd-fps`` (JSBSim's own
+    initial-condition code adds ``ic/vw-*`` with the wrong sign when it derives the ground
+    velocity itself). The vertical wind, which ``ic/`` cannot hold, goes into
+    ``atmosphere/gust-down-fps`` after ``run_ic`` (kept through the trim and the flight).
 
     Raises
     ------
     TrimError
-        If JSBSim cannot trim at the requested condition (its report goes into the message).
+        If JSBSim cannot trim at the requested condition (the message says what was asked
+        and carries JSBSim's report).
     FlightModelError
         If JSBSim cannot initialise there.
     """
-    env = profile.envelope
-    gamma = min(max(initial.gamma_rad, -env.max_descent_gamma_rad), env.max_climb_gamma_rad)
     lat, lon, h_m = ned_to_geodetic(np.asarray(initial.p_ned_m, dtype=float), initial.ref)
+    where = f"{profile.source}: trim at h = {float(h_m):.0f} m, {initial.describe()}"
     fdm[IC.lat_geod_deg] = math.degrees(float(lat))
     fdm[IC.long_gc_deg] = math.degrees(float(lon))
     fdm[IC.h_sl_ft] = float(h_m) / FT_TO_M
     fdm[IC.psi_true_deg] = math.degrees(initial.course_rad)
-    fdm[IC.phi_deg] = 0.0
-    fdm[IC.gamma_deg] = math.degrees(gamma)
     if initial.airspeed_mps is None:
         fdm[IC.vc_kts] = profile.trim.calibrated_airspeed_kts
     else:
         fdm[IC.vt_fps] = initial.airspeed_mps / FT_TO_M
+    fdm[IC.gamma_deg] = math.degrees(initial.gamma_rad)
+    fdm[IC.phi_deg] = math.degrees(initial.bank_rad)
+    w_n, w_e, w_d = (w / FT_TO_M for w in initial.wind_ned_mps)
+    if w_n or w_e:
+        vt = fdm[IC.vt_fps]
+        v_h = vt * math.cos(initial.gamma_rad)
+        course = initial.course_rad
+        crosswind = -w_n * math.sin(course) + w_e * math.cos(course)
+        if abs(crosswind) >= v_h:
+            raise TrimError(f"{where}: the crosswind exceeds the airspeed")
+        psi = course - math.asin(crosswind / v_h)
+        fdm[IC.psi_true_deg] = math.degrees(psi)
+        fdm[IC.vw_mag_fps] = math.hypot(w_n, w_e)  # the magnitude before the direction
+        fdm[IC.vw_dir_deg] = math.degrees(math.atan2(w_e, w_n))
+        fdm[IC.vn_fps] = v_h * math.cos(psi) + w_n
+        fdm[IC.ve_fps] = v_h * math.sin(psi) + w_e
+        fdm[IC.vd_fps] = -vt * math.sin(initial.gamma_rad) + w_d
     if not fdm.run_ic():
         raise FlightModelError(f"{profile.source}: JSBSim run_ic failed")
+    fdm[ENV.gust_down_fps] = w_d
     fdm[CONTROL.set_running] = -1.0
     fdm[CONTROL.mixture_cmd_norm] = 1.0
     if profile.trim.engine == "piston":
@@ -213,14 +271,25 @@ def trim_start(fdm: jsbsim.FGFDMExec, profile: AircraftProfile, initial: Initial
     fdm[CONTROL.gear_cmd_norm] = fdm[CONTROL.gear_pos_norm] = gear
     try:
         with _captured_stdout() as jsbsim_said:
-            fdm[CONTROL.do_simple_trim] = 1
+            fdm[CONTROL.do_simple_trim] = TRIM_TURN if initial.bank_rad else TRIM_FULL
     except jsbsim.TrimFailureError as exc:
         message = " ".join(f"{jsbsim_said()} {exc}".split()) or "trim did not converge"
-        raise TrimError(
-            f"{profile.source}: trim failed at h={float(h_m):.0f} m, "
-            f"course={math.degrees(initial.course_rad):.1f} deg, "
-            f"gamma={math.degrees(gamma):.1f} deg: {message}"
-        ) from None
+        raise TrimError(f"{where}: failed: {message}") from None
+
+
+def trim_fallbacks(initial: InitialCondition) -> list[InitialCondition]:
+    """The starts tried in turn: the one asked, then half its bank, wings level, half its
+    flight-path angle, level flight.
+
+    JSBSim cannot trim every condition the envelope allows (a steady turn in wind is not
+    steady, so light aircraft fail its turn trim; the f16's turn trim fails at 45 deg; some
+    aircraft cannot hold a climb at their trim speed): the flight then starts at the
+    nearest condition it can trim, and says so (:attr:`Aircraft.start_note`).
+    """
+    bank, gamma = initial.bank_rad, initial.gamma_rad
+    tries = [(bank, gamma), (bank / 2, gamma), (0.0, gamma), (0.0, gamma / 2), (0.0, 0.0)]
+    unique = list(dict.fromkeys(tries))
+    return [dataclasses.replace(initial, bank_rad=b, gamma_rad=g) for b, g in unique]
 
 
 class Aircraft:
@@ -250,6 +319,8 @@ class Aircraft:
         self._north_per_rad = 0.0
         self._east_per_rad = 0.0
         self._started = False
+        self.start_note: str | None = None
+        """How the trimmed start differs from the one asked (``None``: it does not)."""
 
     # -- lifecycle ---------------------------------------------------------------------
     def close(self) -> None:
@@ -284,19 +355,36 @@ class Aircraft:
         Every start but the first reloads the model: JSBSim keeps state (engine, FCS
         filters, the trim's starting point) across ``reset_to_initial_conditions``, and a
         closed loop amplifies it (up to kilometres after two minutes), so that a restarted
-        aircraft would not repeat a fresh one. References are set to the trimmed condition
-        (course, gamma, wings level, airspeed); the loops' integrators start at the trimmed
-        commands.
+        aircraft would not repeat a fresh one. If JSBSim cannot trim the start asked, the
+        starts of :func:`trim_fallbacks` are tried (each on a freshly loaded model) and
+        :attr:`start_note` says which one flies. References are set to the trimmed
+        condition (course, gamma, bank, airspeed); the loops' integrators start at the
+        trimmed commands.
 
         Raises
         ------
         TrimError
-            If JSBSim cannot trim at the requested condition.
+            If JSBSim cannot trim the start asked nor any fallback (the message is the
+            failure at the start asked).
         """
-        if self._started:
-            self._load()
-        self._started = True  # even a failed trim leaves state behind
-        trim_start(self._fdm, self.profile, initial)
+        failures: list[TrimError] = []
+        for attempt in trim_fallbacks(initial):
+            if self._started:
+                self._load()
+            self._started = True  # even a failed trim leaves state behind
+            try:
+                trim_start(self._fdm, self.profile, attempt)
+            except TrimError as err:
+                failures.append(err)
+                continue
+            break
+        else:
+            raise failures[0]
+        self.start_note = None
+        if failures:
+            self.start_note = (
+                f"JSBSim cannot trim {initial.describe()}; started at {attempt.describe()}"
+            )
         self._ref = initial.ref
         r_n, r_e = radii_of_curvature_m(initial.ref.lat_rad)
         self._north_per_rad = r_n
@@ -308,7 +396,7 @@ class Aircraft:
         self.set_references(
             self._get(STATE.psi_gt_rad),
             self._get(STATE.gamma_rad),
-            0.0,
+            self._get(STATE.phi_rad),
             self._get(STATE.vt_fps) * FT_TO_M,
         )
         self._set(REF.enable, 1.0)
@@ -321,6 +409,44 @@ class Aircraft:
         finally:
             self._fdm.resume_integration()
         return self.state()
+
+    # -- the air ------------------------------------------------------------------------
+    def start_turbulence(self, severity: int, wind_20ft_mps: float, seed: int) -> None:
+        """Switch Milspec Dryden turbulence on (call after :meth:`start`).
+
+        ``severity`` 1..7 (JSBSim: 3 light, 4 moderate, 6 severe) sets it above 2000 ft,
+        ``wind_20ft_mps`` below 1000 ft (blended between; the altitude is above sea level);
+        ``seed`` (1 .. 2**31 - 2) restarts the generator just before.
+        """
+        self._set(ENV.random_seed, seed)
+        self._set(ENV.severity, severity)
+        self._set(ENV.wind_20ft_fps, wind_20ft_mps / FT_TO_M)
+        self._set(ENV.turb_type, 3.0)  # Milspec Dryden (Tustin: NaN on zero-dt passes)
+
+    def start_gust(
+        self,
+        ramp_s: float,
+        hold_s: float,
+        decay_s: float,
+        magnitude_mps: float,
+        direction: tuple[float, float, float],
+        frame: int,
+    ) -> None:
+        """Start a 1-cosine gust now: ``magnitude_mps`` along ``direction`` (normalised by
+        JSBSim) in ``frame`` (1 body, 2 wind, 3 local NED), ramping up over ``ramp_s``,
+        holding ``hold_s``, decaying over ``decay_s``. JSBSim runs one gust at a time."""
+        for name, value in (
+            (ENV.cosine_startup_sec, ramp_s),
+            (ENV.cosine_steady_sec, hold_s),
+            (ENV.cosine_end_sec, decay_s),
+            (ENV.cosine_magnitude_fps, magnitude_mps / FT_TO_M),
+            (ENV.cosine_frame, frame),
+            (ENV.cosine_x, direction[0]),
+            (ENV.cosine_y, direction[1]),
+            (ENV.cosine_z, direction[2]),
+            (ENV.cosine_start, 1.0),
+        ):
+            self._set(name, value)
 
     # -- hot path ----------------------------------------------------------------------
     def set_references(

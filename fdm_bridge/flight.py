@@ -21,7 +21,8 @@ from fdm_bridge.flight_result import FlightResult, capture_settings
 from fdm_bridge.frames import GeoReference
 from fdm_bridge.guidance import GuidanceLimits, GuidanceSettings, Reference, translate
 from fdm_bridge.profile import AircraftProfile
-from nav import Command, Controller, DipolarNavigationFunction, Scenario, ScenarioError
+from nav import Command, Controller, DipolarNavigationFunction, Scenario, ScenarioError, wrap_angle
+from nav.control import clamp
 from nav.scenario import DEFAULT_FLIGHT_DURATION_S
 from nav.simulate import chord_clearances, segment_clearances
 
@@ -71,13 +72,18 @@ def geo_reference(scenario: Scenario, profile: AircraftProfile, mpu: float) -> G
 
 
 def initial_condition(scenario: Scenario, profile: AircraftProfile) -> InitialCondition:
-    """Where :func:`fly` starts ``scenario``: its start position and attitude, scaled."""
+    """Where :func:`fly` starts ``scenario``: its start position, scaled, its azimuth as the
+    course, and its elevation and bank clipped into the profile's sustained flight-path
+    range and bank limit (:func:`start_clipping` says what was clipped)."""
     mpu = metres_per_unit(scenario, profile)
+    env = profile.envelope
+    bank, gamma, course = scenario.start_attitude
     return InitialCondition(
         ref=geo_reference(scenario, profile, mpu),
         p_ned_m=tuple(c * mpu for c in scenario.start_ned),
-        course_rad=scenario.start_attitude[2],
-        gamma_rad=scenario.start_attitude[1],
+        course_rad=course,
+        gamma_rad=clamp(gamma, -env.max_descent_gamma_rad, env.max_climb_gamma_rad),
+        bank_rad=clamp(wrap_angle(bank), -env.max_bank_rad, env.max_bank_rad),
     )
 
 
@@ -132,12 +138,13 @@ def fly(
     blocks: list[np.ndarray] = []
     try:
         ac.start(initial_condition(scenario, profile))
+        start_note = ac.start_note
         status, detail = _loop(scenario, profile, ac, law, mpu, blocks, observer)
     finally:
         if own:
             ac.close()
     samples = np.concatenate(blocks) if blocks else np.empty((0, len(SAMPLE_FIELDS)))
-    return _to_result(scenario, profile, mpu, status, detail, samples)
+    return _to_result(scenario, profile, mpu, status, detail, samples, start_note)
 
 
 def _loop(scenario, profile, ac, law, mpu, blocks, observer):
@@ -313,7 +320,9 @@ def flight_row(sample, clear_obs, clear_bound) -> dict:
     return row
 
 
-def _to_result(scenario, profile, mpu, status, detail, samples: np.ndarray) -> FlightResult:
+def _to_result(
+    scenario, profile, mpu, status, detail, samples: np.ndarray, start_note: str | None
+) -> FlightResult:
     clear_obs, clear_bound = clearances(scenario, mpu, samples[:, P_NED])
     refs = samples[:, _REF]
     return FlightResult(
@@ -328,4 +337,5 @@ def _to_result(scenario, profile, mpu, status, detail, samples: np.ndarray) -> F
         flags=refs[:, 5:].astype(bool),
         clearance_obstacles=clear_obs,
         clearance_boundary=clear_bound,
+        start_note=start_note,
     )

@@ -63,6 +63,8 @@ class FlightResult:
     clearance_obstacles : (N, m) smallest clearance to each obstacle over the guidance
         step ending at sample i, units of the workspace.
     clearance_boundary : (N,) the same for the world boundary, units.
+    start_note : how the trimmed start differs from the one asked when JSBSim could not
+        trim it (:attr:`fdm_bridge.Aircraft.start_note`), else ``None``.
     """
 
     scenario: Scenario
@@ -89,6 +91,7 @@ class FlightResult:
     flags: np.ndarray
     clearance_obstacles: np.ndarray
     clearance_boundary: np.ndarray
+    start_note: str | None = None
 
     @property
     def model(self) -> str:
@@ -132,6 +135,31 @@ class FlightResult:
             "turn_rate_dps": _rms_deg(chi_dot - ref[:, 4]),
         }
 
+    def start_summary(self) -> dict:
+        """The trimmed start against the scenario's: the elevation clipped into the sustained
+        flight-path range, the bank into the bank limit (``clipped`` says which), and what
+        the aircraft flies at its first sample."""
+        from fdm_bridge.flight import initial_condition
+
+        asked = self.scenario.start_attitude
+        initial = initial_condition(self.scenario, self.profile)
+        clipped = {
+            "gamma": initial.gamma_rad != asked[1],
+            "bank": initial.bank_rad != wrap(np.float64(asked[0])),
+        }
+        return {
+            "scenario_attitude_deg": np.degrees(asked).tolist(),
+            "requested_gamma_deg": math.degrees(initial.gamma_rad),
+            "requested_bank_deg": math.degrees(initial.bank_rad),
+            "clipped": clipped,
+            "trim_note": self.start_note,
+            "flown_bank_deg": float(np.degrees(self.euler_rad[0, 0])),
+            "flown_gamma_deg": float(np.degrees(self.gamma_rad[0])),
+            "flown_course_deg": float(np.degrees(self.course_rad[0])),
+            "true_airspeed_mps": float(self.airspeed_mps[0, 0]),
+            "calibrated_airspeed_mps": float(self.airspeed_mps[0, 1]),
+        }
+
     def summary(self) -> dict:
         """The ``jsbsim`` section of ``summary.json``."""
         d = self.distance_to_target
@@ -147,13 +175,7 @@ class FlightResult:
             "detail": self.detail,
             "t_end": float(self.t[-1]),
             "metres_per_unit": self.metres_per_unit,
-            "start": {  # the trimmed start vs the scenario's: elevation clipped, wings level
-                "scenario_attitude_deg": np.degrees(self.scenario.start_attitude).tolist(),
-                "flown_bank_deg": float(np.degrees(self.euler_rad[0, 0])),
-                "flown_gamma_deg": float(np.degrees(self.gamma_rad[0])),
-                "flown_course_deg": float(np.degrees(self.course_rad[0])),
-                "true_airspeed_mps": float(self.airspeed_mps[0, 0]),
-            },
+            "start": self.start_summary(),
             "capture": {
                 "radius": radius,
                 "heading_tolerance_deg": math.degrees(heading_tol),

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import jsbsim
+import tomli_w
 
 from fdm_bridge.errors import ProfileError
 
@@ -109,6 +110,33 @@ class AircraftProfile:
     actuators: Actuators
     source: Path
     capture: Capture = Capture()
+    text: str = ""
+    """The profile file's TOML text (with any overrides applied): what a log stores."""
+
+    def with_overrides(self, overrides: dict[str, Any], where: str = "") -> "AircraftProfile":
+        """A copy with keys replaced, e.g. ``{"gains.bank_kp": 1.2, "metres_per_unit": 50}``
+        (``TABLE.KEY`` or a top-level ``KEY``); re-validated like a file.
+
+        Raises
+        ------
+        ProfileError
+            A key the profile does not have, or a value out of range (``where``, e.g. the
+            batch file's sweep field, prefixes the message).
+        """
+        data = tomllib.loads(self.text)
+        for key, value in overrides.items():
+            table, dot, name = key.partition(".")
+            if not dot:
+                table, name = "", table
+            spec = _TOP if not table else {**_SECTIONS, "capture": _CAPTURE}.get(table)
+            if spec is None or name not in spec:
+                raise ProfileError(f"{where or self.source}: {key}: not a profile key")
+            (data.setdefault(table, {}) if table else data)[name] = value
+        text = tomli_w.dumps(data)
+        try:
+            return profile_from_text(text, self.source)
+        except ProfileError as err:
+            raise ProfileError(f"{where}: {err}" if where else str(err)) from None
 
 
 @dataclass(frozen=True)
@@ -316,6 +344,7 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
         ),
         source=path,
         capture=_capture(data.get("capture", {}), src),
+        text=text,
     )
 
 

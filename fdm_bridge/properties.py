@@ -24,6 +24,11 @@ class InitialConditionNames:
     psi_true_deg: str = "ic/psi-true-deg"
     gamma_deg: str = "ic/gamma-deg"
     phi_deg: str = "ic/phi-deg"
+    vw_mag_fps: str = "ic/vw-mag-fps"  # steady wind magnitude (write before the direction)
+    vw_dir_deg: str = "ic/vw-dir-deg"  # the direction the wind blows TO, deg true
+    vn_fps: str = "ic/vn-fps"  # ground velocity, NED (the air velocity plus the wind)
+    ve_fps: str = "ic/ve-fps"
+    vd_fps: str = "ic/vd-fps"
 
 
 @dataclass(frozen=True)
@@ -71,6 +76,42 @@ class StateNames:
     nz_g: str = "accelerations/Nz"
     wow: str = "gear/wow"
     fbz_gear_lbs: str = "forces/fbz-gear-lbs"
+    total_wind_north_fps: str = "atmosphere/total-wind-north-fps"  # steady + gusts +
+    total_wind_east_fps: str = "atmosphere/total-wind-east-fps"  # turbulence, the air mass's
+    total_wind_down_fps: str = "atmosphere/total-wind-down-fps"  # velocity (blows TO), NED
+    turb_north_fps: str = "atmosphere/turb-north-fps"  # the turbulence part alone
+    turb_east_fps: str = "atmosphere/turb-east-fps"
+    turb_down_fps: str = "atmosphere/turb-down-fps"
+    psiw_rad: str = "atmosphere/psiw-rad"  # direction the steady wind blows to
+
+
+@dataclass(frozen=True)
+class EnvironmentNames:
+    """Wind, turbulence and discrete gusts (JSBSim's atmosphere model).
+
+    ``gust_*`` is a steady part of the wind kept through ``run_ic`` and the trim (the
+    vertical wind goes there: the ``ic/`` wind has no vertical component). Turbulence is
+    Milspec Dryden (``turb_type`` 3) with ``severity`` (above 2000 ft) or ``wind_20ft``
+    (below 1000 ft); ``random_seed`` restarts its generator. The ``cosine_*`` properties
+    define one 1-cosine gust, started by writing ``cosine_start`` (write-only).
+    """
+
+    gust_north_fps: str = "atmosphere/gust-north-fps"
+    gust_east_fps: str = "atmosphere/gust-east-fps"
+    gust_down_fps: str = "atmosphere/gust-down-fps"
+    turb_type: str = "atmosphere/turb-type"
+    severity: str = "atmosphere/turbulence/milspec/severity"
+    wind_20ft_fps: str = "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"
+    random_seed: str = "atmosphere/randomseed"
+    cosine_startup_sec: str = "atmosphere/cosine-gust/startup-duration-sec"
+    cosine_steady_sec: str = "atmosphere/cosine-gust/steady-duration-sec"
+    cosine_end_sec: str = "atmosphere/cosine-gust/end-duration-sec"
+    cosine_magnitude_fps: str = "atmosphere/cosine-gust/magnitude-ft_sec"
+    cosine_frame: str = "atmosphere/cosine-gust/frame"
+    cosine_x: str = "atmosphere/cosine-gust/X-velocity-ft_sec"
+    cosine_y: str = "atmosphere/cosine-gust/Y-velocity-ft_sec"
+    cosine_z: str = "atmosphere/cosine-gust/Z-velocity-ft_sec"
+    cosine_start: str = "atmosphere/cosine-gust/start"
 
 
 @dataclass(frozen=True)
@@ -110,6 +151,7 @@ class LoopOutputNames:
 IC = InitialConditionNames()
 CONTROL = ControlNames()
 STATE = StateNames()
+ENV = EnvironmentNames()
 REF = ReferenceNames()
 TRIM = TrimStartNames()
 LOOP = LoopOutputNames()
@@ -119,7 +161,7 @@ PISTON_ONLY: tuple[str, ...] = (CONTROL.magneto_cmd,)
 
 ALL_NAMES: tuple[str, ...] = tuple(
     name
-    for group in (IC, CONTROL, STATE, REF, TRIM, LOOP)
+    for group in (IC, CONTROL, STATE, ENV, REF, TRIM, LOOP)
     for name in astuple(group)
     if name not in PISTON_ONLY
 )

@@ -97,11 +97,55 @@ class Scenario:
         return scenario_to_dict(self)
 
     def with_overrides(self, **tables: dict[str, Any]) -> Scenario:
-        """A copy with some table keys replaced, e.g. ``navigation={"k": 5}``; re-validated."""
-        data = self.to_dict()
-        for table, values in tables.items():
-            data.setdefault(table, {}).update(values)
-        return scenario_from_dict(data, self.source)
+        """A copy with some table keys replaced, e.g. ``navigation={"k": 5}``; re-validated.
+
+        A key replaces whichever spelling of its setting the scenario used (``attitude_deg``
+        replaces ``attitude``, ``k_u`` replaces ``k_u_speed_one_unit_behind``, ...).
+        ``obstacles={"0.radius": 20}`` sets a key of one table of an array of tables.
+        """
+        return scenario_from_dict(apply_overrides(self.to_dict(), tables), self.source)
+
+
+def apply_overrides(data: dict[str, Any], tables: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """``data`` (scenario tables) with ``tables`` of overrides applied (see
+    :meth:`Scenario.with_overrides`); raises :class:`ScenarioError` for an index out of range
+    or a key into something that is not a table."""
+    data = {k: (list(v) if isinstance(v, list) else dict(v) if isinstance(v, dict) else v)
+            for k, v in data.items()}  # fmt: skip
+    for table, values in tables.items():
+        for key, value in values.items():
+            _override(data, table, key, value)
+    return data
+
+
+def _override(data: dict[str, Any], table: str, key: str, value: Any) -> None:
+    if table == "":
+        data[key] = value
+        return
+    head, dot, rest = key.partition(".")
+    if isinstance(data.get(table), list) or (table in _ARRAYS and table not in data):
+        items = data.setdefault(table, [])
+        if not (dot and head.isdigit()):
+            raise ScenarioError(f"{table}.{key}: expected {table}.INDEX.KEY, e.g. {table}.0.radius")
+        index = int(head)
+        if index >= len(items):
+            raise ScenarioError(
+                f"{table}.{key}: index {index} out of range ({len(items)} {table} in the scenario)"
+            )
+        items[index] = dict(items[index])
+        items[index][rest] = value
+        return
+    target = data.setdefault(table, {})
+    if not isinstance(target, dict):
+        raise ScenarioError(f"{table}.{key}: [{table}] is not a table")
+    target = dict(target)
+    data[table] = target
+    if dot and isinstance(target.get(head), list):  # e.g. environment.gusts.0.magnitude_mps
+        _override(target, head, rest, value)
+        return
+    for other in _SPELLINGS.get((table, key), ()):
+        target.pop(other, None)
+    target[key] = value
 
 
 # --- the file format -------------------------------------------------------------------
@@ -128,6 +172,19 @@ _SCHEMA: dict[str, dict[str, tuple[tuple[type, ...], bool]]] = {
                "guidance_rate_hz": (_NUM, False)},
 }  # fmt: skip
 _TABLES = ("workspace", "start", "target", "navigation", "control", "simulation", "flight")
+_ARRAYS = ("obstacles",)  # arrays of tables at the top level
+
+# keys that spell the same setting: setting one removes the others
+_SPELLING_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("start", ("attitude", "attitude_deg")),
+    ("target", ("azimuth", "azimuth_deg")),
+    ("control", ("k_u", "k_u_speed_one_unit_behind")),
+)
+_SPELLINGS: dict[tuple[str, str], tuple[str, ...]] = {
+    (table, key): tuple(k for k in keys if k != key)
+    for table, keys in _SPELLING_GROUPS
+    for key in keys
+}
 
 
 class _Fields:

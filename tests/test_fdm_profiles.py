@@ -91,7 +91,8 @@ def test_runs_are_bit_identical():
 def test_unreachable_trim_raises_trim_error():
     with Aircraft(load_profile("c172p")) as aircraft:
         initial = InitialCondition(ref=GeoReference(h_m=1500.0), airspeed_mps=8.0)
-        with pytest.raises(TrimError, match=r"c172p\.toml: trim failed") as info:
+        asked = r"trim at h = 1500 m, course 0\.0 deg, gamma 0\.0 deg, bank 0\.0 deg, true airspeed"
+        with pytest.raises(TrimError, match=rf"c172p\.toml: {asked} 8\.0 m/s: failed") as info:
             aircraft.start(initial)
     assert "\n" not in str(info.value)
 
