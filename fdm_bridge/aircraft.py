@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fdm_bridge.build import load_fdm, make_build, remove_build
-from fdm_bridge.errors import FlightModelError, TrimError
+from fdm_bridge.errors import FlightModelError, ProfileError, TrimError
 from fdm_bridge.frames import GeoReference, ned_to_geodetic, radii_of_curvature_m
 from fdm_bridge.profile import AircraftProfile
 from fdm_bridge.properties import (
@@ -301,10 +301,17 @@ class Aircraft:
         Validated aircraft profile.
     dt_s
         JSBSim integration step.
+    autopilot
+        The inner loop (``"classic"``; ``None``: the profile's).
     """
 
-    def __init__(self, profile: AircraftProfile, dt_s: float = 1.0 / 120.0) -> None:
+    def __init__(
+        self, profile: AircraftProfile, dt_s: float = 1.0 / 120.0, autopilot: str | None = None
+    ) -> None:
+        if autopilot not in (None, "classic"):
+            raise ProfileError(f"{profile.source}: autopilot {autopilot!r} is not built yet")
         self.profile = profile
+        self.autopilot = autopilot or "classic"
         self.dt_s = dt_s
         self._build = make_build(profile, dt_s)
         self._names = ALL_NAMES + (PISTON_ONLY if profile.trim.engine == "piston" else ())

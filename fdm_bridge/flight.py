@@ -134,7 +134,7 @@ def fly(
     mpu = metres_per_unit(scenario, profile)
     law = Controller(DipolarNavigationFunction.from_scenario(scenario), scenario.control)
     own = aircraft is None
-    ac = Aircraft(profile) if own else aircraft
+    ac = Aircraft(profile, autopilot=scenario.flight.autopilot) if own else aircraft
     blocks: list[np.ndarray] = []
     try:
         ac.start(initial_condition(scenario, profile))

@@ -21,6 +21,7 @@ from nav.navfun import DipolarNavigationFunction
 from nav.workspace import Obstacle, Workspace
 
 BANK_MODES = ("coordinated", "paper")
+AUTOPILOTS = ("tecs", "classic")  # fdm_bridge's inner loops
 MAX_SAMPLES = 1e6  # per run and model: the result arrays (and rows) stay below ~1 GB
 DEFAULT_FLIGHT_DURATION_S = 600.0  # [flight] duration when the scenario gives none
 
@@ -50,7 +51,8 @@ class FlightParams:
     ``arrived`` vs ``captured`` (``None``: the aircraft profile's ``[capture]`` values, else
     5 units, 15 deg and 10 deg); ``bank`` is the bank translation (``coordinated`` or
     ``paper``); ``duration`` (s) bounds the flight (``None``: 600 s);
-    ``metres_per_unit`` ``None`` takes the aircraft profile's.
+    ``metres_per_unit`` ``None`` takes the aircraft profile's; ``autopilot`` is the inner
+    loop (:data:`AUTOPILOTS`; ``None``: the aircraft profile's).
     """
 
     capture_radius: float | None = None
@@ -60,6 +62,7 @@ class FlightParams:
     metres_per_unit: float | None = None
     duration: float | None = None
     guidance_rate_hz: float = 20.0
+    autopilot: str | None = None
 
 
 @dataclass(frozen=True)
@@ -169,7 +172,7 @@ _SCHEMA: dict[str, dict[str, tuple[tuple[type, ...], bool]]] = {
     "flight": {"capture_radius": (_NUM, False), "heading_tolerance_deg": (_NUM, False),
                "gamma_tolerance_deg": (_NUM, False), "bank": ((str,), False),
                "metres_per_unit": (_NUM, False), "duration": (_NUM, False),
-               "guidance_rate_hz": (_NUM, False)},
+               "guidance_rate_hz": (_NUM, False), "autopilot": ((str,), False)},
 }  # fmt: skip
 _TABLES = ("workspace", "start", "target", "navigation", "control", "simulation", "flight")
 _ARRAYS = ("obstacles",)  # arrays of tables at the top level
@@ -389,6 +392,7 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
         duration=fl.optional("duration", lo=0.0, hi=1e5),
         guidance_rate_hz=fl.number("guidance_rate_hz", FlightParams.guidance_rate_hz, lo=0.0,
                                    hi=1000.0),
+        autopilot=None if fl.get("autopilot") is None else fl.choice("autopilot", AUTOPILOTS, ""),
     )  # fmt: skip
 
     for table, duration, rate in (

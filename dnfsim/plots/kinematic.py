@@ -1,0 +1,81 @@
+"""Figures of a kinematic run: the paper's Figs. 3-6 and the run's diagnostics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+import nav
+from dnfsim.plots.common import body_axes, plt, save, trajectory_views
+
+
+def kinematic_rates(result: nav.KinematicResult) -> plt.Figure:
+    """Fig. 6: earth-fixed rotation rates omega1..3 and the body yaw rate r."""
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    labels = (r"$\omega_1$ (bank)", r"$\omega_2$ (elevation)", r"$\omega_3$ (azimuth)")
+    for i, label in enumerate(labels):
+        ax.step(result.t, result.inputs[:, i + 1], where="post", lw=1.0, label=label)
+    ax.step(result.t, result.body_rates[:, 2], where="post", color="k", lw=1.6,
+            label="body yaw rate r")  # fmt: skip
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("rate [rad/s]")
+    ax.set_title("Fig. 6: rotation rates history")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def kinematic_diagnostics(result: nav.KinematicResult) -> plt.Figure:
+    """V(t), speed u, attitude vs demand, and clearances of a kinematic run."""
+    fig, axs = plt.subplots(2, 2, figsize=(13, 8), sharex=True)
+    t = result.t
+    ax = axs[0, 0]
+    ax.semilogy(t, np.maximum(result.v, 1e-300))
+    ax.set_ylabel("V [-]")
+    ax.set_title("navigation function V (log scale)")
+    ax = axs[0, 1]
+    ax.step(t, result.inputs[:, 0], where="post", label="u (flown)")
+    ax.step(t, np.clip(result.u_raw, -1e3, 1e3), where="post", lw=0.7, alpha=0.6,
+            label="u of eq. (4a), clipped to +-1e3 for display")  # fmt: skip
+    ax.set_ylabel("u [units/s]")
+    ax.set_title("forward speed")
+    ax.legend(fontsize=8)
+    ax = axs[1, 0]
+    err = np.degrees(result.attitude_error)
+    for i, name in enumerate(("bank", "elevation", "azimuth")):
+        ax.plot(t, err[:, i], label=f"{name} error")
+    ax.set_ylabel("[deg]")
+    ax.set_title("attitude error to the target orientation")
+    ax.legend(fontsize=8)
+    ax = axs[1, 1]
+    for j in range(result.clearance_obstacles.shape[1]):
+        ax.plot(t, result.clearance_obstacles[:, j], label=f"obstacle {j}")
+    ax.plot(t, result.clearance_boundary, "k--", label="boundary")
+    ax.axhline(0.0, color="r", lw=0.8)
+    ax.set_ylabel("clearance [units]")
+    ax.set_title("surface clearances")
+    ax.legend(fontsize=8)
+    for ax in axs.flat:
+        ax.grid(alpha=0.3)
+    for ax in axs[1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle(f"{result.scenario.name}: kinematic run, status {result.status}")
+    fig.tight_layout()
+    return fig
+
+
+def kinematic_figures(result: nav.KinematicResult, out_dir: str | Path) -> list[Path]:
+    """All figures of a kinematic run, written to ``out_dir`` (created); returns the paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    s = result.scenario
+    paths = [("kinematic", result.state[:, :3], body_axes(result.state))]
+    return [
+        save(trajectory_views(s.workspace, s.target_ned, paths,
+                              f"{s.name}: trajectory ({result.status})"),
+             out / "fig3-5_trajectory.png"),
+        save(kinematic_rates(result), out / "fig6_rates.png"),
+        save(kinematic_diagnostics(result), out / "kinematic_diagnostics.png"),
+    ]  # fmt: skip
