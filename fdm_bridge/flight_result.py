@@ -56,8 +56,8 @@ class FlightResult:
     pqr_rps : (N, 3) body rates, rad/s.
     load_factor : (N,) normal load factor n_z, g.
     surfaces : (N, 4) normalised [aileron, elevator, rudder, throttle] commands.
-    law : (N, 13) the law's command on the aircraft's state, :class:`nav.Command` order
-        (u in units/s, omega, phi_d, V, grad V, x_along, u_raw).
+    law : (N, 14) the law's command on the aircraft's state, :class:`nav.Command` order
+        (u in units/s, omega, phi_d, V, grad V, x_along, u_raw, backwards).
     references : (N, 5) [course, gamma, bank (rad), airspeed (m/s), turn rate (rad/s)].
     flags : (N, 5) bool, :data:`fdm_bridge.guidance.FLAGS` order.
     clearance_obstacles : (N, m) smallest clearance to each obstacle over the guidance

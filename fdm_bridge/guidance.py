@@ -143,7 +143,7 @@ def translate(
     """
     (v_floor, v_min, v_cruise, step, max_climb, max_descent, g_tan_max_bank, max_rate,
      max_bank, mpu, k_phi3, coordinated) = settings.constants  # fmt: skip
-    front_side = cmd.x_along >= 0.0
+    front_side = cmd.backwards > 0.0
     chi_d = cmd.phi3_d + math.pi if front_side else cmd.phi3_d
     gamma_d = -cmd.phi2_d if front_side else cmd.phi2_d
     reversing = cmd.u < 0.0

@@ -61,7 +61,8 @@ class ControlParams:
 
 
 class Command(NamedTuple):
-    """One evaluation of the law: inputs [u, omega1..3] and what they were made of."""
+    """One evaluation of a law (:mod:`nav.law`): inputs [u, omega1..3] and what they were
+    made of."""
 
     u: float  # forward speed, units/s (after the cap)
     omega1: float  # bank rate, rad/s
@@ -76,6 +77,7 @@ class Command(NamedTuple):
     v_z: float
     x_along: float  # x := J_Id^T (n1 - n1d), units
     u_raw: float  # u of (4a) before the cap, units/s
+    backwards: float  # 1: the nose is steered against the motion (x >= 0: along +grad V)
 
 
 _new = tuple.__new__
@@ -147,4 +149,4 @@ class Controller:
         w1 = k1 * wrap_angle(phi1_d - phi1)  # eq. (4b)
         # tuple.__new__: half the cost of Command(...) (this runs at every sample)
         return _new(Command, (u, w1, w2, w3, phi1_d, phi2_d, phi3_d, v, vx, vy, vz, x_along,
-                              u_raw))  # fmt: skip
+                              u_raw, 1.0 if s > 0.0 else 0.0))  # fmt: skip

@@ -28,6 +28,7 @@ def _cmd(**kw):
     base = dict(u=1.0, omega1=0.0, omega2=0.0, omega3=0.0, phi1_d=0.0, phi2_d=0.0, phi3_d=0.0,
                 v=0.5, v_x=-1.0, v_y=0.0, v_z=0.0, x_along=-10.0, u_raw=1.0)  # fmt: skip
     base.update(kw)
+    base.setdefault("backwards", 1.0 if base["x_along"] >= 0.0 else 0.0)
     return nav.Command(**base)
 
 

@@ -298,6 +298,7 @@ JSBSIM = ModelSpec(
                 ("dV_dz", "dV/dz, 1/units"),
                 ("x_along", "coordinate along the target axis, units"),
                 ("u_raw", "u of eq. (4a) before the cap, units/s"),
+                ("backwards", "1: the law steers the nose against the motion it wants"),
             ),
         ),
         ChannelSpec(
