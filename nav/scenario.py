@@ -7,6 +7,7 @@ raise :class:`~nav.errors.ScenarioError` with one line naming the file and the f
 
 from __future__ import annotations
 
+import copy
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -16,14 +17,29 @@ from typing import Any
 import tomli_w
 
 from nav.control import BANK_LAWS, ControlParams
+from nav.environment import (
+    GUST_FRAMES,
+    JSBSIM_SEED_RANGE,
+    MAX_WIND_MPS,
+    TURBULENCE_LEVELS,
+    EnvironmentParams,
+    Gust,
+    wind_from_meteorological,
+)
 from nav.errors import InputError, ScenarioError
+from nav.law import DEFAULT_LAW, LawError, check_law_name
 from nav.navfun import DipolarNavigationFunction
+from nav.sensors import SensorParams
 from nav.workspace import Obstacle, Workspace
 
 BANK_MODES = ("coordinated", "paper")
 AUTOPILOTS = ("tecs", "classic")  # fdm_bridge's inner loops
 MAX_SAMPLES = 1e6  # per run and model: the result arrays (and rows) stay below ~1 GB
 DEFAULT_FLIGHT_DURATION_S = 600.0  # [flight] duration when the scenario gives none
+DEFAULT_FLY_PAST_S = 60.0  # [flight] fly_past_s: the longest flight past the capture
+TWIN_STARTS = ("scenario", "flown")
+MAX_LATENCY_S = 10.0
+DEFAULT_K_U_RULE = 0.3  # [control] k_u_speed_one_unit_behind when neither k_u spelling is given
 
 
 @dataclass(frozen=True)
@@ -53,6 +69,13 @@ class FlightParams:
     ``paper``); ``duration`` (s) bounds the flight (``None``: 600 s);
     ``metres_per_unit`` ``None`` takes the aircraft profile's; ``autopilot`` is the inner
     loop (:data:`AUTOPILOTS`; ``None``: the aircraft profile's).
+
+    The capture sphere, its tolerances, ``gate_radius`` (units, ``None``: the capture
+    radius) and ``fly_past_s`` are the finish line of every model (:mod:`nav.finish`):
+    a vehicle that cannot stop flies on past its capture until it leaves the capture
+    sphere again, at most ``fly_past_s`` seconds. ``twin_start`` is where the kinematic
+    twin of a flight starts: ``scenario`` (the scenario's start) or ``flown`` (the
+    aircraft's trimmed start: its position, flight-path angle, course and bank).
     """
 
     capture_radius: float | None = None
@@ -63,6 +86,9 @@ class FlightParams:
     duration: float | None = None
     guidance_rate_hz: float = 20.0
     autopilot: str | None = None
+    gate_radius: float | None = None
+    fly_past_s: float = DEFAULT_FLY_PAST_S
+    twin_start: str = "scenario"
 
 
 @dataclass(frozen=True)
@@ -72,6 +98,8 @@ class Scenario:
     ``start_attitude`` is ``[phi1, phi2, phi3]`` (bank, elevation, azimuth).
     ``k_u_rule`` is the speed (units/s) the k_u term asks for one unit behind the target,
     when the file gave k_u that way (``control.k_u`` then holds the resolved gain).
+    ``law`` names the guidance law (:mod:`nav.law`); ``environment`` and ``sensors`` are the
+    air and the sensor errors (:mod:`nav.environment`, :mod:`nav.sensors`).
     """
 
     name: str
@@ -89,6 +117,12 @@ class Scenario:
     seed: int | None = None
     source: str = "<scenario>"
     text: str = ""
+    environment: EnvironmentParams = field(default_factory=EnvironmentParams)
+    sensors: SensorParams = field(default_factory=SensorParams)
+    law: str = DEFAULT_LAW
+    tables: dict[str, Any] = field(default_factory=dict, compare=False, hash=False, repr=False)
+    """The validated tables as given (the user's keys and spellings): what
+    :meth:`to_dict` returns and case files are written from."""
 
     @property
     def start_state(self) -> tuple[float, ...]:
@@ -96,8 +130,8 @@ class Scenario:
         return (*self.start_ned, *self.start_attitude)
 
     def to_dict(self) -> dict[str, Any]:
-        """The scenario as TOML tables (see :func:`scenario_to_dict`)."""
-        return scenario_to_dict(self)
+        """The scenario as TOML tables, with the keys and spellings its file used."""
+        return copy.deepcopy(self.tables) if self.tables else scenario_to_dict(self)
 
     def with_overrides(self, **tables: dict[str, Any]) -> Scenario:
         """A copy with some table keys replaced, e.g. ``navigation={"k": 5}``; re-validated.
@@ -166,15 +200,35 @@ _SCHEMA: dict[str, dict[str, tuple[tuple[type, ...], bool]]] = {
     "navigation": {"k": (_NUM, False), "eps_nh": (_NUM, False)},
     "control": {"k_u": (_NUM, False), "k_u_speed_one_unit_behind": (_NUM, False),
                 "k_z": (_NUM, False), "k_phi": ((list,), False), "rate_hz": (_NUM, False),
-                "u_max": (_NUM, False), "bank_law": ((str,), False), "bank_fade": (_NUM, False)},
+                "u_max": (_NUM, False), "bank_law": ((str,), False), "bank_fade": (_NUM, False),
+                "law": ((str,), False)},
     "simulation": {"duration": (_NUM, False), "position_tolerance": (_NUM, False),
                    "angle_tolerance_deg": (_NUM, False)},
     "flight": {"capture_radius": (_NUM, False), "heading_tolerance_deg": (_NUM, False),
                "gamma_tolerance_deg": (_NUM, False), "bank": ((str,), False),
                "metres_per_unit": (_NUM, False), "duration": (_NUM, False),
-               "guidance_rate_hz": (_NUM, False), "autopilot": ((str,), False)},
+               "guidance_rate_hz": (_NUM, False), "autopilot": ((str,), False),
+               "gate_radius": (_NUM, False), "fly_past_s": (_NUM, False),
+               "twin_start": ((str,), False)},
+    "environment": {"wind_speed_mps": (_NUM, False), "wind_from_deg": (_NUM, False),
+                    "wind_down_mps": (_NUM, False), "wind_ned_mps": ((list,), False),
+                    "turbulence": ((str,), False), "turbulence_severity": ((int,), False),
+                    "turbulence_wind_20ft_mps": (_NUM, False),
+                    "turbulence_seed": ((int,), False), "gusts": ((list,), False)},
+    "gusts": {"start_s": (_NUM, True), "ramp_s": (_NUM, True), "hold_s": (_NUM, False),
+              "decay_s": (_NUM, True), "magnitude_mps": (_NUM, True),
+              "direction": ((list,), True), "frame": ((str,), False)},
+    "sensors": {"position_sigma_m": (_NUM, False), "attitude_sigma_deg": (_NUM, False),
+                "course_sigma_deg": (_NUM, False), "airspeed_sigma_mps": (_NUM, False),
+                "position_bias_m": ((list,), False), "attitude_bias_deg": ((list,), False),
+                "course_bias_deg": (_NUM, False), "airspeed_bias_mps": (_NUM, False),
+                "latency_s": (_NUM, False), "update_rate_hz": (_NUM, False),
+                "seed": ((int,), False)},
 }  # fmt: skip
-_TABLES = ("workspace", "start", "target", "navigation", "control", "simulation", "flight")
+_TABLES = (
+    "workspace", "start", "target", "navigation", "control", "simulation", "flight",
+    "environment", "sensors",
+)  # fmt: skip
 _ARRAYS = ("obstacles",)  # arrays of tables at the top level
 
 # keys that spell the same setting: setting one removes the others
@@ -182,12 +236,17 @@ _SPELLING_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("start", ("attitude", "attitude_deg")),
     ("target", ("azimuth", "azimuth_deg")),
     ("control", ("k_u", "k_u_speed_one_unit_behind")),
+    ("environment", ("wind_ned_mps", "wind_speed_mps")),
+    ("environment", ("wind_ned_mps", "wind_from_deg")),
+    ("environment", ("wind_ned_mps", "wind_down_mps")),
+    ("environment", ("turbulence", "turbulence_severity")),
+    ("environment", ("turbulence", "turbulence_wind_20ft_mps")),
 )
-_SPELLINGS: dict[tuple[str, str], tuple[str, ...]] = {
-    (table, key): tuple(k for k in keys if k != key)
-    for table, keys in _SPELLING_GROUPS
-    for key in keys
-}
+_SPELLINGS: dict[tuple[str, str], tuple[str, ...]] = {}
+for _table, _keys in _SPELLING_GROUPS:
+    for _key in _keys:
+        _others = tuple(k for k in _keys if k != _key)
+        _SPELLINGS[(_table, _key)] = _SPELLINGS.get((_table, _key), ()) + _others
 
 
 class _Fields:
@@ -197,7 +256,7 @@ class _Fields:
         self.where, self.table = where, table
         if not isinstance(data, dict):
             raise ScenarioError(f"{where}: [{table}]: must be a table")
-        schema = _SCHEMA[table.split("[")[0]]
+        schema = _SCHEMA[table.split("[")[0].rsplit(".", 1)[-1]]
         for key in data:
             if key not in schema:
                 raise ScenarioError(
@@ -254,6 +313,24 @@ class _Fields:
                 f"{self.where}: {self.name(key)}: expected {n} finite numbers, got {value!r}"
             )
         return tuple(float(v) for v in value)
+
+    def choice_free(self, key: str, default: str) -> str:
+        """A non-empty string."""
+        value = self.data.get(key, default)
+        if not isinstance(value, str) or not value.strip():
+            raise ScenarioError(f"{self.where}: {self.name(key)}: expected a non-empty string")
+        return value
+
+    def integer(self, key: str, default: int | None, lo: int, hi: int) -> int | None:
+        """An integer in ``[lo, hi]`` (``default`` when absent)."""
+        value = self.data.get(key, default)
+        if value is None:
+            return None
+        if not (isinstance(value, int) and not isinstance(value, bool) and lo <= value <= hi):
+            raise ScenarioError(
+                f"{self.where}: {self.name(key)}: must be an integer in [{lo}, {hi}], got {value!r}"
+            )
+        return value
 
     def choice(self, key: str, options: tuple[str, ...], default: str) -> str:
         value = self.data.get(key, default)
@@ -342,15 +419,15 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
     )
 
     ct = tables["control"]
-    if (ct.get("k_u") is None) == (ct.get("k_u_speed_one_unit_behind") is None):
+    if ct.get("k_u") is not None and ct.get("k_u_speed_one_unit_behind") is not None:
         raise ScenarioError(
-            f"{where}: control.k_u: give exactly one of k_u and k_u_speed_one_unit_behind"
+            f"{where}: control.k_u: give one of k_u and k_u_speed_one_unit_behind, not both"
         )
     k_u_rule = None
     if ct.get("k_u") is not None:
         k_u = ct.number("k_u", lo=0.0)
     else:
-        k_u_rule = ct.number("k_u_speed_one_unit_behind", lo=0.0)
+        k_u_rule = ct.number("k_u_speed_one_unit_behind", DEFAULT_K_U_RULE, lo=0.0)
         nf = DipolarNavigationFunction(workspace, target_ned, azimuth, navigation.k,
                                        navigation.eps_nh)  # fmt: skip
         k_u = k_u_from_speed_one_unit_behind(nf, k_u_rule, where)
@@ -369,6 +446,10 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
         bank_law=ct.choice("bank_law", BANK_LAWS, ControlParams.bank_law),
         bank_fade=ct.number("bank_fade", ControlParams.bank_fade, lo=1e-9, hi=10.0),
     )
+    try:
+        law = check_law_name(ct.choice_free("law", DEFAULT_LAW), f"{where}: control.law")
+    except LawError as err:
+        raise ScenarioError(str(err)) from None
 
     sm = tables["simulation"]
     simulation = SimulationParams(
@@ -393,7 +474,12 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
         guidance_rate_hz=fl.number("guidance_rate_hz", FlightParams.guidance_rate_hz, lo=0.0,
                                    hi=1000.0),
         autopilot=None if fl.get("autopilot") is None else fl.choice("autopilot", AUTOPILOTS, ""),
+        gate_radius=fl.optional("gate_radius", lo=0.0),
+        fly_past_s=fl.number("fly_past_s", DEFAULT_FLY_PAST_S, lo=0.0, hi=1e4, open_lo=False),
+        twin_start=fl.choice("twin_start", TWIN_STARTS, FlightParams.twin_start),
     )  # fmt: skip
+    environment = _environment(tables["environment"], where)
+    sensors = _sensors(tables["sensors"], flight.guidance_rate_hz, where)
 
     for table, duration, rate in (
         ("simulation", simulation.duration, control.rate_hz),
@@ -423,6 +509,121 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
         seed=top.get("seed"),
         source=where,
         text=text,
+        environment=environment,
+        sensors=sensors,
+        law=law,
+        tables=copy.deepcopy(data),
+    )
+
+
+def _environment(env: _Fields, where: str) -> EnvironmentParams:
+    """The ``[environment]`` table (see :mod:`nav.environment`)."""
+    given = [k for k in ("wind_speed_mps", "wind_from_deg", "wind_down_mps") if k in env.data]
+    if given and "wind_ned_mps" in env.data:
+        raise ScenarioError(
+            f"{where}: environment.wind_ned_mps: give wind_ned_mps or wind_speed_mps / "
+            f"wind_from_deg, not both (got {', '.join(given)})"
+        )
+    if "wind_ned_mps" in env.data:
+        wind = env.vector("wind_ned_mps")
+        if math.hypot(wind[0], wind[1]) > MAX_WIND_MPS or abs(wind[2]) > MAX_WIND_MPS / 2:
+            raise ScenarioError(
+                f"{where}: environment.wind_ned_mps: {list(wind)} m/s is beyond "
+                f"{MAX_WIND_MPS:g} m/s horizontal or {MAX_WIND_MPS / 2:g} m/s vertical"
+            )
+    else:
+        speed = env.number("wind_speed_mps", 0.0, lo=0.0, hi=MAX_WIND_MPS, open_lo=False)
+        if speed and "wind_from_deg" not in env.data:
+            raise ScenarioError(
+                f"{where}: environment.wind_from_deg: missing (wind_speed_mps given)"
+            )
+        from_deg = env.number("wind_from_deg", 0.0)
+        down = env.number("wind_down_mps", 0.0, lo=-MAX_WIND_MPS / 2, hi=MAX_WIND_MPS / 2)
+        wind = wind_from_meteorological(speed, from_deg, down)
+    level = env.get("turbulence")
+    custom = [k for k in ("turbulence_severity", "turbulence_wind_20ft_mps") if k in env.data]
+    if level is not None and custom:
+        raise ScenarioError(
+            f"{where}: environment.turbulence: give a level or {' / '.join(custom)}, not both"
+        )
+    if custom:
+        severity = env.integer("turbulence_severity", 1, 0, 7) or 0
+        wind_20ft = env.number("turbulence_wind_20ft_mps", 0.0, lo=0.0, hi=MAX_WIND_MPS,
+                               open_lo=False)  # fmt: skip
+        level = "custom"
+    else:
+        level = env.choice("turbulence", tuple(TURBULENCE_LEVELS), "none")
+        severity, wind_20ft = TURBULENCE_LEVELS[level], 0.0
+    gusts_raw = env.get("gusts", [])
+    if not isinstance(gusts_raw, list):
+        raise ScenarioError(f"{where}: environment.gusts: must be an array of tables")
+    gusts = []
+    for i, raw in enumerate(gusts_raw):
+        g = _Fields(where, f"environment.gusts[{i}]", raw)
+        direction = g.vector("direction")
+        if not any(direction):
+            raise ScenarioError(f"{where}: {g.name('direction')}: must not be zero")
+        gusts.append(
+            Gust(
+                start_s=g.number("start_s", lo=0.0, hi=1e5, open_lo=False),
+                ramp_s=g.number("ramp_s", lo=0.0, hi=1e3),
+                hold_s=g.number("hold_s", 0.0, lo=0.0, hi=1e4, open_lo=False),
+                decay_s=g.number("decay_s", lo=0.0, hi=1e3),
+                magnitude_mps=g.number("magnitude_mps", lo=0.0, hi=MAX_WIND_MPS),
+                direction=direction,  # type: ignore[arg-type]
+                frame=g.choice("frame", tuple(GUST_FRAMES), "ned"),
+            )
+        )
+    order = sorted(range(len(gusts)), key=lambda i: gusts[i].start_s)
+    for a, b in zip(order, order[1:], strict=False):
+        if gusts[b].start_s < gusts[a].end_s:
+            raise ScenarioError(
+                f"{where}: environment.gusts[{b}].start_s: starts at {gusts[b].start_s:g} s, "
+                f"before gusts[{a}] ends at {gusts[a].end_s:g} s (JSBSim runs one 1-cosine "
+                "gust at a time)"
+            )
+    return EnvironmentParams(
+        wind_ned_mps=wind,  # type: ignore[arg-type]
+        turbulence=level,
+        turbulence_severity=severity,
+        turbulence_wind_20ft_mps=wind_20ft,
+        turbulence_seed=env.integer("turbulence_seed", None, *JSBSIM_SEED_RANGE),
+        gusts=tuple(gusts[i] for i in order),
+    )
+
+
+def _sensors(sn: _Fields, guidance_rate_hz: float, where: str) -> SensorParams:
+    """The ``[sensors]`` table (see :mod:`nav.sensors`)."""
+
+    def sigma(key: str, hi: float) -> float:
+        return sn.number(key, 0.0, lo=0.0, hi=hi, open_lo=False)
+
+    def bounded_vector(key: str, n: int, hi: float) -> tuple[float, ...]:
+        v = sn.vector(key, n, [0.0] * n)
+        if any(abs(c) > hi for c in v):
+            raise ScenarioError(f"{where}: sensors.{key}: each value must be within +-{hi:g}")
+        return v
+
+    latency = sn.number("latency_s", 0.0, lo=0.0, hi=MAX_LATENCY_S, open_lo=False)
+    steps = latency * guidance_rate_hz
+    if abs(steps - round(steps)) > 1e-6:
+        raise ScenarioError(
+            f"{where}: sensors.latency_s: {latency:g} s is not a multiple of the guidance "
+            f"period {1.0 / guidance_rate_hz:g} s (flight.guidance_rate_hz {guidance_rate_hz:g})"
+        )
+    rate = sn.optional("update_rate_hz", lo=0.0, hi=guidance_rate_hz)
+    return SensorParams(
+        position_sigma_m=sigma("position_sigma_m", 1000.0),
+        attitude_sigma_deg=sigma("attitude_sigma_deg", 30.0),
+        course_sigma_deg=sigma("course_sigma_deg", 30.0),
+        airspeed_sigma_mps=sigma("airspeed_sigma_mps", 30.0),
+        position_bias_m=bounded_vector("position_bias_m", 3, 1000.0),  # type: ignore[arg-type]
+        attitude_bias_deg=bounded_vector("attitude_bias_deg", 2, 30.0),  # type: ignore[arg-type]
+        course_bias_deg=sn.number("course_bias_deg", 0.0, lo=-30.0, hi=30.0, open_lo=False),
+        airspeed_bias_mps=sn.number("airspeed_bias_mps", 0.0, lo=-30.0, hi=30.0, open_lo=False),
+        latency_s=latency,
+        update_rate_hz=rate,
+        seed=sn.integer("seed", None, 0, 2**63 - 1),
     )
 
 

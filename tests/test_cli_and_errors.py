@@ -75,7 +75,7 @@ BAD_SCENARIOS = {
     "both k_u forms": (
         "name='x'\n[workspace]\nradius=100.0\nvehicle_radius=1.0\n"
         "[start]\nposition=[-50.0,1.0,0.0]\n[control]\nk_u=1.0\nk_u_speed_one_unit_behind=1.0\n",
-        "control.k_u: give exactly one",
+        "control.k_u: give one of k_u and k_u_speed_one_unit_behind, not both",
     ),
 }  # fmt: skip
 
