@@ -1,8 +1,15 @@
-"""One run of one model on one scenario, with its outputs: the layer the CLI and batches call."""
+"""One run of one model on one scenario, with its outputs: the layer the CLI and batches call.
+
+Models: ``kinematic`` (the paper's model), and for an aircraft ``jsbsim:AIRCRAFT`` (the
+JSBSim flight beside its kinematic twin). AIRCRAFT is a profile name or a ``.toml`` path.
+"""
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import nav
 from dnfsim.compare import closed_loop_summary
@@ -10,10 +17,54 @@ from dnfsim.jsonio import write_json
 from dnfsim.log.proc import BackgroundRunLog, open_log
 from dnfsim.log.writer import RunLog
 from fdm_bridge import AircraftProfile, FlightModelError, load_profile
-from fdm_bridge.flight import fly, geo_reference, metres_per_unit
+from fdm_bridge.flight import (
+    aircraft_finish_line,
+    fly,
+    geo_reference,
+    initial_condition,
+    metres_per_unit,
+    vehicle_limits,
+)
 from fdm_bridge.flight_result import FlightResult
+from nav.finish import FinishLine, finish_line
+from nav.law import make_law
 
 MODELS_HELP = '"kinematic" or "jsbsim:AIRCRAFT" (e.g. "jsbsim:c172p")'
+FLIGHT_KINDS = ("jsbsim",)
+
+Log = RunLog | BackgroundRunLog
+
+
+@dataclass(frozen=True)
+class ModelName:
+    """A parsed model name: ``kind`` (``kinematic``, ``jsbsim``) and the aircraft."""
+
+    kind: str
+    aircraft: str | None = None
+
+    @classmethod
+    def parse(cls, model: str) -> ModelName:
+        kind, sep, aircraft = model.partition(":")
+        if model == "kinematic":
+            return cls("kinematic")
+        if sep and kind in FLIGHT_KINDS and aircraft:
+            return cls(kind, aircraft)
+        raise nav.InputError(f"model: unknown model {model!r} (expected {MODELS_HELP})")
+
+
+@dataclass
+class RunResults:
+    """Everything one :func:`run_case` computed (the twins, the flight)."""
+
+    kinematic: nav.KinematicResult
+    drift: nav.KinematicResult | None = None
+    flight: FlightResult | None = None
+    warnings: list[str] = dataclasses.field(default_factory=list)
+
+    def summary(self) -> dict:
+        if self.flight is None:
+            return self.kinematic.summary()
+        return closed_loop_summary(self.kinematic, self.flight, self.drift)
 
 
 def run_case(
@@ -24,6 +75,7 @@ def run_case(
     log: bool = True,
     log_every: int = 1,
     figures: bool = False,
+    profile: AircraftProfile | None = None,
 ) -> dict:
     """Run ``model`` on ``scenario``, write ``out_dir/summary.json`` (and ``run.mcap``).
 
@@ -35,71 +87,130 @@ def run_case(
     log : stream the samples of every model to ``run.mcap``.
     log_every : log every N-th sample (and always the last).
     figures : draw the PNG figures too.
+    profile : the aircraft profile to fly instead of loading the model's (e.g. with a
+        batch's overrides of profile keys).
 
     Returns
     -------
     The summary dict written to ``summary.json``. For a JSBSim model it has the sections
-    ``kinematic``, ``jsbsim`` and ``comparison``.
+    ``kinematic``, ``jsbsim`` and ``comparison`` (and ``kinematic_drift`` and
+    ``comparison_drift`` in steady wind).
     """
+    name = ModelName.parse(model)
+    if name.aircraft is not None and profile is None:
+        profile = load_profile(name.aircraft)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    profile = None
-    if model.startswith("jsbsim:"):
-        profile = load_profile(model.removeprefix("jsbsim:"))
-    elif model != "kinematic":
-        raise nav.InputError(f"model: unknown model {model!r} (expected {MODELS_HELP})")
+    plan = _Plan(scenario, profile)
     if log:
-        params = {"model": model}
-        text = None
-        if profile is not None:
-            mpu = metres_per_unit(scenario, profile)
-            ref = geo_reference(scenario, profile, mpu)
-            params |= {
-                "aircraft": profile.name,
-                "metres_per_unit": mpu,
-                "geo_reference": [ref.lat_rad, ref.lon_rad, ref.h_m],  # the workspace centre
-            }
-            text = profile.text
-        with open_log(out / "run.mcap", scenario, parameters=params, aircraft_profile=text,
+        with open_log(out / "run.mcap", scenario, parameters=plan.parameters(model),
+                      aircraft_profile=profile.text if profile else None,
                       decimation=log_every) as rl:  # fmt: skip
-            kin, flight = _run(scenario, profile, rl)
-            summary = _summary(kin, flight)
+            results = plan.run(rl)
+            summary = results.summary()
             rl.finish(summary)
     else:
-        kin, flight = _run(scenario, profile, None)
-        summary = _summary(kin, flight)
+        results = plan.run(None)
+        summary = results.summary()
     write_json(out / "summary.json", summary)
     if figures:
         from dnfsim import plots
 
-        if flight is None:
-            plots.kinematic_figures(kin, out)
+        if results.flight is None:
+            plots.kinematic_figures(results.kinematic, out)
         else:
-            plots.flight_figures(kin, flight, out)
+            plots.flight_figures(results.kinematic, results.flight, out)
     return summary
 
 
-def _summary(kin: nav.KinematicResult, flight: FlightResult | None) -> dict:
-    return kin.summary() if flight is None else closed_loop_summary(kin, flight)
+class _Plan:
+    """What one run flies: the twin(s) and the flight, with their finish line and law."""
 
+    def __init__(self, scenario: nav.Scenario, profile: AircraftProfile | None):
+        self.scenario = scenario
+        self.profile = profile
+        if profile is None:
+            self.mpu = scenario.flight.metres_per_unit
+            self.finish: FinishLine = finish_line(scenario)
+            self.vehicle = None
+        else:
+            self.mpu = metres_per_unit(scenario, profile)
+            self.finish = aircraft_finish_line(scenario, profile)
+            self.vehicle = vehicle_limits(profile, self.mpu)
+        env = scenario.environment
+        self.wind_units = (
+            tuple(w / self.mpu for w in env.wind_ned_mps) if env.has_wind and self.mpu else None
+        )
+        if (env.has_wind or scenario.sensors.enabled) and not self.mpu:
+            raise nav.ScenarioError(
+                f"{scenario.source}: flight.metres_per_unit: a kinematic run in wind or with "
+                "sensor errors needs the workspace scale (metres per unit) to convert m/s and m"
+            )
 
-def _run(
-    scenario: nav.Scenario,
-    profile: AircraftProfile | None,
-    run_log: RunLog | BackgroundRunLog | None,
-) -> tuple[nav.KinematicResult, FlightResult | None]:
-    """The kinematic twin, then (with a profile) the JSBSim flight from the same start."""
-    kin = nav.simulate(scenario, observer=None if run_log is None else run_log.kinematic_observer())
-    if run_log is not None:
-        run_log.end("kinematic", kin.status, kin.detail)
-    if profile is None:
-        return kin, None
-    mpu = metres_per_unit(scenario, profile)
-    observer = None if run_log is None else run_log.flight_observer(mpu)
-    try:
-        flight = fly(scenario, profile, observer=observer)
-    except FlightModelError as err:
-        raise FlightModelError(f"{scenario.source}: flying {profile.name}: {err}") from None
-    if run_log is not None:
-        run_log.end("jsbsim", flight.status, flight.detail)
-    return kin, flight
+    def parameters(self, model: str) -> dict[str, Any]:
+        """The run's parameters for the log (everything its results are rebuilt from)."""
+        params: dict[str, Any] = {
+            "model": model,
+            "law": self.scenario.law,
+            "finish_line": dataclasses.asdict(self.finish),
+        }
+        if self.wind_units is not None:
+            params["wind_units"] = {"kinematic-drift": list(self.wind_units)}
+        if self.profile is not None:
+            ref = geo_reference(self.scenario, self.profile, self.mpu)
+            params |= {
+                "aircraft": self.profile.name,
+                "metres_per_unit": self.mpu,
+                "geo_reference": [ref.lat_rad, ref.lon_rad, ref.h_m],  # the workspace centre
+                "autopilot": {"jsbsim": self.scenario.flight.autopilot or "classic"},
+            }
+        return params
+
+    def twin_start(self) -> tuple[float, ...] | None:
+        """The twin's start: the scenario's, or (``flight.twin_start = "flown"``) the
+        aircraft's trimmed start."""
+        if self.profile is None or self.scenario.flight.twin_start == "scenario":
+            return None
+        ic = initial_condition(self.scenario, self.profile)
+        p = [c / self.mpu for c in ic.p_ned_m]
+        return (*p, ic.bank_rad, ic.gamma_rad, ic.course_rad)
+
+    def _kinematic(self, run_log: Log | None, model: str, wind) -> nav.KinematicResult:
+        from fdm_bridge.flight import sensors_of
+
+        s = self.scenario
+        sensors = sensors_of(s, 1.0 / s.control.rate_hz, self.mpu) if self.mpu else None
+        observer = None
+        if run_log is not None and model == "kinematic":
+            observer = run_log.kinematic_observer()
+        result = nav.simulate(
+            s,
+            observer=observer,
+            law=make_law(s.law, s, self.vehicle),
+            finish=self.finish,
+            wind_units=wind or (0.0, 0.0, 0.0),
+            sensors=sensors,
+            start_state=self.twin_start(),
+            model=model,
+        )
+        if observer is not None:
+            run_log.end(model, result.status, result.detail)
+        return result
+
+    def run(self, run_log: Log | None) -> RunResults:
+        """The kinematic twin (and its drifting copy in steady wind), then the flight."""
+        results = RunResults(self._kinematic(run_log, "kinematic", None))
+        if self.profile is None:
+            return results
+        if self.wind_units is not None:
+            results.drift = self._kinematic(run_log, "kinematic-drift", self.wind_units)
+        observer = None if run_log is None else run_log.flight_observer(self.mpu)
+        try:
+            results.flight = fly(self.scenario, self.profile, observer=observer)
+        except FlightModelError as err:
+            raise FlightModelError(
+                f"{self.scenario.source}: flying {self.profile.name}: {err}"
+            ) from None
+        if run_log is not None:
+            run_log.end("jsbsim", results.flight.status, results.flight.detail)
+        return results

@@ -31,7 +31,12 @@ def kinematic_rows(summary: dict) -> list[tuple[str, object]]:
         ("final attitude error [deg]", summary["final_attitude_error_deg"]),
         ("min clearance obstacles [units]", summary["min_clearance"]["obstacles"]),
         ("min clearance boundary [units]", summary["min_clearance"]["boundary"]),
-        ("V increases (samples)", summary["lyapunov_increases"]),
+        ("capture", _event(summary["capture"])),
+        ("converged (paper's six states)", _converged(summary["converged"])),
+        (
+            "V rising [s] / total rise",
+            [summary["v_metrics"]["increase_s"], summary["v_metrics"]["increase_integral"]],
+        ),
         ("max |body yaw rate r| [rad/s]", summary["max_abs_body_yaw_rate"]),
         ("time reversing (u < 0) [s]", summary["time_reversing"]),
     ]
@@ -41,26 +46,53 @@ def flight_rows(flight: dict, comparison: dict) -> list[tuple[str, object]]:
     """The rows shown for a JSBSim flight and its comparison with the kinematic twin."""
     ca = flight["closest_approach"]
     tt = flight["translation_time"]
-    tr = flight["tracking_rms"]
+    tr = flight["tracking"]
+    vm = flight["v_metrics"]
     return [
         ("status", f"{flight['status']} ({flight['detail']})"),
         ("t_end [s]", flight["t_end"]),
         ("metres per unit", flight["metres_per_unit"]),
+        ("capture", _event(flight["capture"])),
+        ("gate (x = 0 plane)", _gate(flight["gate"])),
         ("closest approach [units]", f"{ca['distance']:.3g} at t = {ca['t']:.1f} s"),
         ("  heading / gamma error there [deg]", [ca["heading_error_deg"], ca["gamma_error_deg"]]),
         ("min clearance obstacles [m]", flight["min_clearance_m"]["obstacles"]),
         ("min clearance boundary [m]", flight["min_clearance_m"]["boundary"]),
-        ("V increases (samples)", flight["lyapunov_increases"]),
-        ("tracking RMS bank / gamma [deg]", [tr["bank_deg"], tr["gamma_deg"]]),
-        ("tracking RMS airspeed [m/s], turn rate [deg/s]",
-         [tr["airspeed_mps"], tr["turn_rate_dps"]]),
-        ("RMS course vs the law's course [deg]", tr["course_deg"]),
+        ("V rising [s] (of it reversing) / total rise",
+         [vm["increase_s"], vm["increase_while_reversing_s"], vm["increase_integral"]]),
+        ("tracking RMS at best lag: bank / gamma [deg]",
+         [tr["bank_deg"]["rms_at_lag"], tr["gamma_deg"]["rms_at_lag"]]),
+        ("  airspeed [m/s], turn rate [deg/s]",
+         [tr["airspeed_mps"]["rms_at_lag"], tr["turn_rate_dps"]["rms_at_lag"]]),
+        ("RMS course vs the law's course [deg]", tr["course_vs_law_deg"]["rms"]),
         ("time reversing demanded [s]", tt["reversing"]),
         ("time speed / rate / gamma clipped [s]",
          [tt["speed_clipped"], tt["rate_capped"], tt["gamma_clipped"]]),
+        ("time throttle / a surface saturated [s]",
+         [tt["throttle_saturated"], tt["surface_saturated"]]),
         ("max |beta| [deg], max n_z [g]", [flight["max_abs_beta_deg"], flight["max_load_factor"]]),
         ("cross-track max / RMS [m]",
          [comparison["cross_track_max_m"], comparison["cross_track_rms_m"]]),
-        ("arrival time ratio (flown / kinematic)", comparison["arrival_time_ratio"]),
+        ("capture time ratio (flown / kinematic)", comparison["capture_time_ratio"]),
         ("max altitude below kinematic path [m]", comparison["max_altitude_below_kinematic_m"]),
     ]  # fmt: skip
+
+
+def _event(event: dict | None) -> str:
+    if event is None:
+        return "never"
+    aligned = "aligned" if event["aligned"] else "misaligned"
+    return (
+        f"t = {event['t']:.1f} s, heading error {event['heading_error_deg']:.1f} deg, "
+        f"gamma {event['gamma_error_deg']:.1f} deg ({aligned})"
+    )
+
+
+def _gate(event: dict | None) -> str:
+    if event is None:
+        return "never crossed near the target"
+    return f"miss {event['miss']:.3g} units, " + _event(event)
+
+
+def _converged(conv: dict) -> str:
+    return f"at t = {conv['t']:.2f} s" if conv["converged"] else "no"

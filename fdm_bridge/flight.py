@@ -1,11 +1,15 @@
-"""The closed loop: the DNF law on the JSBSim aircraft's own state at the guidance rate.
+"""The closed loop: a guidance law on the JSBSim aircraft's own state at the guidance rate.
 
-Every ``1 / guidance_rate_hz`` seconds: read the aircraft, evaluate the law (eq. 4) on
+Every ``1 / guidance_rate_hz`` seconds: read the aircraft, let the sensors corrupt what the
+law sees (:mod:`nav.sensors`), evaluate the law (eq. 4 by default, :mod:`nav.law`) on
 ``[p / metres_per_unit, bank, gamma, course]``, translate the command
-(:mod:`fdm_bridge.guidance`), write the references; the inner loop inside JSBSim flies
-them between guidance steps. Each sample is packed flat (:data:`SAMPLE_FIELDS`, JSBSim
-units); once per simulated second the pending samples become one SI block, which an observer
-receives and the result's arrays are made of.
+(:class:`fdm_bridge.guidance.Guidance`), write the references; the inner loop inside JSBSim
+flies them between guidance steps, in the scenario's air (steady wind from the trimmed
+start, Milspec turbulence switched on after it, 1-cosine gusts started at the first
+guidance sample at or after their start time). Each sample is packed flat
+(:data:`SAMPLE_FIELDS`, JSBSim units); once per ``observer_period_s`` of simulated time the
+pending samples become one SI block, which an observer receives and the result's arrays are
+made of. Statuses, clearances and the finish line use the true state.
 """
 
 from __future__ import annotations
@@ -17,31 +21,43 @@ from operator import itemgetter
 import numpy as np
 
 from fdm_bridge.aircraft import RECORD_FIELDS, RECORD_TO_SI, Aircraft, InitialCondition
-from fdm_bridge.flight_result import FlightResult, capture_settings
+from fdm_bridge.flight_result import LOOP_FLAGS, FlightResult
 from fdm_bridge.frames import GeoReference
-from fdm_bridge.guidance import GuidanceLimits, GuidanceSettings, Reference, translate
+from fdm_bridge.guidance import AirState, Guidance, GuidanceLimits, GuidanceSettings, Reference
 from fdm_bridge.profile import AircraftProfile
-from nav import Command, Controller, DipolarNavigationFunction, Scenario, ScenarioError, wrap_angle
+from nav import Command, Scenario, ScenarioError, wrap_angle
 from nav.control import clamp
+from nav.environment import GUST_FRAMES, derive_seed
+from nav.finish import FinishLine, finish_line
+from nav.law import Law, VehicleLimits, make_law
 from nav.scenario import DEFAULT_FLIGHT_DURATION_S
+from nav.sensors import Sensors
 from nav.simulate import chord_clearances, segment_clearances
 
+SENSED_FIELDS = ("x", "y", "z", "bank", "gamma", "course", "airspeed")
+"""What the law and the adapter saw (:mod:`nav.sensors` layout; units, rad, m/s)."""
 SAMPLE_FIELDS: tuple[str, ...] = (
-    RECORD_FIELDS + Command._fields + tuple(f"ref_{f}" for f in Reference._fields)
+    RECORD_FIELDS
+    + Command._fields
+    + tuple(f"ref_{f}" for f in Reference._fields)
+    + tuple(f"sensed_{f}" for f in SENSED_FIELDS)
+    + LOOP_FLAGS
 )
 """One guidance sample: the aircraft record, the law's command, the references and flags
-(``ref_`` + the :class:`~fdm_bridge.guidance.Reference` fields)."""
-SAMPLE_TO_SI = np.concatenate(
-    [RECORD_TO_SI, np.ones(len(Command._fields) + len(Reference._fields))]
-)
+(``ref_`` + the :class:`~fdm_bridge.guidance.Reference` fields), what the law saw
+(``sensed_``) and the flight's own flags."""
+SAMPLE_TO_SI = np.concatenate([RECORD_TO_SI, np.ones(len(SAMPLE_FIELDS) - len(RECORD_FIELDS))])
 _COL = {name: i for i, name in enumerate(SAMPLE_FIELDS)}
 assert len(_COL) == len(SAMPLE_FIELDS)  # the names are unique
 _LAW = slice(len(RECORD_FIELDS), len(RECORD_FIELDS) + len(Command._fields))
-_REF = slice(_LAW.stop, len(SAMPLE_FIELDS))
+_REF = slice(_LAW.stop, _LAW.stop + len(Reference._fields))
+_SENSED = slice(_REF.stop, _REF.stop + len(SENSED_FIELDS))
+_LOOP_FLAGS = slice(_SENSED.stop, len(SAMPLE_FIELDS))
 P_NED = slice(_COL["north_m"], _COL["down_m"] + 1)  # the NED position's columns of a sample
 # margins on the clearance left after a chord check (the rounding of the travel sum and of
 # the clearance itself): relative, and absolute in units
 _SAFETY, _SAFETY_UNITS = 1.0 - 1e-9, 1e-9
+_SATURATED = 1e-9  # a command this close to its limit is saturated
 
 FlightObserver = Callable[[np.ndarray], None]
 
@@ -73,8 +89,9 @@ def geo_reference(scenario: Scenario, profile: AircraftProfile, mpu: float) -> G
 
 def initial_condition(scenario: Scenario, profile: AircraftProfile) -> InitialCondition:
     """Where :func:`fly` starts ``scenario``: its start position, scaled, its azimuth as the
-    course, and its elevation and bank clipped into the profile's sustained flight-path
-    range and bank limit (:func:`start_clipping` says what was clipped)."""
+    course over ground, its elevation and bank clipped into the profile's sustained
+    flight-path range and bank limit (:meth:`FlightResult.start_summary` says what was
+    clipped), in the scenario's steady wind."""
     mpu = metres_per_unit(scenario, profile)
     env = profile.envelope
     bank, gamma, course = scenario.start_attitude
@@ -84,7 +101,66 @@ def initial_condition(scenario: Scenario, profile: AircraftProfile) -> InitialCo
         course_rad=course,
         gamma_rad=clamp(gamma, -env.max_descent_gamma_rad, env.max_climb_gamma_rad),
         bank_rad=clamp(wrap_angle(bank), -env.max_bank_rad, env.max_bank_rad),
+        wind_ned_mps=scenario.environment.wind_ned_mps,
     )
+
+
+def aircraft_finish_line(scenario: Scenario, profile: AircraftProfile) -> FinishLine:
+    """The finish line of every model flown for ``profile``: the scenario's ``[flight]``
+    keys, else the profile's ``[capture]`` table."""
+    cap = profile.capture
+    return finish_line(scenario, cap.radius, cap.heading_tolerance_rad, cap.gamma_tolerance_rad)
+
+
+def vehicle_limits(profile: AircraftProfile, mpu: float) -> VehicleLimits:
+    """What a law may know of the aircraft (:class:`nav.law.VehicleLimits`), in units."""
+    lim = limits_of(profile)
+    cruise = lim.cruise_airspeed_mps
+    rate = min(lim.g_tan_max_bank / cruise, lim.max_turn_rate_rps)
+    return VehicleLimits(
+        floor_speed=lim.floor_airspeed_mps / mpu,
+        cruise_speed=cruise / mpu,
+        max_turn_rate=rate,
+        min_turn_radius=cruise / rate / mpu,
+        max_climb=lim.max_climb_gamma_rad,
+        max_descent=lim.max_descent_gamma_rad,
+    )
+
+
+def guidance_settings(
+    scenario: Scenario, profile: AircraftProfile, mpu: float, dt_s: float
+) -> GuidanceSettings:
+    """The adapter's settings for ``scenario`` on ``profile`` at guidance period ``dt_s``."""
+    return GuidanceSettings(
+        limits_of(profile),
+        mpu,
+        scenario.control.k_phi[2],
+        dt_s,
+        scenario.flight.bank,
+        scenario.flight.lateral,
+    )
+
+
+def guidance_steps(scenario: Scenario, dt_s: float) -> int:
+    """JSBSim steps per guidance sample; raises unless the guidance rate divides the
+    simulation rate."""
+    rate = scenario.flight.guidance_rate_hz
+    steps = round(1.0 / (rate * dt_s))
+    if steps < 1 or abs(steps * rate * dt_s - 1.0) > 1e-9:
+        raise ScenarioError(
+            f"{scenario.source}: flight.guidance_rate_hz: must divide the JSBSim rate "
+            f"{1.0 / dt_s:g} Hz (e.g. 10, 20, 30, 40, 60), got {rate:g}"
+        )
+    return steps
+
+
+def sensors_of(scenario: Scenario, period_s: float, mpu: float) -> Sensors | None:
+    """The scenario's sensor model for a law sampled every ``period_s`` (``None``: perfect)."""
+    params = scenario.sensors
+    if not params.enabled:
+        return None
+    seed = params.seed if params.seed is not None else derive_seed(scenario.seed, "sensors")
+    return Sensors(params, period_s, mpu, seed)
 
 
 def clearances(
@@ -107,76 +183,85 @@ def fly(
     profile: AircraftProfile,
     observer: FlightObserver | None = None,
     aircraft: Aircraft | None = None,
+    law: Law | None = None,
+    observer_period_s: float = 1.0,
 ) -> FlightResult:
-    """Fly ``scenario`` on ``profile`` with the DNF law; returns the :class:`FlightResult`.
+    """Fly ``scenario`` on ``profile``; returns the :class:`FlightResult`.
 
     Parameters
     ----------
     observer : called with each new block of samples, an ``(k, len(SAMPLE_FIELDS))`` SI
-        array in :data:`SAMPLE_FIELDS` order: once per simulated second and with the last
-        ones when the flight ends, also when it ends in an exception (a streaming log
-        keeps everything flown). :func:`clearances` and :func:`flight_row` turn a block's
-        rows into ``{FlightResult attribute: value}`` rows.
+        array in :data:`SAMPLE_FIELDS` order: once per ``observer_period_s`` of simulated
+        time and with the last ones when the flight ends, also when it ends in an exception
+        (a streaming log keeps everything flown). :func:`clearances` and :func:`flight_row`
+        turn a block's rows into ``{FlightResult attribute: value}`` rows.
     aircraft : an :class:`Aircraft` of ``profile`` to reuse (a new one otherwise).
+    law : the law (default: the scenario's ``control.law`` made for this aircraft).
 
-    Statuses: ``arrived`` / ``captured`` (first entry into the capture sphere, aligned or
-    not), ``collision``, ``ground`` (h_agl <= 0, weight on wheels or gear load), ``stall``
-    (alpha above the profile's max_alpha), ``upset`` (n_z outside the profile's
-    [min_load_factor, max_load_factor] or |bank| beyond its upset_bank),
-    ``diverged`` (non-finite state), ``timeout``.
+    Statuses: ``arrived`` / ``captured`` (the finish line: the first entry into the capture
+    sphere, aligned or not; the flight goes on until it leaves the sphere again, at most
+    ``flight.fly_past_s``), ``collision``, ``ground`` (h_agl <= 0, weight on wheels or gear
+    load), ``stall`` (alpha above the profile's max_alpha), ``upset`` (n_z outside the
+    profile's [min_load_factor, max_load_factor] or |bank| beyond its upset_bank),
+    ``diverged`` (non-finite state), ``timeout``. A failure after the capture is the
+    flight's status (the capture stays in the summary).
 
     Raises
     ------
-    TrimError, FlightModelError
-        The start cannot be trimmed, or JSBSim failed (a non-finite state is not an error:
-        it ends the flight ``diverged``).
+    TrimError, FlightModelError, LawError
+        The start cannot be trimmed, JSBSim failed, or the law failed (a non-finite state
+        is not an error: it ends the flight ``diverged``).
     """
     mpu = metres_per_unit(scenario, profile)
-    law = Controller(DipolarNavigationFunction.from_scenario(scenario), scenario.control)
+    if law is None:
+        law = make_law(scenario.law, scenario, vehicle_limits(profile, mpu))
     own = aircraft is None
     ac = Aircraft(profile, autopilot=scenario.flight.autopilot) if own else aircraft
     blocks: list[np.ndarray] = []
     try:
         ac.start(initial_condition(scenario, profile))
-        start_note = ac.start_note
-        status, detail = _loop(scenario, profile, ac, law, mpu, blocks, observer)
+        start_note, autopilot = ac.start_note, ac.autopilot
+        env = scenario.environment
+        if env.has_turbulence:
+            seed = env.turbulence_seed or derive_seed(scenario.seed, "turbulence")
+            ac.start_turbulence(env.turbulence_severity, env.turbulence_wind_20ft_mps, seed)
+        status, detail = _loop(scenario, profile, ac, law, mpu, blocks, observer,
+                               observer_period_s)  # fmt: skip
     finally:
         if own:
             ac.close()
     samples = np.concatenate(blocks) if blocks else np.empty((0, len(SAMPLE_FIELDS)))
-    return _to_result(scenario, profile, mpu, status, detail, samples, start_note)
+    return _to_result(scenario, profile, mpu, status, detail, samples, start_note, autopilot)
 
 
-def _loop(scenario, profile, ac, law, mpu, blocks, observer):
+def _loop(scenario, profile, ac, law, mpu, blocks, observer, observer_period_s):
     """The guidance loop; appends the samples to ``blocks`` (and hands each block to
     ``observer``), returns (status, detail)."""
     fl, env = scenario.flight, profile.envelope
-    steps = round(1.0 / (fl.guidance_rate_hz * ac.dt_s))
-    if steps < 1 or abs(steps * fl.guidance_rate_hz * ac.dt_s - 1.0) > 1e-9:
-        sim_hz = 1.0 / ac.dt_s
-        raise ScenarioError(
-            f"{scenario.source}: flight.guidance_rate_hz: must divide the JSBSim rate "
-            f"{sim_hz:g} Hz (e.g. 10, 20, 30, 40, 60), got {fl.guidance_rate_hz:g}"
-        )
-    settings = GuidanceSettings(
-        limits_of(profile), mpu, scenario.control.k_phi[2], steps * ac.dt_s, fl.bank
-    )
+    steps = guidance_steps(scenario, ac.dt_s)
+    period = steps * ac.dt_s
+    guidance = Guidance(guidance_settings(scenario, profile, mpu, period))
+    sensors = sensors_of(scenario, period, mpu)
     duration = fl.duration or DEFAULT_FLIGHT_DURATION_S
-    n_max = math.ceil(duration / (steps * ac.dt_s))
-    block = max(1, round(fl.guidance_rate_hz))  # samples per observer call: 1 s
+    n_max = math.ceil(duration / period - 1e-9)
+    block = max(1, round(observer_period_s / period))  # samples per observer call
     centers, radii_sum, r_bound = scenario.workspace.chord_geometry()
     tx, ty, tz = scenario.target_ned
-    capture_radius, hdg_tol, gam_tol = capture_settings(scenario, profile)
-    capture2 = capture_radius**2
+    finish = aircraft_finish_line(scenario, profile)
+    capture2 = finish.capture_radius**2
     psi_d = scenario.target_azimuth
     max_alpha, bank_limit = env.max_alpha_rad, env.upset_bank_rad
     nz_min, nz_max = env.min_load_factor, env.max_load_factor
+    max_throttle = profile.actuators.max_throttle
+    gusts = list(scenario.environment.gusts)
+    h_ref = geo_reference(scenario, profile, mpu).h_m
     c, si = _COL, RECORD_TO_SI
     i_t, i_agl, i_wow, i_gear = c["t_s"], c["h_agl_m"], c["weight_on_wheels"], c["gear_force_n"]
     i_alpha, i_nz, i_phi, i_gamma = c["alpha_rad"], c["load_factor"], c["phi_rad"], c["gamma_rad"]
-    i_chi, i_n = c["course_rad"], c["north_m"]
-    i_tas, i_cas = c["airspeed_mps"], c["calibrated_airspeed_mps"]
-    tas_si, cas_si = float(si[i_tas]), float(si[i_cas])
+    i_chi, i_psi, i_n, i_vn = c["course_rad"], c["psi_rad"], c["north_m"], c["v_north_mps"]
+    i_tas, i_cas, i_ail = c["airspeed_mps"], c["calibrated_airspeed_mps"], c["aileron"]
+    i_thr = c["throttle"]
+    tas_si, cas_si, v_si = float(si[i_tas]), float(si[i_cas]), float(si[i_vn])
     gear_sign = math.copysign(1.0, si[i_gear])  # the SI gear force is positive on the ground
     record, set_refs, run = ac.raw_record, ac.set_references, ac.run
     pending: list = []  # flat samples of the current block (a list extends fastest)
@@ -196,14 +281,16 @@ def _loop(scenario, profile, ac, law, mpu, blocks, observer):
             observer(blocks[observed - 1])
 
     inv_mpu, isfinite, sqrt = 1.0 / mpu, math.isfinite, math.sqrt
-    airspeed_ref = None
+    sim_hz = 1.0 / ac.dt_s
     status, detail = "timeout", f"duration {duration:g} s reached"
+    captured: tuple[str, float, str] | None = None  # status, time, detail
     prev = None
     clear = 0.0  # obstacle clearance certainly left: the last chord check less the travel since
+    failure = None
     try:
         for i in range(n_max + 1):
             rec = record()
-            t = rec[i_t]
+            rec[i_t] = t = round(rec[i_t] * sim_hz) / sim_hz  # JSBSim's sum of steps, unrounded
             bank, gamma, course = rec[i_phi], rec[i_gamma], rec[i_chi]
             n = (
                 rec[i_n] * inv_mpu,
@@ -214,18 +301,29 @@ def _loop(scenario, profile, ac, law, mpu, blocks, observer):
                 course,
             )
             if not isfinite(sum(rec)):
-                status, detail = "diverged", f"non-finite aircraft state at t = {t:.2f} s"
+                failure = "diverged", f"non-finite aircraft state at t = {t:.2f} s"
                 break
-            cmd = law(n)
+            while gusts and gusts[0].start_s <= t + 1e-9:
+                g = gusts.pop(0)
+                ac.start_gust(g.ramp_s, g.hold_s, g.decay_s, g.magnitude_mps, g.direction,
+                              GUST_FRAMES[g.frame])  # fmt: skip
             tas = rec[i_tas] * tas_si
-            if airspeed_ref is None:
-                airspeed_ref = tas  # the trimmed airspeed: the reference slews from there
-            r = translate(cmd, course, tas, tas / max(rec[i_cas] * cas_si, 1.0), airspeed_ref,
-                          settings)  # fmt: skip
-            airspeed_ref = r[3]
+            seen = (*n, tas) if sensors is None else sensors(t, (*n, tas))
+            cmd = law(seen[:6])
+            v_n, v_e = rec[i_vn] * v_si, rec[i_vn + 1] * v_si
+            air = AirState(
+                seen[5], rec[i_psi], seen[4], seen[3], seen[6],
+                tas / max(rec[i_cas] * cas_si, 1.0), sqrt(v_n * v_n + v_e * v_e),
+                h_ref - seen[2] * mpu,
+            )  # fmt: skip
+            r = guidance(cmd, air)
+            throttle = rec[i_thr]
             pending += rec
             pending += cmd
             pending += r
+            pending += seen
+            pending.append(throttle >= max_throttle - _SATURATED or throttle <= _SATURATED)
+            pending.append(max(map(abs, rec[i_ail : i_ail + 3])) >= 1.0 - _SATURATED)
             if len(pending) >= block_len:
                 emit()
             if prev is not None:
@@ -236,41 +334,51 @@ def _loop(scenario, profile, ac, law, mpu, blocks, observer):
                 clear = min(chord)
                 if clear <= 0.0:
                     hit = next(j for j, v in enumerate(chord) if v <= 0.0)
-                    status, detail = "collision", f"obstacles[{hit}]"
+                    failure = "collision", f"obstacles[{hit}]"
                     break
                 clear = clear * _SAFETY - _SAFETY_UNITS
             prev = n
             if r_bound - sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) <= 0.0:
-                status, detail = "collision", "boundary"
+                failure = "collision", "boundary"
                 break
             if rec[i_agl] <= 0.0 or rec[i_wow] > 0.5 or rec[i_gear] * gear_sign > 0.0:
-                status, detail = "ground", f"ground contact at t = {t:.2f} s"
+                failure = "ground", f"ground contact at t = {t:.2f} s"
                 break
             if rec[i_alpha] > max_alpha:
-                status = "stall"
-                detail = f"alpha {math.degrees(rec[i_alpha]):.1f} deg at t = {t:.2f} s"
+                failure = "stall", f"alpha {math.degrees(rec[i_alpha]):.1f} deg at t = {t:.2f} s"
                 break
             nz = rec[i_nz]
             if not nz_min <= nz <= nz_max or abs(bank) > bank_limit:
-                status = "upset"
-                detail = f"n_z {nz:.2f} g, bank {math.degrees(bank):.0f} deg at t = {t:.2f} s"
+                failure = "upset", (
+                    f"n_z {nz:.2f} g, bank {math.degrees(bank):.0f} deg at t = {t:.2f} s"
+                )  # fmt: skip
                 break
             dx, dy, dz = n[0] - tx, n[1] - ty, n[2] - tz
-            if dx * dx + dy * dy + dz * dz <= capture2:
-                hdg = abs(math.remainder(course - psi_d, math.tau))
-                aligned = hdg <= hdg_tol and abs(gamma) <= gam_tol
-                status = "arrived" if aligned else "captured"
-                detail = (
-                    f"entered the {capture_radius:g}-unit sphere at t = {t:.2f} s with heading "
-                    f"error {math.degrees(hdg):.1f} deg, gamma {math.degrees(gamma):.1f} deg"
-                )
-                break
+            inside = dx * dx + dy * dy + dz * dz <= capture2
+            if captured is None:
+                if inside:
+                    hdg = math.remainder(course - psi_d, math.tau)
+                    captured = (
+                        "arrived" if finish.aligned(hdg, gamma) else "captured",
+                        t,
+                        f"entered the {finish.capture_radius:g}-unit sphere at t = {t:.2f} s "
+                        f"with heading error {math.degrees(abs(hdg)):.1f} deg, gamma "
+                        f"{math.degrees(gamma):.1f} deg",
+                    )
+            elif not inside or t - captured[1] >= finish.fly_past_s - 1e-9:
+                break  # flown past the capture: the closest approach is behind
             if i == n_max:
                 break
             set_refs(r[0], r[1], r[2], r[3], False)
             run(steps)
     finally:
         emit()  # the rest, also when the flight ends in an exception
+    if failure is not None:
+        status, detail = failure
+        if captured is not None:
+            detail += f", after it had {captured[2]} ({captured[0]})"
+    elif captured is not None:
+        status, detail = captured[0], captured[2]
     return status, detail
 
 
@@ -292,6 +400,12 @@ _FROM_SAMPLE: dict[str, int | list[int]] = {
         "pqr_rps": ("p_rps", "q_rps", "r_rps"),
         "load_factor": "load_factor",
         "surfaces": ("aileron", "elevator", "rudder", "throttle"),
+        "wind_ned_mps": ("wind_north_mps", "wind_east_mps", "wind_down_mps"),
+        "turbulence_ned_mps": (
+            "turbulence_north_mps",
+            "turbulence_east_mps",
+            "turbulence_down_mps",
+        ),
     }.items()
 }
 
@@ -313,7 +427,8 @@ def flight_row(sample, clear_obs, clear_bound) -> dict:
     row |= {
         "law": sample[_LAW],
         "references": refs[:5],
-        "flags": refs[5:],
+        "flags": refs[5:] + sample[_LOOP_FLAGS],
+        "sensed": sample[_SENSED],
         "clearance_obstacles": clear_obs,
         "clearance_boundary": clear_bound,
     }
@@ -321,7 +436,7 @@ def flight_row(sample, clear_obs, clear_bound) -> dict:
 
 
 def _to_result(
-    scenario, profile, mpu, status, detail, samples: np.ndarray, start_note: str | None
+    scenario, profile, mpu, status, detail, samples: np.ndarray, start_note, autopilot
 ) -> FlightResult:
     clear_obs, clear_bound = clearances(scenario, mpu, samples[:, P_NED])
     refs = samples[:, _REF]
@@ -334,8 +449,11 @@ def _to_result(
         **{attr: samples[:, i] for attr, i in _FROM_SAMPLE.items()},
         law=samples[:, _LAW],
         references=refs[:, :5],
-        flags=refs[:, 5:].astype(bool),
+        flags=np.concatenate([refs[:, 5:], samples[:, _LOOP_FLAGS]], axis=1).astype(bool),
+        sensed=samples[:, _SENSED],
         clearance_obstacles=clear_obs,
         clearance_boundary=clear_bound,
         start_note=start_note,
+        autopilot=autopilot,
+        finish=aircraft_finish_line(scenario, profile),
     )

@@ -1,4 +1,5 @@
-"""The result of a JSBSim closed-loop flight: time series at the guidance rate, and its summary.
+"""The result of a flight through the guidance adapter (the JSBSim aircraft, or a point-mass
+rung of the ladder): time series at the guidance rate, and its summary.
 
 Like :class:`nav.KinematicResult`, a plain data object of arrays; the MCAP writer and the
 plots consume it, and :meth:`FlightResult.summary` is computed from the arrays alone.
@@ -7,32 +8,25 @@ plots consume it, and :meth:`FlightResult.summary` is computed from the arrays a
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from fdm_bridge.guidance import FLAGS
 from fdm_bridge.profile import AircraftProfile
 from nav import Scenario
-from nav.result import LYAPUNOV_REL_TOL, wrap
+from nav.finish import FinishLine, finish_summary
+from nav.result import wrap
+from nav.vmetrics import v_metrics
 
 FLIGHT_STATUSES = (
     "arrived", "captured", "collision", "ground", "stall", "upset", "diverged", "timeout",
 )  # fmt: skip
-
-
-def capture_settings(scenario: Scenario, profile: AircraftProfile) -> tuple[float, float, float]:
-    """(radius units, heading and gamma tolerances rad): the scenario's, else the profile's."""
-    fl, cap = scenario.flight, profile.capture
-    return (
-        cap.radius if fl.capture_radius is None else fl.capture_radius,
-        cap.heading_tolerance_rad
-        if fl.heading_tolerance_deg is None
-        else math.radians(fl.heading_tolerance_deg),
-        cap.gamma_tolerance_rad
-        if fl.gamma_tolerance_deg is None
-        else math.radians(fl.gamma_tolerance_deg),
-    )
+LOOP_FLAGS = ("throttle_saturated", "surface_saturated")
+"""Flags of the flight itself: the throttle at idle or full, a surface command at +-1."""
+FLIGHT_FLAGS = FLAGS + LOOP_FLAGS
+"""Every flag of :attr:`FlightResult.flags`, in column order."""
+TRACKING_MAX_LAG_S = 3.0  # the lag searched for the lag-free tracking figure
 
 
 @dataclass(frozen=True)
@@ -56,15 +50,26 @@ class FlightResult:
     pqr_rps : (N, 3) body rates, rad/s.
     load_factor : (N,) normal load factor n_z, g.
     surfaces : (N, 4) normalised [aileron, elevator, rudder, throttle] commands.
-    law : (N, 14) the law's command on the aircraft's state, :class:`nav.Command` order
-        (u in units/s, omega, phi_d, V, grad V, x_along, u_raw, backwards).
+    law : (N, 14) the law's command on what the aircraft's sensors told it,
+        :class:`nav.Command` order (u in units/s, omega, phi_d, V, grad V, x_along, u_raw,
+        backwards).
     references : (N, 5) [course, gamma, bank (rad), airspeed (m/s), turn rate (rad/s)].
-    flags : (N, 5) bool, :data:`fdm_bridge.guidance.FLAGS` order.
+    flags : (N, 7) bool, :data:`FLIGHT_FLAGS` order (the adapter's translations, then the
+        throttle and surface saturation).
+    wind_ned_mps : (N, 3) the total wind at the aircraft (steady + gusts + turbulence), the
+        air-mass velocity NED, m/s.
+    turbulence_ned_mps : (N, 3) the turbulence part of it, m/s.
+    sensed : (N, 7) what the law and the adapter saw, :data:`nav.sensors` layout (x, y, z
+        units, bank, gamma, course rad, true airspeed m/s); the true state without sensors.
     clearance_obstacles : (N, m) smallest clearance to each obstacle over the guidance
         step ending at sample i, units of the workspace.
     clearance_boundary : (N,) the same for the world boundary, units.
     start_note : how the trimmed start differs from the one asked when JSBSim could not
         trim it (:attr:`fdm_bridge.Aircraft.start_note`), else ``None``.
+    autopilot : the inner loop that flew (``tecs``, ``classic``; ``none`` for a point mass).
+    finish : the finish line the flight was judged by.
+    kind : ``jsbsim``, or the point-mass rung (``envelope``, ``reduced``): columns a point
+        mass does not model (alpha, beta, body rates, surfaces) are NaN.
     """
 
     scenario: Scenario
@@ -91,11 +96,35 @@ class FlightResult:
     flags: np.ndarray
     clearance_obstacles: np.ndarray
     clearance_boundary: np.ndarray
+    wind_ned_mps: np.ndarray
+    turbulence_ned_mps: np.ndarray
+    sensed: np.ndarray
     start_note: str | None = None
+    autopilot: str = "classic"
+    finish: FinishLine = field(default_factory=FinishLine)
+    kind: str = "jsbsim"
 
     @property
     def model(self) -> str:
-        return f"jsbsim:{self.profile.name}"
+        return f"{self.kind}:{self.profile.name}"
+
+    @property
+    def n(self) -> np.ndarray:
+        """(N, 6) the navigation state in the law's terms: position (units), bank, gamma,
+        course (the finish line's input)."""
+        return np.column_stack(
+            [self.p_units, self.euler_rad[:, 0], self.gamma_rad, self.course_rad]
+        )
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """(N, 3) ground velocity, units/s NED."""
+        return self.v_ned_mps / self.metres_per_unit
+
+    @property
+    def reversing(self) -> np.ndarray:
+        """(N,) bool: the law asked to move backwards."""
+        return self.flags[:, FLIGHT_FLAGS.index("reversing")]
 
     @property
     def p_units(self) -> np.ndarray:
@@ -115,24 +144,77 @@ class FlightResult:
     def flag_time(self) -> dict[str, float]:
         """Seconds with each translation active (a flag holds until the next sample)."""
         dt = np.diff(self.t)
-        return {name: float(dt[self.flags[:-1, j]].sum()) for j, name in enumerate(FLAGS)}
+        return {name: float(dt[self.flags[:-1, j]].sum()) for j, name in enumerate(FLIGHT_FLAGS)}
 
-    def tracking_rms(self) -> dict[str, float]:
-        """RMS of flown minus demanded: the state at sample i+1 against the reference written
-        at sample i (and held until i+1). ``course_deg`` is the flown course against the
-        law's demanded course (no inner loop tracks it: the bank flies the turn rate), and
-        ``turn_rate_dps`` the achieved course rate against the demanded one."""
-        ref, dt = self.references[:-1], np.diff(self.t)
-        if dt.size == 0:
-            return {k: 0.0 for k in ("bank_deg", "gamma_deg", "course_deg", "airspeed_mps",
-                                     "turn_rate_dps")}  # fmt: skip
-        chi_dot = wrap(np.diff(self.course_rad)) / dt
+    def tracking(self) -> dict[str, dict[str, float]]:
+        """How the inner loop flies its references, per channel (bank and gamma in deg,
+        airspeed in m/s, turn rate in deg/s):
+
+        * ``rms_one_step`` -- the state one guidance period after each reference (written at
+          sample i, held until i+1) against it: with a loop time constant near a second
+          this mostly measures the loop's lag;
+        * ``lag_s`` and ``rms_at_lag`` -- the delay (0 .. 3 s) at which the state matches
+          the reference best, and the RMS there: the error without the lag.
+
+        ``course_vs_law_deg`` is the flown course against the law's demanded course (no
+        inner loop tracks it: the bank flies the turn rate).
+        """
+        ref = self.references
+        dt = float(np.median(np.diff(self.t))) if self.t.size > 1 else 0.0
+        flown = {
+            "bank_deg": (np.degrees(self.euler_rad[:, 0]), np.degrees(ref[:, 2])),
+            "gamma_deg": (np.degrees(self.gamma_rad), np.degrees(ref[:, 1])),
+            "airspeed_mps": (self.airspeed_mps[:, 0], ref[:, 3]),
+        }
+        if self.t.size > 1:
+            chi_dot = np.degrees(wrap(np.diff(self.course_rad)) / np.diff(self.t))
+            flown["turn_rate_dps"] = (np.r_[chi_dot, chi_dot[-1]], np.degrees(ref[:, 4]))
+        out: dict[str, dict[str, float]] = {}
+        for name, (state, wanted) in flown.items():
+            out[name] = _lag_tracking(state, wanted, dt)
+        out["course_vs_law_deg"] = {
+            "rms": _rms(np.degrees(wrap(self.course_rad - ref[:, 0]))) if ref.size else 0.0
+        }
+        return out
+
+    def environment_summary(self) -> dict:
+        """The air flown in: the settings, the total wind's mean and max speed, and the
+        turbulence RMS per axis (m/s)."""
+        env = self.scenario.environment
+        speed = np.linalg.norm(self.wind_ned_mps, axis=1)
+        turb = self.turbulence_ned_mps
         return {
-            "bank_deg": _rms_deg(self.euler_rad[1:, 0] - ref[:, 2]),
-            "gamma_deg": _rms_deg(self.gamma_rad[1:] - ref[:, 1]),
-            "course_deg": _rms_deg(wrap(self.course_rad[1:] - ref[:, 0])),
-            "airspeed_mps": float(np.sqrt(np.mean((self.airspeed_mps[1:, 0] - ref[:, 3]) ** 2))),
-            "turn_rate_dps": _rms_deg(chi_dot - ref[:, 4]),
+            "wind_ned_mps": list(env.wind_ned_mps),
+            "wind_speed_mps": env.wind_speed_mps,
+            "wind_from_deg": env.wind_from_deg,
+            "turbulence": env.turbulence,
+            "turbulence_severity": env.turbulence_severity,
+            "turbulence_wind_20ft_mps": env.turbulence_wind_20ft_mps,
+            "gusts": len(env.gusts),
+            "total_wind_mean_mps": float(speed.mean()) if speed.size else 0.0,
+            "total_wind_max_mps": float(speed.max()) if speed.size else 0.0,
+            "turbulence_rms_mps": {
+                axis: _rms(turb[:, k]) for k, axis in enumerate(("north", "east", "down"))
+            },
+        }
+
+    def sensor_summary(self) -> dict:
+        """What the sensors did: their settings and the RMS of what the law saw minus the
+        truth (position m, bank / gamma / course deg, airspeed m/s)."""
+        sn = self.scenario.sensors
+        err = self.sensed[:, :6] - self.n
+        err[:, 3:] = np.degrees(wrap(err[:, 3:]))
+        return {
+            "enabled": sn.enabled,
+            "latency_s": sn.latency_s,
+            "update_rate_hz": sn.update_rate_hz,
+            "rms_error": {
+                "position_m": _rms(np.linalg.norm(err[:, :3], axis=1) * self.metres_per_unit),
+                "bank_deg": _rms(err[:, 3]),
+                "gamma_deg": _rms(err[:, 4]),
+                "course_deg": _rms(err[:, 5]),
+                "airspeed_mps": _rms(self.sensed[:, 6] - self.airspeed_mps[:, 0]),
+            },
         }
 
     def start_summary(self) -> dict:
@@ -161,61 +243,58 @@ class FlightResult:
         }
 
     def summary(self) -> dict:
-        """The ``jsbsim`` section of ``summary.json``."""
+        """The flight's section of ``summary.json`` (``jsbsim``, ``envelope``, ``reduced``)."""
         d = self.distance_to_target
-        i = int(np.argmin(d))
-        radius, heading_tol, gamma_tol = capture_settings(self.scenario, self.profile)
-        v = self.law[:, 7]
         env = self.profile.envelope
+        s = self.scenario
+        mpu = self.metres_per_unit
+        clear_obs = self.clearance_obstacles.min(axis=0) if self.clearance_obstacles.size else None
+
+        def finite(reduce, values: np.ndarray) -> float | None:  # None: a point mass's NaN
+            values = values[np.isfinite(values)]
+            return float(reduce(values)) if values.size else None
+
         return {
-            "scenario": self.scenario.name,
+            "scenario": s.name,
             "model": self.model,
             "aircraft": self.profile.name,
+            "autopilot": self.autopilot,
+            "law": s.law,
             "status": self.status,
             "detail": self.detail,
             "t_end": float(self.t[-1]),
-            "metres_per_unit": self.metres_per_unit,
+            "metres_per_unit": mpu,
             "start": self.start_summary(),
-            "capture": {
-                "radius": radius,
-                "heading_tolerance_deg": math.degrees(heading_tol),
-                "gamma_tolerance_deg": math.degrees(gamma_tol),
-            },
-            "closest_approach": {
-                "distance": float(d[i]),
-                "distance_m": float(d[i] * self.metres_per_unit),
-                "t": float(self.t[i]),
-                "heading_error_deg": float(np.degrees(self.heading_error[i])),
-                "gamma_error_deg": float(np.degrees(self.gamma_rad[i])),
-            },
+            **finish_summary(self.t, self.n, s.target_ned, s.target_azimuth, self.finish, mpu),
             "final_distance": float(d[-1]),
             "min_clearance": {
-                "obstacles": self.clearance_obstacles.min(axis=0).tolist()
-                if self.clearance_obstacles.size
-                else [],
+                "obstacles": [] if clear_obs is None else clear_obs.tolist(),
                 "boundary": float(self.clearance_boundary.min()),
             },
             "min_clearance_m": {
-                "obstacles": (self.clearance_obstacles.min(axis=0) * self.metres_per_unit).tolist()
-                if self.clearance_obstacles.size
-                else [],
-                "boundary": float(self.clearance_boundary.min() * self.metres_per_unit),
+                "obstacles": [] if clear_obs is None else (clear_obs * mpu).tolist(),
+                "boundary": float(self.clearance_boundary.min() * mpu),
             },
-            "lyapunov_increases": int(np.count_nonzero(v[1:] > v[:-1] * (1 + LYAPUNOV_REL_TOL))),
-            "tracking_rms": self.tracking_rms(),
+            "v_metrics": v_metrics(
+                self.t, self.law[:, 7], self.velocity, self.law[:, 8:11], self.reversing
+            ),  # fmt: skip
+            "tracking": self.tracking(),
             "translation_time": self.flag_time(),
-            "max_abs_beta_deg": float(np.degrees(np.abs(self.beta_rad).max())),
-            "max_load_factor": float(self.load_factor.max()),
-            "min_load_factor": float(self.load_factor.min()),
-            "max_alpha_deg": float(np.degrees(self.alpha_rad.max())),
+            "max_abs_beta_deg": finite(np.max, np.degrees(np.abs(self.beta_rad))),
+            "max_load_factor": finite(np.max, self.load_factor),
+            "min_load_factor": finite(np.min, self.load_factor),
+            "max_alpha_deg": finite(np.max, np.degrees(self.alpha_rad)),
             "max_abs_bank_deg": float(np.degrees(np.abs(self.euler_rad[:, 0]).max())),
             "altitude_change_m": float(self.geodetic[-1, 2] - self.geodetic[0, 2]),
+            "environment": self.environment_summary(),
+            "sensors": self.sensor_summary(),
             "translations": {
-                "bank": self.scenario.flight.bank,
-                "speed": "u * metres_per_unit clipped to [speed_margin * min, max] airspeed",
+                "bank": s.flight.bank,
+                "lateral": s.flight.lateral,
+                "speed": "u * metres_per_unit clipped to [speed_margin * min, cruise] airspeed",
                 "reversing": "fly forward at the floor speed and keep turning",
-                "front_side": "x > 0: fly -grad V (course phi3_d + pi, gamma -phi2_d)",
-                "turn_rate_cap_rps": "min(g tan(max_bank) / V, max_turn_rate)",
+                "front_side": "nose against the motion (x > 0): fly the motion, -grad V",
+                "turn_rate_cap_rps": "min(g tan(max_bank) / V_a, max_turn_rate), in the air",
                 "gamma_range_deg": [
                     -float(np.degrees(env.max_descent_gamma_rad)),
                     float(np.degrees(env.max_climb_gamma_rad)),
@@ -224,5 +303,16 @@ class FlightResult:
         }
 
 
-def _rms_deg(err: np.ndarray) -> float:
-    return float(np.degrees(np.sqrt(np.mean(np.asarray(err) ** 2))))
+def _rms(err: np.ndarray) -> float:
+    err = np.asarray(err, dtype=float)
+    return float(np.sqrt(np.mean(err**2))) if err.size else 0.0
+
+
+def _lag_tracking(state: np.ndarray, wanted: np.ndarray, dt: float) -> dict[str, float]:
+    """RMS of ``state[i + 1] - wanted[i]``, and the best delay and the RMS there."""
+    if state.size < 2 or dt <= 0.0:
+        return {"rms_one_step": 0.0, "lag_s": 0.0, "rms_at_lag": 0.0}
+    max_lag = min(round(TRACKING_MAX_LAG_S / dt), state.size - 1)
+    rms = [_rms(state[k:] - wanted[: state.size - k]) for k in range(max_lag + 1)]
+    best = int(np.argmin(rms))
+    return {"rms_one_step": rms[1], "lag_s": best * dt, "rms_at_lag": rms[best]}

@@ -1,38 +1,51 @@
-r"""The guidance adapter: the kinematic law's command translated into references an aircraft
-can fly. Pure functions on floats; no JSBSim here.
+r"""The guidance adapter: a kinematic law's command translated into references a fixed-wing
+aircraft can fly. Plain floats, no JSBSim: the ladder's point-mass rungs and the JSBSim
+flight share it (:mod:`dnfsim.ladder`).
 
-The law (:class:`nav.Controller`) is evaluated on the aircraft's own state in workspace
-units: ``n = [p_ned_m / metres_per_unit, bank, flight-path angle gamma, course chi]``
-(the aircraft's orientation for the law is its velocity direction and its bank).
-Each translation is explicit, switchable where a choice exists, and flagged per sample:
+A law (:mod:`nav.law`) is evaluated on the vehicle's state in workspace units,
+``n = [p_ned_m / metres_per_unit, bank, gamma, course]``: position, bank, and the direction
+of the velocity over ground (flight-path angle and course). Each translation is explicit and
+flagged per sample (the ``Reference`` flags):
 
-* **speed** — ``airspeed = clip(u * metres_per_unit, v_floor, v_cruise)``, slewed at
-  ``airspeed_rate`` (``speed_clipped`` when the clip binds). The law asks for up to
-  ``u_max * metres_per_unit`` (720 m/s for the c172p) far from the target and for nothing
-  at it: the aircraft cruises, and slows down to ``v_floor`` near the target.
-  ``v_floor = speed_margin * min_airspeed / sqrt(cos(max_bank))`` is the lowest level
-  speed scaled to the largest bank (stall speed grows with sqrt(n), n = 1 / cos(bank)),
-  plus a margin. Envelope speeds are calibrated airspeeds (stall is): the true airspeed
-  reference is the calibrated one times the current TAS / CAS ratio.
-* **reversing** — u < 0 cannot be flown. The aircraft keeps flying forward at ``v_floor``
-  (the tightest turn it has) and keeps turning to the law's heading (``reversing``).
-  Where ``x > 0`` the law points the nose along +grad V and backs up; the aircraft flies
-  the direction the law moves the vehicle instead, -grad V: course ``phi3_d + pi`` and
+* **speed** — ``airspeed = clip(u * metres_per_unit, v_floor, v_cruise)`` in calibrated
+  airspeed, flown as true airspeed (times the current TAS / CAS), slewed at
+  ``airspeed_rate`` (``speed_clipped`` when the clip binds). ``v_floor = speed_margin *
+  min_airspeed / sqrt(cos(max_bank))`` is the lowest level speed scaled to the largest bank
+  (stall speed grows with sqrt(n), n = 1 / cos(bank)), plus a margin. The speed stays an
+  airspeed in wind.
+* **reversing** — u < 0 cannot be flown: the aircraft flies forward at ``v_floor`` and
+  keeps turning to the law's heading (``reversing``). Where the law steers the nose against
+  the motion it wants (``Command.backwards``: the paper's law for ``x > 0`` points the nose
+  along +grad V and backs up), the aircraft flies the motion: course ``phi3_d + pi`` and
   flight-path angle ``-phi2_d`` (``front_side``).
-* **turn rate** — ``chi_dot = k_phi3 wrap(chi_d - chi)`` capped at
-  ``min(g tan(phi_max) / V, max_turn_rate)`` (``rate_capped``).
-* **flight-path angle** — ``gamma_d`` clipped to the sustained climb/descent range
-  (``gamma_clipped``). Speed before climb (a slow climbing turn stalls the aircraft): with
-  ``e = (V - v_floor) / (v_floor - min_airspeed)`` the climb limit falls linearly from the
-  sustained climb at ``e = 0.3`` to the sustained descent at ``e = -0.7``.
-* **bank** — ``coordinated``: :math:`\tan\phi = V \dot\chi \cos\gamma / g`, the bank a real
-  turn needs; ``paper``: phi1_d of eq. (4b) clipped to ``+-phi_max`` (NOTES.md: it spirals a
-  c172p into the ground). Both fly the bank directly (the inner loop's course term off).
+* **turn rate** — ``chi_dot = ff + K wrap(chi_d - chi)``, capped (``rate_capped``):
+
+  - ``lateral = "latched"`` (default): the gain ``K = cap / proportional_region`` makes the
+    demand proportional within ``proportional_region`` (30 deg) of the course and saturated
+    beyond it; ``ff`` is the feed-forward of the demanded course's own rate (its change over
+    the last guidance period, dropped when it jumps by more than the cap could follow); near
+    +-180 deg of error the turn direction is latched (hysteresis ``latch_band``), so that
+    the demand does not flip sides when the error crosses 180 deg (the figure-eights);
+  - ``lateral = "plain"``: ``K = k_phi3`` of the law, no feed-forward, no latch (the adapter
+    before the autopilot review, kept for A/B comparisons).
+
+  The cap is the air-relative turn: a heading rate ``psi_dot <= g tan(phi_max) / V_a`` (and
+  ``max_turn_rate``), i.e. ``chi_dot <= g tan(phi_max) cos(gamma) cos(chi - psi) / V_gh``
+  over ground (``V_gh``: horizontal ground speed, ``psi``: heading).
+* **flight-path angle** — ``gamma_d`` clipped to the sustained climb and descent at the
+  current airspeed, bank and altitude (``gamma_clipped``): the profile's measured climb table
+  where it has one, else its constant envelope limits. The autopilot protects the speed.
+* **bank** — ``coordinated``: the bank of a coordinated turn at the demanded course rate, in
+  the air: ``tan(phi) = V_a psi_dot / g`` with ``psi_dot = V_gh chi_dot / (V_a cos(gamma)
+  cos(chi - psi))``, i.e. ``tan(phi) = V_gh chi_dot / (g cos(gamma) cos(chi - psi))`` (in
+  still air ``tan(phi) = V chi_dot / g``); ``paper``: phi1_d of eq. (4b), clipped to
+  ``+-phi_max`` (it banks a fixed-wing away from its turn). Both fly the bank directly.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 from typing import NamedTuple
@@ -42,11 +55,12 @@ from nav.control import clamp
 
 G0_MPS2 = 9.80665
 TAU = math.tau
-_new = tuple.__new__
-# speed before climb: the climb limit ramps from the sustained descent at e = -0.7 to the
-# sustained climb at e = 0.3, e = (calibrated airspeed - v_floor) / (v_floor - v_min)
-CLIMB_RAMP = (-0.7, 0.3)
 MIN_AIRSPEED_FOR_RATES_MPS = 1.0  # turn-rate cap and bank use max(V, this): no V = 0 poles
+MIN_COS = 0.2  # cos(chi - psi) and cos(gamma) floors in the air-relative turn
+
+ClimbLimits = Callable[[float, float, float], tuple[float, float]]
+"""``(calibrated airspeed m/s, bank rad, altitude m) -> (max descent, max climb)``, rad,
+both positive."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +88,19 @@ class GuidanceLimits:
         return G0_MPS2 * math.tan(self.max_bank_rad)
 
 
+class AirState(NamedTuple):
+    """What the adapter reads of the vehicle (besides the law's command), SI and rad."""
+
+    course_rad: float  # over ground
+    heading_rad: float  # where the nose points (the course in still air)
+    gamma_rad: float  # flight-path angle over ground
+    bank_rad: float
+    airspeed_mps: float  # true airspeed
+    tas_per_cas: float  # true over calibrated airspeed (the air-density correction)
+    ground_speed_mps: float  # horizontal
+    altitude_m: float  # above sea level
+
+
 class Reference(NamedTuple):
     """References for the inner loop and the flags of the translations that were active."""
 
@@ -94,77 +121,109 @@ FLAGS = Reference._fields[5:]  # the translation flags, in Reference order
 
 @dataclass(frozen=True)
 class GuidanceSettings:
-    """What the adapter needs besides the command: limits, scale, the law's azimuth gain
-    k_phi3 (1/s), the guidance period (s) and the bank translation."""
+    """What the adapter needs besides the command.
+
+    Parameters
+    ----------
+    limits : the envelope.
+    metres_per_unit : the workspace scale.
+    k_phi3 : the law's azimuth gain (1/s), the gain of ``lateral = "plain"``.
+    dt_s : the guidance period.
+    bank_mode : ``coordinated`` or ``paper``.
+    lateral : ``latched`` or ``plain`` (see the module docstring).
+    climb_limits : the sustained flight-path range at (CAS, bank, altitude); ``None``: the
+        envelope's constants.
+    proportional_region_rad : course error where the latched demand reaches the cap.
+    latch_band_rad : hysteresis of the turn-direction latch near 180 deg of error.
+    """
 
     limits: GuidanceLimits
     metres_per_unit: float
     k_phi3: float
     dt_s: float
     bank_mode: str = "coordinated"
-
-    @cached_property
-    def constants(self) -> tuple:
-        """What :func:`translate` reads, unpacked once per call (cheaper than attributes)."""
-        lim = self.limits
-        return (
-            lim.floor_airspeed_mps,
-            lim.min_airspeed_mps,
-            lim.cruise_airspeed_mps,
-            lim.airspeed_rate_mps2 * self.dt_s,
-            lim.max_climb_gamma_rad,
-            lim.max_descent_gamma_rad,
-            lim.g_tan_max_bank,
-            lim.max_turn_rate_rps,
-            lim.max_bank_rad,
-            self.metres_per_unit,
-            self.k_phi3,
-            self.bank_mode == "coordinated",
-        )
+    lateral: str = "latched"
+    climb_limits: ClimbLimits | None = None
+    proportional_region_rad: float = math.radians(30.0)
+    latch_band_rad: float = math.radians(30.0)
 
 
-def translate(
-    cmd: Command,
-    course_rad: float,
-    airspeed_mps: float,
-    tas_per_cas: float,
-    airspeed_ref_mps: float,
-    settings: GuidanceSettings,
-) -> Reference:
-    """Turn one law command into inner-loop references (see the module docstring).
+class Guidance:
+    """The adapter of one flight (stateful: the airspeed reference's slew, the turn-direction
+    latch and the last demanded course).
 
-    Parameters
-    ----------
-    cmd : the law on the aircraft's state.
-    course_rad, airspeed_mps : the aircraft's course and true airspeed now.
-    tas_per_cas : true over calibrated airspeed now (the air-density correction).
-    airspeed_ref_mps : the true-airspeed reference written at the previous step.
-    settings : the run's constants.
+    ``Guidance(settings)(cmd, air) -> Reference`` at every guidance sample.
     """
-    (v_floor, v_min, v_cruise, step, max_climb, max_descent, g_tan_max_bank, max_rate,
-     max_bank, mpu, k_phi3, coordinated) = settings.constants  # fmt: skip
-    front_side = cmd.backwards > 0.0
-    chi_d = cmd.phi3_d + math.pi if front_side else cmd.phi3_d
-    gamma_d = -cmd.phi2_d if front_side else cmd.phi2_d
-    reversing = cmd.u < 0.0
-    demand = v_floor if reversing else cmd.u * mpu / tas_per_cas  # calibrated
-    target = clamp(demand, v_floor, v_cruise)
-    speed_clipped = not reversing and target != demand
-    target *= tas_per_cas
-    airspeed = clamp(target, airspeed_ref_mps - step, airspeed_ref_mps + step)
-    calibrated = airspeed_mps / tas_per_cas
-    energy = (calibrated - v_floor) / (v_floor - v_min)
-    lo, hi = CLIMB_RAMP
-    w = clamp((energy - lo) / (hi - lo), 0.0, 1.0)
-    climb = w * max_climb - (1.0 - w) * max_descent
-    gamma = clamp(gamma_d, -max_descent, climb)
-    v = max(airspeed_mps, MIN_AIRSPEED_FOR_RATES_MPS)
-    rate_cap = min(g_tan_max_bank / v, max_rate)
-    rate = k_phi3 * math.remainder(chi_d - course_rad, TAU)  # k_phi3 wrap(chi_d - chi)
-    rate_capped = abs(rate) > rate_cap
-    rate = clamp(rate, -rate_cap, rate_cap)
-    bank = math.atan(v * rate * math.cos(gamma) / G0_MPS2) if coordinated else cmd.phi1_d
-    bank = clamp(bank, -max_bank, max_bank)
-    # tuple.__new__, positional: this runs at every guidance step
-    return _new(Reference, (wrap_angle(chi_d), gamma, bank, airspeed, rate, speed_clipped,
-                            reversing, rate_capped, gamma != gamma_d, front_side))  # fmt: skip
+
+    def __init__(self, settings: GuidanceSettings, airspeed_ref_mps: float | None = None):
+        self.settings = settings
+        lim = settings.limits
+        self._v_floor = lim.floor_airspeed_mps
+        self._airspeed_ref = airspeed_ref_mps
+        self._step = lim.airspeed_rate_mps2 * settings.dt_s
+        self._latched = settings.lateral == "latched"
+        self._direction = 0.0  # the latched turn direction, +-1 (0: none yet)
+        self._chi_d_prev: float | None = None
+
+    def __call__(self, cmd: Command, air: AirState) -> Reference:
+        """The references for one command (see the module docstring)."""
+        st = self.settings
+        lim = st.limits
+        front_side = cmd.backwards > 0.0
+        chi_d = cmd.phi3_d + math.pi if front_side else cmd.phi3_d
+        gamma_d = -cmd.phi2_d if front_side else cmd.phi2_d
+        # speed (calibrated), then true airspeed, slewed
+        reversing = cmd.u < 0.0
+        tas_per_cas = air.tas_per_cas
+        demand = self._v_floor if reversing else cmd.u * st.metres_per_unit / tas_per_cas
+        target = clamp(demand, self._v_floor, lim.cruise_airspeed_mps)
+        speed_clipped = not reversing and target != demand
+        target *= tas_per_cas
+        previous = air.airspeed_mps if self._airspeed_ref is None else self._airspeed_ref
+        airspeed = clamp(target, previous - self._step, previous + self._step)
+        self._airspeed_ref = airspeed
+        # flight-path angle
+        if st.climb_limits is None:
+            descent, climb = lim.max_descent_gamma_rad, lim.max_climb_gamma_rad
+        else:
+            descent, climb = st.climb_limits(
+                air.airspeed_mps / tas_per_cas, air.bank_rad, air.altitude_m
+            )
+        gamma = clamp(gamma_d, -descent, climb)
+        # turn rate over ground, capped by the air-relative turn
+        v_a = max(air.airspeed_mps, MIN_AIRSPEED_FOR_RATES_MPS)
+        v_gh = max(air.ground_speed_mps, MIN_AIRSPEED_FOR_RATES_MPS)
+        cos_crab = max(math.cos(air.course_rad - air.heading_rad), MIN_COS)
+        cos_gamma = max(math.cos(air.gamma_rad), MIN_COS)
+        air_to_ground = cos_gamma * cos_crab * v_a / v_gh  # chi_dot per psi_dot
+        rate_cap = min(lim.g_tan_max_bank / v_a, lim.max_turn_rate_rps) * air_to_ground
+        error = math.remainder(chi_d - air.course_rad, TAU)
+        latched = self._latched
+        rate = self._latched_rate(chi_d, error, rate_cap) if latched else st.k_phi3 * error
+        rate_capped = abs(rate) > rate_cap
+        rate = clamp(rate, -rate_cap, rate_cap)
+        if st.bank_mode == "coordinated":
+            bank = math.atan(v_a * (rate / air_to_ground) / G0_MPS2)
+        else:
+            bank = cmd.phi1_d
+        bank = clamp(bank, -lim.max_bank_rad, lim.max_bank_rad)
+        return Reference(
+            wrap_angle(chi_d), gamma, bank, airspeed, rate, speed_clipped, reversing,
+            rate_capped, gamma != gamma_d, front_side,
+        )  # fmt: skip
+
+    def _latched_rate(self, chi_d: float, error: float, rate_cap: float) -> float:
+        """Feed-forward plus proportional course rate, the turn direction latched near
+        180 deg of error."""
+        st = self.settings
+        if abs(error) > math.pi - st.latch_band_rad and error * self._direction < 0.0:
+            error += self._direction * TAU  # keep turning the way the turn began
+        if abs(error) > 1e-9:
+            self._direction = math.copysign(1.0, error)
+        ff = 0.0
+        if self._chi_d_prev is not None:
+            step = math.remainder(chi_d - self._chi_d_prev, TAU)
+            if abs(step) <= rate_cap * st.dt_s:  # a jump is not a rate: no feed-forward
+                ff = step / st.dt_s
+        self._chi_d_prev = chi_d
+        return ff + rate_cap / st.proportional_region_rad * error

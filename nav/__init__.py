@@ -11,7 +11,7 @@ Pure numpy (no JSBSim). Public API::
 
 from nav.control import Command, Controller, ControlParams, wrap_angle
 from nav.errors import InputError, ScenarioError
-from nav.kinematics import body_axis, body_rates, propagate
+from nav.kinematics import body_axes, body_axis, body_rates, propagate
 from nav.navfun import DipolarNavigationFunction
 from nav.result import KinematicResult
 from nav.scenario import (
@@ -40,6 +40,7 @@ __all__ = [
     "ScenarioError",
     "SimulationParams",
     "Workspace",
+    "body_axes",
     "body_axis",
     "body_rates",
     "dump_scenario",

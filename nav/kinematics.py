@@ -27,6 +27,12 @@ def body_axis(elevation: float, azimuth: float) -> tuple[float, float, float]:
     return (math.cos(azimuth) * c2, math.sin(azimuth) * c2, -math.sin(elevation))
 
 
+def body_axes(elevation: np.ndarray, azimuth: np.ndarray) -> np.ndarray:
+    """:func:`body_axis` of arrays: (N,) elevations and azimuths give (N, 3) axes."""
+    c2 = np.cos(elevation)
+    return np.column_stack([np.cos(azimuth) * c2, np.sin(azimuth) * c2, -np.sin(elevation)])
+
+
 def body_rates(n2: np.ndarray, omega: np.ndarray) -> np.ndarray:
     r"""Body rates ``[p, q, r]`` (rad/s) from Euler rates via :math:`J_2^{-1}` (section IV-A).
 

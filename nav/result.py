@@ -7,15 +7,19 @@ is computed from the arrays, so a log that holds the arrays reproduces the summa
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from nav.finish import FinishLine, finish_summary
 from nav.kinematics import body_rates
 from nav.scenario import Scenario
+from nav.vmetrics import v_metrics
 
-STATUSES = ("arrived", "collision", "timeout", "diverged")
-LYAPUNOV_REL_TOL = 1e-9
+STATUSES = ("arrived", "captured", "collision", "timeout", "diverged")
+NOT_MOVED_UNITS = 1e-6
+"""A run whose path is shorter than this many units "did not move" (its detail says so)."""
 
 
 def wrap(a: np.ndarray) -> np.ndarray:
@@ -31,7 +35,8 @@ class KinematicResult:
     Attributes
     ----------
     scenario : the scenario that was run.
-    status : ``arrived``, ``collision``, ``timeout`` or ``diverged``.
+    status : :data:`STATUSES`: the finish line's ``arrived`` / ``captured``, or
+        ``collision``, ``timeout`` (never in the capture sphere), ``diverged``.
     detail : what ended the run (e.g. ``obstacles[1]`` or ``boundary`` for a collision).
     t : (N,) sample times, s.
     state : (N, 6) n = [x, y, z (NED, units), phi1, phi2, phi3 (bank, elevation, azimuth,
@@ -45,6 +50,10 @@ class KinematicResult:
     clearance_obstacles : (N, m) smallest surface clearance to each obstacle over the step
         that ends at sample i (row 0: at the start), units.
     clearance_boundary : (N,) the same for the world boundary, units.
+    finish : the finish line the run was judged by.
+    model : ``kinematic`` (the paper's model) or ``kinematic-drift`` (drifting with the
+        steady wind).
+    wind_units : the steady wind it drifted with, units/s NED.
     """
 
     scenario: Scenario
@@ -59,8 +68,79 @@ class KinematicResult:
     u_raw: np.ndarray
     clearance_obstacles: np.ndarray
     clearance_boundary: np.ndarray
+    finish: FinishLine = field(default_factory=FinishLine)
+    model: str = "kinematic"
+    wind_units: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
-    model = "kinematic"
+    @property
+    def n(self) -> np.ndarray:
+        """(N, 6) the navigation state in the law's terms (the finish line's input)."""
+        return self.state
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """(N, 3) ground velocity, units/s NED: u J_I(phi2, phi3) plus the drift."""
+        c2 = np.cos(self.state[:, 4])
+        axis = np.column_stack(
+            [
+                np.cos(self.state[:, 5]) * c2,
+                np.sin(self.state[:, 5]) * c2,
+                -np.sin(self.state[:, 4]),
+            ]
+        )
+        return self.inputs[:, :1] * axis + np.asarray(self.wind_units)
+
+    @property
+    def reversing(self) -> np.ndarray:
+        """(N,) bool: the law asked to move backwards (u < 0)."""
+        return self.inputs[:, 0] < 0.0
+
+    @property
+    def converged(self) -> dict:
+        """The paper's own result: ``{"converged", "t"}``: position and every angle within the
+        ``[simulation]`` tolerances at the last sample (the run stops there)."""
+        sim = self.scenario.simulation
+        tol = math.radians(sim.angle_tolerance_deg)
+        done = bool(
+            self.position_error[-1] <= sim.position_tolerance
+            and np.all(np.abs(self.attitude_error[-1]) <= tol)
+        )
+        return {"converged": done, "t": float(self.t[-1]) if done else None}
+
+    def path_length(self) -> float:
+        """Length of the sampled path, units."""
+        return float(np.linalg.norm(np.diff(self.state[:, :3], axis=0), axis=1).sum())
+
+    def outcome_detail(self) -> str:
+        """The sentence saying how the run ended (``detail``) for a run that did not fail."""
+        fs = finish_summary(self.t, self.n, self.scenario.target_ned,
+                            self.scenario.target_azimuth, self.finish)  # fmt: skip
+        conv = self.converged
+        attitude = ", ".join(f"{a:.1f}" for a in np.degrees(self.attitude_error[-1]))
+        final = (
+            f"converged (paper's six states) at t = {conv['t']:.2f} s"
+            if conv["converged"]
+            else f"not converged at t = {self.t[-1]:.1f} s: position error "
+            f"{self.position_error[-1]:.3g}, attitude errors [{attitude}] deg"
+        )
+        cap = fs["capture"]
+        if cap is None:
+            ca = fs["closest_approach"]
+            if self.path_length() < NOT_MOVED_UNITS:
+                return (
+                    f"the vehicle did not move (path shorter than {NOT_MOVED_UNITS:g} units "
+                    f"in {self.t[-1]:.0f} s: the law's speed is {abs(self.inputs[0, 0]):.2g} "
+                    f"units/s at the start, |grad V| = {np.linalg.norm(self.grad_v[0]):.2g})"
+                )
+            return (
+                f"never within the {self.finish.capture_radius:g}-unit capture sphere: "
+                f"closest {ca['distance']:.3g} units at t = {ca['t']:.1f} s; {final}"
+            )
+        return (
+            f"entered the {self.finish.capture_radius:g}-unit sphere at t = {cap['t']:.2f} s "
+            f"with heading error {cap['heading_error_deg']:.1f} deg, gamma "
+            f"{cap['gamma_error_deg']:.1f} deg; {final}"
+        )
 
     @property
     def body_rates(self) -> np.ndarray:
@@ -82,32 +162,36 @@ class KinematicResult:
         """The dict written to ``summary.json`` (see README: "Outputs")."""
         dt = np.diff(self.t)
         u = self.inputs[:-1, 0]
-        v = self.v
-        increases = int(np.count_nonzero(v[1:] > v[:-1] * (1 + LYAPUNOV_REL_TOL)))
         min_obstacles = (
             self.clearance_obstacles.min(axis=0).tolist() if self.clearance_obstacles.size else []
         )
+        s = self.scenario
         return {
-            "scenario": self.scenario.name,
+            "scenario": s.name,
             "model": self.model,
+            "law": s.law,
             "status": self.status,
             "detail": self.detail,
             "t_end": float(self.t[-1]),
+            **finish_summary(self.t, self.n, s.target_ned, s.target_azimuth, self.finish),
+            "converged": self.converged,
             "final_position_error": float(self.position_error[-1]),
             "final_attitude_error_deg": np.degrees(self.attitude_error[-1]).tolist(),
             "min_clearance": {
                 "obstacles": min_obstacles,
                 "boundary": float(self.clearance_boundary.min()),
             },
-            "lyapunov_increases": increases,
+            "v_metrics": v_metrics(self.t, self.v, self.velocity, self.grad_v, self.reversing),
+            "path_length": self.path_length(),
             "max_abs_body_yaw_rate": float(np.abs(self.body_rates[:, 2]).max()),
             "time_reversing": float(dt[u < 0].sum()),
             "time_speed_capped": float(dt[np.abs(self.u_raw[:-1]) > np.abs(u)].sum()),
             "samples": int(self.t.size),
+            "wind_units": list(self.wind_units),
             "control": {
-                "bank_law": self.scenario.control.bank_law,
-                "u_max": self.scenario.control.u_max,
-                "k_u": self.scenario.control.k_u,
-                "rate_hz": self.scenario.control.rate_hz,
+                "bank_law": s.control.bank_law,
+                "u_max": s.control.u_max,
+                "k_u": s.control.k_u,
+                "rate_hz": s.control.rate_hz,
             },
         }

@@ -38,6 +38,7 @@ MAX_SAMPLES = 1e6  # per run and model: the result arrays (and rows) stay below 
 DEFAULT_FLIGHT_DURATION_S = 600.0  # [flight] duration when the scenario gives none
 DEFAULT_FLY_PAST_S = 60.0  # [flight] fly_past_s: the longest flight past the capture
 TWIN_STARTS = ("scenario", "flown")
+LATERAL_MODES = ("latched", "plain")  # fdm_bridge.guidance
 MAX_LATENCY_S = 10.0
 DEFAULT_K_U_RULE = 0.3  # [control] k_u_speed_one_unit_behind when neither k_u spelling is given
 
@@ -76,6 +77,8 @@ class FlightParams:
     sphere again, at most ``fly_past_s`` seconds. ``twin_start`` is where the kinematic
     twin of a flight starts: ``scenario`` (the scenario's start) or ``flown`` (the
     aircraft's trimmed start: its position, flight-path angle, course and bank).
+    ``lateral`` is the guidance adapter's course-to-turn-rate law (``latched`` or ``plain``,
+    :mod:`fdm_bridge.guidance`).
     """
 
     capture_radius: float | None = None
@@ -89,6 +92,7 @@ class FlightParams:
     gate_radius: float | None = None
     fly_past_s: float = DEFAULT_FLY_PAST_S
     twin_start: str = "scenario"
+    lateral: str = "latched"
 
 
 @dataclass(frozen=True)
@@ -209,7 +213,7 @@ _SCHEMA: dict[str, dict[str, tuple[tuple[type, ...], bool]]] = {
                "metres_per_unit": (_NUM, False), "duration": (_NUM, False),
                "guidance_rate_hz": (_NUM, False), "autopilot": ((str,), False),
                "gate_radius": (_NUM, False), "fly_past_s": (_NUM, False),
-               "twin_start": ((str,), False)},
+               "twin_start": ((str,), False), "lateral": ((str,), False)},
     "environment": {"wind_speed_mps": (_NUM, False), "wind_from_deg": (_NUM, False),
                     "wind_down_mps": (_NUM, False), "wind_ned_mps": ((list,), False),
                     "turbulence": ((str,), False), "turbulence_severity": ((int,), False),
@@ -477,6 +481,7 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
         gate_radius=fl.optional("gate_radius", lo=0.0),
         fly_past_s=fl.number("fly_past_s", DEFAULT_FLY_PAST_S, lo=0.0, hi=1e4, open_lo=False),
         twin_start=fl.choice("twin_start", TWIN_STARTS, FlightParams.twin_start),
+        lateral=fl.choice("lateral", LATERAL_MODES, FlightParams.lateral),
     )  # fmt: skip
     environment = _environment(tables["environment"], where)
     sensors = _sensors(tables["sensors"], flight.guidance_rate_hz, where)

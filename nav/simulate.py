@@ -1,4 +1,5 @@
-"""The sampled-data kinematic simulator: eq. (4) at a fixed rate, eq. (2) between samples.
+"""The sampled-data kinematic simulator: a law (eq. 4 by default) at a fixed rate, eq. (2)
+between samples.
 
 The law is evaluated every ``1 / rate_hz`` seconds and held (zero-order hold); the model is
 propagated exactly over the hold (:func:`nav.kinematics.propagate`). Collisions are checked
@@ -8,16 +9,19 @@ long, and the arc's sagitta over it is negligible next to that).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 
 import numpy as np
 
-from nav.control import Command, Controller
+from nav.control import Command
+from nav.finish import FinishLine, finish_line
 from nav.kinematics import propagate
-from nav.navfun import DipolarNavigationFunction
+from nav.law import Law, make_law
 from nav.result import KinematicResult
 from nav.scenario import Scenario
+from nav.sensors import Sensors
 
 Observer = Callable[[float, tuple[float, ...], Command, tuple[float, ...], float], None]
 
@@ -54,8 +58,18 @@ def chord_clearances(a: np.ndarray, b: np.ndarray, centers, radii_sum) -> np.nda
     return out
 
 
-def simulate(scenario: Scenario, observer: Observer | None = None) -> KinematicResult:
-    """Run the kinematic model of eq. (2) under the law of eq. (4) from the scenario's start.
+def simulate(
+    scenario: Scenario,
+    observer: Observer | None = None,
+    *,
+    law: Law | None = None,
+    finish: FinishLine | None = None,
+    wind_units: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    sensors: Sensors | None = None,
+    start_state: tuple[float, ...] | None = None,
+    model: str = "kinematic",
+) -> KinematicResult:
+    """Run the kinematic model of eq. (2) under a law (eq. 4 by default) from the start.
 
     Parameters
     ----------
@@ -63,15 +77,28 @@ def simulate(scenario: Scenario, observer: Observer | None = None) -> KinematicR
     observer : called at every sample as
         ``observer(t, n, command, clearance_obstacles, clearance_boundary)`` (e.g. a
         streaming logger); it must not modify anything.
+    law : the law, a callable ``n -> Command`` (default: the scenario's ``control.law``).
+    finish : the finish line (default: the scenario's, :func:`nav.finish.finish_line`).
+    wind_units : a steady wind the vehicle drifts with, units/s NED (the air-mass
+        kinematic model: ground velocity = u J_I + wind); zero: the paper's model.
+    sensors : what the law sees (:class:`nav.sensors.Sensors`); ``None``: the true state.
+    start_state : ``n(0)`` instead of the scenario's start (a twin started where an
+        aircraft's trimmed start is).
+    model : the model's name in results and logs.
 
     Returns
     -------
-    KinematicResult, ending ``arrived`` (position and every angle within tolerance),
-    ``collision`` (an obstacle or the boundary touched during a step), ``timeout`` or
-    ``diverged`` (non-finite state).
+    KinematicResult. Its status is the finish line's (``arrived`` / ``captured`` at the
+    first entry into the capture sphere, aligned or not) unless the run collided with an
+    obstacle or the boundary during a step (``collision``), went non-finite
+    (``diverged``), or never reached the sphere (``timeout``). The run goes on until the
+    paper's own six-state convergence (position and every angle within the ``[simulation]``
+    tolerances: :attr:`KinematicResult.converged`) or the duration.
     """
-    nf = DipolarNavigationFunction.from_scenario(scenario)
-    law = Controller(nf, scenario.control)
+    if law is None:
+        law = make_law(scenario.law, scenario)
+    if finish is None:
+        finish = finish_line(scenario)
     h = 1.0 / scenario.control.rate_hz
     n_steps = math.floor(scenario.simulation.duration * scenario.control.rate_hz + 1e-9)
     centers, radii_sum, r_bound = scenario.workspace.chord_geometry()
@@ -79,34 +106,44 @@ def simulate(scenario: Scenario, observer: Observer | None = None) -> KinematicR
     pos_tol = scenario.simulation.position_tolerance
     ang_tol = math.radians(scenario.simulation.angle_tolerance_deg)
     psi_d = scenario.target_azimuth
+    capture2 = finish.capture_radius**2
+    wx, wy, wz = (w * h for w in wind_units)
+    drifting = any(wind_units)
 
     def wrapped(a: float) -> float:
         return abs(math.remainder(a, math.tau))
 
-    n = tuple(float(v) for v in scenario.start_state)
+    n = tuple(float(v) for v in (start_state or scenario.start_state))
     clear_obs = segment_clearances(n, n, centers, radii_sum)
     clear_bound = r_bound - math.sqrt(n[0] ** 2 + n[1] ** 2 + n[2] ** 2)
     rows: list[tuple] = []
-    status, detail = "timeout", f"duration {scenario.simulation.duration} s reached"
+    captured: str | None = None
+    failure: tuple[str, str] | None = None
     for i in range(n_steps + 1):
         t = i * h
-        cmd = law(n)
+        seen = n if sensors is None else sensors(t, (*n, math.nan))[:6]
+        cmd = law(seen)
         rows.append((t, n, cmd, clear_obs, clear_bound))
         if observer is not None:
             observer(t, n, cmd, clear_obs, clear_bound)
+        dx, dy, dz = n[0] - tx, n[1] - ty, n[2] - tz
+        if captured is None and dx * dx + dy * dy + dz * dz <= capture2:
+            hdg = math.remainder(n[5] - psi_d, math.tau)
+            captured = "arrived" if finish.aligned(hdg, n[4]) else "captured"
         if (
-            math.dist(n[:3], (tx, ty, tz)) <= pos_tol
+            math.sqrt(dx * dx + dy * dy + dz * dz) <= pos_tol
             and wrapped(n[3]) <= ang_tol
             and wrapped(n[4]) <= ang_tol
             and wrapped(n[5] - psi_d) <= ang_tol
         ):
-            status, detail = "arrived", "position and attitude within tolerance"
-            break
+            break  # the paper's six-state convergence
         if i == n_steps:
             break
         nxt = propagate(n, cmd.u, (cmd.omega1, cmd.omega2, cmd.omega3), h)
+        if drifting:
+            nxt = (nxt[0] + wx, nxt[1] + wy, nxt[2] + wz, *nxt[3:])
         if not all(math.isfinite(v) for v in nxt) or not math.isfinite(cmd.u):
-            status, detail = "diverged", f"non-finite state after t = {t:.3f} s"
+            failure = ("diverged", f"non-finite state after t = {t:.3f} s")
             break
         clear_obs = segment_clearances(n, nxt, centers, radii_sum)
         # |p| is convex along the chord, so its maximum is at an end; the start end was
@@ -115,17 +152,19 @@ def simulate(scenario: Scenario, observer: Observer | None = None) -> KinematicR
         n = nxt
         hit = [j for j, c in enumerate(clear_obs) if c <= 0.0]
         if hit or clear_bound <= 0.0:
-            cmd = law(n)
+            cmd = law(n if sensors is None else sensors((i + 1) * h, (*n, math.nan))[:6])
             rows.append(((i + 1) * h, n, cmd, clear_obs, clear_bound))
             if observer is not None:
                 observer((i + 1) * h, n, cmd, clear_obs, clear_bound)
-            status = "collision"
-            detail = f"obstacles[{hit[0]}]" if hit else "boundary"
+            failure = ("collision", f"obstacles[{hit[0]}]" if hit else "boundary")
             break
-    return _to_result(scenario, status, detail, rows, len(centers))
+    result = _to_result(scenario, "timeout", "", rows, len(centers), finish, model, wind_units)
+    status, detail = failure or (captured or "timeout", "")
+    return dataclasses.replace(result, status=status, detail=detail or result.outcome_detail())
 
 
-def _to_result(scenario: Scenario, status: str, detail: str, rows: list, m: int):
+def _to_result(scenario: Scenario, status: str, detail: str, rows: list, m: int, finish,
+               model: str, wind_units) -> KinematicResult:  # fmt: skip
     t = np.array([r[0] for r in rows])
     state = np.array([r[1] for r in rows])
     cmds = np.array([r[2] for r in rows])
@@ -143,4 +182,7 @@ def _to_result(scenario: Scenario, status: str, detail: str, rows: list, m: int)
         u_raw=cmds[:, 12],
         clearance_obstacles=clear_obs,
         clearance_boundary=np.array([r[4] for r in rows]),
+        finish=finish,
+        model=model,
+        wind_units=tuple(float(w) for w in wind_units),
     )

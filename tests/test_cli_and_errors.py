@@ -17,13 +17,14 @@ def dnfsim(*args, cwd=ROOT):
 def test_kinematic_cli_writes_summary_figures_and_log(tmp_path):
     p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", tmp_path)
     assert p.returncode == 0, p.stderr
-    assert "arrived" in p.stdout
+    assert "captured" in p.stdout and "converged (paper's six states) at t = 74.42 s" in p.stdout
     s = orjson.loads((tmp_path / "summary.json").read_bytes())
-    for key in ("scenario", "model", "status", "t_end", "final_position_error",
-                "final_attitude_error_deg", "min_clearance", "lyapunov_increases",
-                "max_abs_body_yaw_rate", "time_reversing"):  # fmt: skip
+    keys = ("scenario", "model", "status", "t_end", "capture", "gate", "closest_approach",
+            "converged", "final_position_error", "final_attitude_error_deg", "min_clearance",
+            "v_metrics", "max_abs_body_yaw_rate", "time_reversing")  # fmt: skip
+    for key in keys:
         assert key in s
-    assert s["model"] == "kinematic" and s["status"] == "arrived"
+    assert s["model"] == "kinematic" and s["status"] == "captured"
     for name in ("fig3-5_trajectory.png", "fig6_rates.png", "run.mcap"):
         assert (tmp_path / name).stat().st_size > 0
     info = dnfsim("info", tmp_path / "run.mcap")

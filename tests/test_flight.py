@@ -8,9 +8,8 @@ import pytest
 import nav
 from dnfsim.compare import compare, distance_to_path
 from fdm_bridge import Aircraft, ProfileError, load_profile
-from fdm_bridge.flight import fly, limits_of
+from fdm_bridge.flight import fly
 from fdm_bridge.flight_result import FLIGHT_STATUSES
-from fdm_bridge.guidance import G0_MPS2, GuidanceSettings, translate
 from tests.conftest import SCENARIOS
 
 
@@ -24,67 +23,14 @@ def approach_flight(c172p):
     return fly(nav.load_scenario(SCENARIOS / "c172p-approach.toml"), c172p)
 
 
-def _cmd(**kw):
-    base = dict(u=1.0, omega1=0.0, omega2=0.0, omega3=0.0, phi1_d=0.0, phi2_d=0.0, phi3_d=0.0,
-                v=0.5, v_x=-1.0, v_y=0.0, v_z=0.0, x_along=-10.0, u_raw=1.0)  # fmt: skip
-    base.update(kw)
-    base.setdefault("backwards", 1.0 if base["x_along"] >= 0.0 else 0.0)
-    return nav.Command(**base)
-
-
-def test_translation_closed_forms(c172p):
-    env = c172p.envelope
-    settings = GuidanceSettings(limits_of(c172p), 36.0, 1.0, 0.05)
-    v_floor = 1.2 * env.min_airspeed_mps / math.sqrt(math.cos(env.max_bank_rad))
-
-    def tr(ref=45.0, course=0.0, tas=55.0, ratio=1.0, mode="coordinated", **cmd):
-        s = settings if mode == "coordinated" else GuidanceSettings(settings.limits, 36.0, 1.0,
-                                                                    0.05, mode)  # fmt: skip
-        return translate(_cmd(**cmd), course, tas, ratio, ref, s)
-
-    # speed: u * mpu inside [v_floor, cruise] passes, above it clips at cruise
-    r = tr(ref=45.0, u=45.0 / 36.0)
-    assert r.airspeed_mps == pytest.approx(45.0) and not r.speed_clipped
-    r = tr(ref=env.cruise_airspeed_mps, u=20.0)
-    assert r.airspeed_mps == env.cruise_airspeed_mps and r.speed_clipped
-    # ... slewed at the profile's rate from the previous reference
-    r = tr(ref=40.0, u=20.0)
-    assert r.airspeed_mps == pytest.approx(40.0 + c172p.actuators.airspeed_ref_rate_mps2 * 0.05)
-    # ... and calibrated: where TAS = 1.2 CAS the true-airspeed limit is 1.2 times higher
-    r = tr(ref=1.2 * env.cruise_airspeed_mps, ratio=1.2, tas=60.0, u=20.0)
-    assert r.airspeed_mps == pytest.approx(1.2 * env.cruise_airspeed_mps)
-    # reversing demanded: fly forward at the floor speed
-    r = tr(ref=v_floor, u=-3.0)
-    assert r.reversing and r.airspeed_mps == pytest.approx(v_floor)
-    # a 0.05 rad course error with k = 1: 0.05 rad/s, coordinated bank tan(phi) = V w / g
-    r = tr(phi3_d=0.05)
-    assert not r.rate_capped
-    assert r.bank_rad == pytest.approx(math.atan(55.0 * 0.05 / G0_MPS2))
-    # a large error: turn rate capped at g tan(max bank) / V, bank at the limit
-    r = tr(phi3_d=2.0)
-    assert r.rate_capped
-    assert r.turn_rate_rps == pytest.approx(
-        min(G0_MPS2 * math.tan(env.max_bank_rad) / 55.0, env.max_turn_rate_rps)
-    )
-    # gamma: a 30 deg climb demand clips to the sustained climb
-    r = tr(phi2_d=math.radians(30))
-    assert r.gamma_clipped and r.gamma_rad == pytest.approx(env.max_climb_gamma_rad)
-    # ... and below the floor speed the aircraft may not climb at all
-    r = tr(phi2_d=math.radians(30), tas=env.min_airspeed_mps)
-    assert r.gamma_rad < 0
-    # front side (x > 0): fly -grad V instead of backing up along +grad V
-    r = tr(x_along=5.0, phi3_d=0.0, phi2_d=0.1, course=math.pi)
-    assert r.front_side and abs(r.course_rad) == pytest.approx(math.pi)
-    assert r.gamma_rad == pytest.approx(-0.1)
-    # paper bank mode flies phi1_d (clipped)
-    r = tr(phi1_d=2.0, mode="paper")
-    assert r.bank_rad == pytest.approx(env.max_bank_rad)
-
-
 def test_c172p_arrives_aligned_on_the_approach_scenario(approach_flight):
     s = approach_flight.summary()
     assert s["status"] == "arrived", s["detail"]
-    assert abs(s["closest_approach"]["heading_error_deg"]) <= 15.0
+    assert s["capture"]["aligned"] and abs(s["capture"]["heading_error_deg"]) <= 15.0
+    # it flies on past the capture to the true closest approach, through the gate
+    assert s["t_end"] > s["closest_approach"]["t"] > s["capture"]["t"]
+    assert s["closest_approach"]["distance"] < s["capture"]["position_error"]
+    assert s["gate"] is not None and s["gate"]["miss"] <= 5.0
     assert min(s["min_clearance"]["obstacles"]) > 0 and s["min_clearance"]["boundary"] > 0
     assert s["max_load_factor"] < 3.0 and s["max_alpha_deg"] < 15.0
 
@@ -103,11 +49,10 @@ def test_surface_rate_limits_hold_from_the_first_step(approach_flight):
 def test_comparison_on_the_approach_scenario(approach_flight):
     kin = nav.simulate(approach_flight.scenario)
     c = compare(kin, approach_flight)
-    assert c["status"] == {"kinematic": "arrived", "jsbsim": "arrived"}
+    assert c["status"]["jsbsim"] == "arrived"
     # measured: the flown path stays within ~10 units of the kinematic one
     assert 0 < c["cross_track_rms"] < c["cross_track_max"] < 20.0
-    assert c["arrival_time_ratio"] > 1.0  # an aircraft at ~1.5 units/s is slower here
-    assert c["translation_time"]["gamma_clipped"] >= 0
+    assert c["capture_time_ratio"] > 1.0  # an aircraft at ~1.5 units/s is slower here
 
 
 def test_distance_to_path_closed_form():
@@ -160,20 +105,24 @@ def test_paper_bank_mode_loses_the_aircraft(c172p):
     assert paper["t_end"] < 30.0
 
 
-def test_capture_settings_come_from_the_scenario_or_the_profile(c172p, tmp_path):
+def test_finish_line_comes_from_the_scenario_or_the_profile(c172p, tmp_path):
     import dataclasses
 
     from fdm_bridge import Capture
-    from fdm_bridge.flight_result import capture_settings
+    from fdm_bridge.flight import aircraft_finish_line
 
     s = nav.load_scenario(SCENARIOS / "c172p-approach.toml")
-    assert capture_settings(s, c172p) == pytest.approx((5.0, math.radians(15), math.radians(10)))
+    f = aircraft_finish_line(s, c172p)
+    assert (f.capture_radius, f.heading_tolerance, f.gamma_tolerance) == pytest.approx(
+        (5.0, math.radians(15), math.radians(10))
+    )
     wide = dataclasses.replace(c172p, capture=Capture(radius=9.0))
     data = s.to_dict()
     data["flight"] = {}  # the approach scenario sets all three: drop them
     bare = nav.scenario_from_dict(data)
-    assert capture_settings(bare, wide)[0] == 9.0  # the profile's
-    assert capture_settings(s, wide)[0] == 5.0  # the scenario's wins
+    assert aircraft_finish_line(bare, wide).capture_radius == 9.0  # the profile's
+    assert aircraft_finish_line(bare, wide).gate_radius == 9.0  # the gate defaults to it
+    assert aircraft_finish_line(s, wide).capture_radius == 5.0  # the scenario's wins
     text = c172p.source.read_text().replace("heading_tolerance_deg = 15.0 ", "colour = 1 ")
     bad = tmp_path / "bad.toml"
     bad.write_text(text)

@@ -11,8 +11,9 @@ from dnfsim.compare import closed_loop_summary
 from dnfsim.log.channels import regenerated_summary
 from dnfsim.log.proc import open_log
 from dnfsim.log.reader import load_run
+from dnfsim.runner import _Plan
 from fdm_bridge import load_profile
-from fdm_bridge.flight import fly
+from fdm_bridge.flight import aircraft_finish_line, fly
 from fdm_bridge.flight_result import FlightResult
 from tests.conftest import SCENARIOS
 from tests.test_mcap_log import validate_log
@@ -26,10 +27,11 @@ def flight_log(tmp_path_factory):
     path = tmp_path_factory.mktemp("flight") / "run.mcap"
     scenario = nav.load_scenario(SCENARIOS / "c172p-approach.toml")
     profile = load_profile("c172p")
-    params = {"aircraft": "c172p", "metres_per_unit": profile.metres_per_unit}
-    text = profile.source.read_text()
+    params = _Plan(scenario, profile).parameters("jsbsim:c172p")  # as dnfsim run logs them
+    text = profile.text
     with open_log(path, scenario, parameters=params, aircraft_profile=text) as log:
-        kin = nav.simulate(scenario, observer=log.kinematic_observer())
+        kin = nav.simulate(scenario, observer=log.kinematic_observer(),
+                           finish=aircraft_finish_line(scenario, profile))  # fmt: skip
         log.end("kinematic", kin.status, kin.detail)
         flight = fly(scenario, profile, observer=log.flight_observer(profile.metres_per_unit))
         log.end("jsbsim", flight.status, flight.detail)

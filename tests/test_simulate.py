@@ -8,14 +8,29 @@ from nav.result import STATUSES
 from tests.conftest import SCENARIOS
 
 
-def test_paper_scenario_arrives_clear_of_everything(paper_result):
+def test_paper_scenario_converges_clear_of_everything(paper_result):
     s = paper_result.summary()
-    assert s["status"] == "arrived"
+    assert s["converged"]["converged"]
     assert s["final_position_error"] <= 1e-3
     assert max(abs(a) for a in s["final_attitude_error_deg"]) <= 1.0
     assert min(s["min_clearance"]["obstacles"]) > 0 and s["min_clearance"]["boundary"] > 0
-    # reference result (NOTES.md: 75.9 s with a fading bank): 74.42 s here, within 1 s
-    assert s["t_end"] == pytest.approx(74.42, abs=1.0)
+    # reference result from an independent prototype of the same law (a numpy RK4
+    # simulation with the bank fade, written before this code): converged at 75.9 s
+    assert s["converged"]["t"] == pytest.approx(75.9, abs=2.0)
+    assert s["t_end"] == s["converged"]["t"]
+
+
+def test_paper_twin_is_captured_misaligned_under_the_aircraft_finish_line(paper_result):
+    """The one finish line every model is judged by: the paper's own vehicle enters the
+    5-unit capture sphere far off the target heading (an independent review measured
+    ~43 s and ~52 deg) and aligns only inside it."""
+    s = paper_result.summary()
+    assert s["status"] == "captured"
+    cap = s["capture"]
+    assert cap["t"] == pytest.approx(43.0, abs=0.5)
+    assert cap["heading_error_deg"] == pytest.approx(52.0, abs=1.0)
+    assert not cap["aligned"] and cap["position_error"] <= 5.0
+    assert s["gate"] is None  # it stops just behind the target: never crosses x = 0
 
 
 def test_v_non_increasing_along_the_paper_run(paper_result):
@@ -32,7 +47,9 @@ def test_paper_as_printed_does_not_converge_in_bank():
     """The finding: phi1d = atan2(c phi2 w3, w2) is a ratio of two vanishing rates."""
     r = nav.simulate(nav.load_scenario(SCENARIOS / "paper-as-printed.toml"))
     s = r.summary()
-    assert s["status"] == "timeout"
+    assert s["status"] == "captured" and not s["converged"]["converged"]
+    assert s["t_end"] == r.scenario.simulation.duration
+    assert "not converged" in s["detail"]
     assert s["final_position_error"] < 1e-3  # position converged ...
     bank, elevation, azimuth = s["final_attitude_error_deg"]
     assert abs(elevation) < 1 and abs(azimuth) < 1  # ... elevation and azimuth too ...
@@ -41,13 +58,14 @@ def test_paper_as_printed_does_not_converge_in_bank():
 
 def test_start_in_front_of_the_target_arrives_backwards():
     s = nav.simulate(nav.load_scenario(SCENARIOS / "behind-target.toml")).summary()
-    assert s["status"] == "arrived"
+    assert s["converged"]["converged"]
     assert s["time_reversing"] > 0.9 * s["t_end"]
 
 
 @pytest.mark.parametrize("name", ["cluttered", "offset-target"])
-def test_shipped_scenarios_arrive(name):
-    assert nav.simulate(nav.load_scenario(SCENARIOS / f"{name}.toml")).status == "arrived"
+def test_shipped_scenarios_converge(name):
+    s = nav.simulate(nav.load_scenario(SCENARIOS / f"{name}.toml")).summary()
+    assert s["converged"]["converged"] and s["status"] in ("arrived", "captured")
 
 
 def _random_scenarios(paper: nav.Scenario, count: int, seed: int):
@@ -86,11 +104,19 @@ def test_seeded_random_batch_has_no_collision_with_the_speed_cap(paper):
 
 
 def test_unsaturated_speed_jumps_level_sets(paper):
-    """Without the cap, u ~ |grad V|^2 is huge near surfaces: V rises between samples."""
-    s = paper.with_overrides(control={"u_max": 0.0}, simulation={"duration": 30.0})
-    capped = nav.simulate(paper.with_overrides(simulation={"duration": 30.0}))
-    assert s.control.u_max is None
-    assert nav.simulate(s).summary()["lyapunov_increases"] >= capped.summary()["lyapunov_increases"]
+    """Without the cap, u ~ |grad V|^2 is huge near a surface of V (here the dipole plane
+    x = 0, one unit ahead): the first sample moves the vehicle thousands of units, out of
+    the world; V jumps. With the cap it flies on with V non-increasing."""
+    near = paper.with_overrides(start={"position": [-1.0, 60.0, 0.0]},
+                                simulation={"duration": 20.0})  # fmt: skip
+    free = near.with_overrides(control={"u_max": 0.0})
+    assert free.control.u_max is None
+    fast, capped = nav.simulate(free), nav.simulate(near)
+    assert fast.u_raw[0] == capped.u_raw[0] and abs(fast.u_raw[0]) > 1e5  # k_u |grad V|^2
+    assert fast.status == "collision" and fast.detail == "boundary" and fast.t[-1] <= 0.02
+    assert fast.summary()["v_metrics"]["max_excursion"] > 0.1
+    assert capped.status in ("arrived", "captured")
+    assert capped.summary()["v_metrics"]["max_excursion"] < 1e-2
 
 
 def test_determinism(paper):

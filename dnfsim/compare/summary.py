@@ -1,60 +1,133 @@
-"""Kinematic twin vs JSBSim flight: where and how the two differ (pure numpy)."""
+"""Two runs of one scenario, model against model: where and how they differ (pure numpy).
+
+Every model is judged by the same finish line (:mod:`nav.finish`), so the times compared
+are event-matched: capture to capture, gate to gate. Paths are compared as point sets
+(the one-sided nearest-point cross-track, the symmetric Hausdorff distance), as curves
+(discrete Frechet, arc-length aligned) and in time (time aligned):
+:func:`dnfsim.compare.paths.path_metrics`.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+from dnfsim.compare.feasibility import reference_feasibility
 from dnfsim.compare.paths import distance_to_path
 from fdm_bridge.flight_result import FlightResult
 from nav import KinematicResult
+from nav.result import wrap
+
+Result = KinematicResult | FlightResult
 
 
-def deviation(kin: KinematicResult, flight: FlightResult) -> tuple[np.ndarray, np.ndarray]:
-    """Cross-track deviation (units) of the flown path from the kinematic path, and the
-    height (m) the aircraft flew below the nearest kinematic point (negative: above)."""
-    p_flown = flight.p_units
-    dist, index = distance_to_path(p_flown, kin.state[:, :3])
-    below_m = (p_flown[:, 2] - kin.state[index, 2]) * flight.metres_per_unit
-    return dist, below_m
+def deviation(reference: Result, flown: Result) -> tuple[np.ndarray, np.ndarray]:
+    """Cross-track deviation (units) of ``flown``'s path from ``reference``'s (each flown
+    sample to the nearest reference segment), and the height (units) it flew below the
+    nearest reference point (negative: above)."""
+    p_flown = flown.n[:, :3]
+    p_ref = reference.n[:, :3]
+    dist, index = distance_to_path(p_flown, p_ref)
+    return dist, p_flown[:, 2] - p_ref[index, 2]
 
 
-def compare(kin: KinematicResult, flight: FlightResult) -> dict:
-    """The ``comparison`` section of ``summary.json``."""
-    dist, below_m = deviation(kin, flight)
-    mpu = flight.metres_per_unit
-    ks, fs = kin.summary(), flight.summary()
-    ended = {"arrived", "captured"}
-    ratio = (
-        fs["t_end"] / ks["t_end"] if kin.status == "arrived" and flight.status in ended else None
-    )
-    return {
-        "status": {"kinematic": kin.status, "jsbsim": flight.status},
+def path_comparison(reference: Result, flown: Result, mpu: float | None) -> dict:
+    """How far ``flown``'s path lies from ``reference``'s, in units (and metres)."""
+    dist, below = deviation(reference, flown)
+    out = {
         "cross_track_max": float(dist.max()),
         "cross_track_rms": float(np.sqrt(np.mean(dist**2))),
-        "cross_track_max_m": float(dist.max() * mpu),
-        "cross_track_rms_m": float(np.sqrt(np.mean(dist**2)) * mpu),
-        "arrival_time_ratio": ratio,
-        "min_clearance": {
-            "kinematic": min(ks["min_clearance"]["obstacles"] + [ks["min_clearance"]["boundary"]]),
-            "jsbsim": min(fs["min_clearance"]["obstacles"] + [fs["min_clearance"]["boundary"]]),
-        },
-        "lyapunov_increases": {
-            "kinematic": ks["lyapunov_increases"],
-            "jsbsim": fs["lyapunov_increases"],
-        },
-        "tracking_rms": fs["tracking_rms"],
-        "translation_time": fs["translation_time"],
-        "max_abs_beta_deg": fs["max_abs_beta_deg"],
-        "max_load_factor": fs["max_load_factor"],
-        "max_altitude_below_kinematic_m": float(max(below_m.max(), 0.0)),
+        "max_below_reference": float(max(below.max(), 0.0)),
+    }
+    if mpu:
+        out |= {f"{k}_m": v * mpu for k, v in list(out.items())}
+    return out
+
+
+def _ratio(a: dict | None, b: dict | None) -> float | None:
+    """``b["t"] / a["t"]`` when both events happened (an event-matched time ratio)."""
+    if a is None or b is None or a["t"] <= 0.0:
+        return None
+    return b["t"] / a["t"]
+
+
+def start_mismatch(reference: Result, flown: Result, mpu: float | None) -> dict:
+    """The difference between the two runs' first samples: position (units, m) and bank,
+    elevation / flight-path angle and azimuth / course (deg, flown minus reference)."""
+    a, b = reference.n[0], flown.n[0]
+    gap = float(np.linalg.norm(b[:3] - a[:3]))
+    angles = np.degrees(wrap(b[3:] - a[3:]))
+    out = {
+        "position": gap,
+        "bank_deg": float(angles[0]),
+        "gamma_deg": float(angles[1]),
+        "course_deg": float(angles[2]),
+    }
+    if mpu:
+        out["position_m"] = gap * mpu
+    return out
+
+
+def wind_statistics(flight: FlightResult) -> dict:
+    """Crab and drift: the heading minus the course (deg, mean |.| and max |.|), and the
+    mean head-wind and cross-wind components along the ground track (m/s, head-wind
+    positive against the motion, cross-wind positive from the left)."""
+    crab = np.degrees(wrap(flight.euler_rad[:, 2] - flight.course_rad))
+    chi = flight.course_rad
+    w = flight.wind_ned_mps
+    along = w[:, 0] * np.cos(chi) + w[:, 1] * np.sin(chi)
+    across = -w[:, 0] * np.sin(chi) + w[:, 1] * np.cos(chi)
+    return {
+        "crab_mean_abs_deg": float(np.mean(np.abs(crab))),
+        "crab_max_abs_deg": float(np.max(np.abs(crab))),
+        "headwind_mean_mps": float(-np.mean(along)),
+        "crosswind_mean_mps": float(np.mean(across)),
     }
 
 
-def closed_loop_summary(kin: KinematicResult, flight: FlightResult) -> dict:
-    """``summary.json`` of a JSBSim run: the twin's, the flight's and the comparison."""
+def compare(kin: KinematicResult, flight: FlightResult) -> dict:
+    """The ``comparison`` section of ``summary.json``: the twin against the flight."""
+    ks, fs = kin.summary(), flight.summary()
+    mpu = flight.metres_per_unit
+
+    def lowest(s: dict) -> float:
+        return min(s["min_clearance"]["obstacles"] + [s["min_clearance"]["boundary"]])
+
+    paths = path_comparison(kin, flight, mpu)
     return {
+        "status": {"kinematic": kin.status, "jsbsim": flight.status},
+        **paths,
+        "max_altitude_below_kinematic_m": paths["max_below_reference_m"],
+        "capture_time_ratio": _ratio(ks["capture"], fs["capture"]),
+        "gate_time_ratio": _ratio(ks["gate"], fs["gate"]),
+        "capture": {"kinematic": ks["capture"], "jsbsim": fs["capture"]},
+        "gate": {"kinematic": ks["gate"], "jsbsim": fs["gate"]},
+        "kinematic_converged": ks["converged"],
+        "min_clearance": {"kinematic": lowest(ks), "jsbsim": lowest(fs)},
+        "v_metrics": {"kinematic": ks["v_metrics"], "jsbsim": fs["v_metrics"]},
+        "reference_feasibility": reference_feasibility(kin, flight.profile, mpu),
+        "start_mismatch": start_mismatch(kin, flight, mpu),
+        "wind": wind_statistics(flight),
+        "tracking": fs["tracking"],
+        "translation_time": fs["translation_time"],
+        "max_abs_beta_deg": fs["max_abs_beta_deg"],
+        "max_load_factor": fs["max_load_factor"],
+    }
+
+
+def closed_loop_summary(
+    kin: KinematicResult, flight: FlightResult, drift: KinematicResult | None = None
+) -> dict:
+    """``summary.json`` of a JSBSim run: the twin's, the flight's and the comparison (and,
+    in steady wind, the drifting twin's with its comparison to the flight)."""
+    out = {
         "scenario": flight.scenario.name,
         "kinematic": kin.summary(),
         "jsbsim": flight.summary(),
         "comparison": compare(kin, flight),
     }
+    if drift is not None:
+        out["kinematic_drift"] = drift.summary()
+        out["comparison_drift"] = compare(drift, flight) | {
+            "vs_still_air_twin": path_comparison(kin, drift, flight.metres_per_unit)
+        }
+    return out

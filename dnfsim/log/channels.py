@@ -19,6 +19,7 @@ Adding a model is adding one :class:`ModelSpec` to :data:`MODELS`.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -29,6 +30,7 @@ import numpy as np
 import orjson
 
 import nav
+import nav.finish
 
 _JSON_OPTS = orjson.OPT_SERIALIZE_NUMPY
 
@@ -161,8 +163,19 @@ def _clearance_channel(model: str, schema_name: str, step: str) -> ChannelSpec:
     )
 
 
-def _build_kinematic(scenario, status, detail, metadata, **arrays):
-    return nav.KinematicResult(scenario=scenario, status=status, detail=detail, **arrays)
+def _kinematic_builder(model: str) -> Callable[..., Any]:
+    def build(scenario, status, detail, metadata, **arrays):
+        from nav.finish import finish_line
+
+        params = {k: orjson.loads(v) for k, v in metadata.get("dnfsim.parameters", {}).items()}
+        finish = params.get("finish_line")
+        finish = finish_line(scenario) if finish is None else nav.finish.FinishLine(**finish)
+        wind = tuple(params.get("wind_units", {}).get(model, (0.0, 0.0, 0.0)))
+        return nav.KinematicResult(scenario=scenario, status=status, detail=detail,
+                                   finish=finish, model=model, wind_units=wind,
+                                   **arrays)  # fmt: skip
+
+    return build
 
 
 KINEMATIC = ModelSpec(
@@ -209,140 +222,215 @@ KINEMATIC = ModelSpec(
         ),
         _clearance_channel("kinematic", "dnfsim.KinematicClearance", "step"),
     ),
-    build=_build_kinematic,
+    build=_kinematic_builder("kinematic"),
     pose=Pose(position=("state", 0), attitude=("state", 3), in_units=True),
     body_frame="kinematic_body",
 )
 
 
-def _build_flight(scenario, status, detail, metadata, **arrays):
-    """A FlightResult from its arrays, the stored profile text and the run's parameters."""
-    from fdm_bridge.flight_result import FlightResult
-    from fdm_bridge.profile import profile_from_text
+def _flight_builder(kind: str) -> Callable[..., Any]:
+    """A FlightResult of ``kind`` from its arrays, the stored profile text and the run's
+    parameters."""
 
-    params = {k: orjson.loads(v) for k, v in metadata.get("dnfsim.parameters", {}).items()}
-    name = params.get("aircraft", "aircraft")
-    profile = profile_from_text(metadata["dnfsim.aircraft"]["text"], Path(f"{name}.toml"))
-    arrays["flags"] = arrays["flags"].astype(bool)
-    return FlightResult(scenario=scenario, profile=profile,
-                        metres_per_unit=float(params["metres_per_unit"]), status=status,
-                        detail=detail, **arrays)  # fmt: skip
+    def build(scenario, status, detail, metadata, **arrays):
+        from fdm_bridge.flight import aircraft_finish_line
+        from fdm_bridge.flight_result import FlightResult
+        from fdm_bridge.profile import profile_from_text
+
+        params = {k: orjson.loads(v) for k, v in metadata.get("dnfsim.parameters", {}).items()}
+        name = params.get("aircraft", "aircraft")
+        profile = profile_from_text(metadata["dnfsim.aircraft"]["text"], Path(f"{name}.toml"))
+        arrays["flags"] = arrays["flags"].astype(bool)
+        end = metadata.get(f"dnfsim.end.{kind}", {})
+        return FlightResult(scenario=scenario, profile=profile,
+                            metres_per_unit=float(params["metres_per_unit"]), status=status,
+                            detail=detail, start_note=end.get("start_note") or None,
+                            autopilot=params.get("autopilot", {}).get(kind, "none"),
+                            finish=aircraft_finish_line(scenario, profile), kind=kind,
+                            **arrays)  # fmt: skip
+
+    return build
 
 
-JSBSIM = ModelSpec(
-    name="jsbsim",
-    channels=(
-        ChannelSpec(
-            "/jsbsim/state",
-            "dnfsim.AircraftState",
-            "JSBSim aircraft state at the guidance sample (SI, rad; NED about the workspace "
-            "centre)",
-            _fields(
-                "p_ned_m", "m", ("north", "NED north"), ("east", "NED east"), ("down", "NED down")
-            )
-            + _fields(
-                "geodetic",
-                "rad, rad, m",
-                ("lat", "geodetic latitude"),
-                ("lon", "longitude"),
-                ("alt", "altitude above sea level"),
-            )
-            + (Field("h_agl", "h_agl_m", None, "m", "height above ground"),)
-            + _fields(
-                "euler_rad",
-                "rad",
-                ("roll", "roll phi"),
-                ("pitch", "pitch theta"),
-                ("yaw", "yaw psi"),
-            )
-            + (
-                Field("course", "course_rad", None, "rad", "course over ground chi"),
-                Field("gamma", "gamma_rad", None, "rad", "flight-path angle"),
-            )
-            + _fields(
-                "v_ned_mps",
-                "m/s",
-                ("v_north", "velocity north"),
-                ("v_east", "velocity east"),
-                ("v_down", "velocity down"),
-            )
-            + _fields(
-                "airspeed_mps", "m/s", ("tas", "true airspeed"), ("cas", "calibrated airspeed")
-            )
-            + (
-                Field("alpha", "alpha_rad", None, "rad", "angle of attack"),
-                Field("beta", "beta_rad", None, "rad", "sideslip"),
-            )
-            + _fields(
-                "pqr_rps", "rad/s", ("p", "roll rate"), ("q", "pitch rate"), ("r", "yaw rate")
-            )
-            + (Field("n_z", "load_factor", None, "g", "normal load factor"),),
-        ),
-        ChannelSpec(
-            "/jsbsim/command",
-            "dnfsim.GuidanceCommand",
-            "The law of eq. (4) evaluated on the aircraft's state (workspace units)",
-            _fields(
-                "law",
-                "",
-                ("u", "forward speed after the cap, units/s"),
-                ("omega1", "bank rate, rad/s"),
-                ("omega2", "elevation rate, rad/s"),
-                ("omega3", "azimuth rate, rad/s"),
-                ("phi1_d", "desired bank, rad"),
-                ("phi2_d", "desired elevation, rad"),
-                ("phi3_d", "desired azimuth, rad"),
-                ("V", "navigation function V"),
-                ("dV_dx", "dV/dx, 1/units"),
-                ("dV_dy", "dV/dy, 1/units"),
-                ("dV_dz", "dV/dz, 1/units"),
-                ("x_along", "coordinate along the target axis, units"),
-                ("u_raw", "u of eq. (4a) before the cap, units/s"),
-                ("backwards", "1: the law steers the nose against the motion it wants"),
+def flight_spec(kind: str, body_frame: str, color: tuple[float, float, float, float]) -> ModelSpec:
+    """The channels of a flight through the guidance adapter: ``/<kind>/state``, ``command``,
+    ``reference``, ``sensed``, ``clearance`` (``kind``: ``jsbsim``, ``envelope``,
+    ``reduced``; a point mass logs NaN, JSON null, for what it does not model)."""
+    what = "JSBSim aircraft" if kind == "jsbsim" else f"{kind} rung (point mass)"
+    return ModelSpec(
+        name=kind,
+        channels=(
+            ChannelSpec(
+                f"/{kind}/state",
+                "dnfsim.AircraftState",
+                f"The {what} at the guidance sample (SI, rad; NED about the workspace centre)",
+                _fields(
+                    "p_ned_m",
+                    "m",
+                    ("north", "NED north"),
+                    ("east", "NED east"),
+                    ("down", "NED down"),
+                )
+                + _fields(
+                    "geodetic",
+                    "rad, rad, m",
+                    ("lat", "geodetic latitude"),
+                    ("lon", "longitude"),
+                    ("alt", "altitude above sea level"),
+                )
+                + (Field("h_agl", "h_agl_m", None, "m", "height above ground"),)
+                + _fields(
+                    "euler_rad",
+                    "rad",
+                    ("roll", "roll phi"),
+                    ("pitch", "pitch theta"),
+                    ("heading", "yaw psi: where the nose points"),
+                )
+                + (
+                    Field("course", "course_rad", None, "rad", "course over ground chi"),
+                    Field("gamma", "gamma_rad", None, "rad", "flight-path angle over ground"),
+                )
+                + _fields(
+                    "v_ned_mps",
+                    "m/s",
+                    ("v_north", "ground velocity north"),
+                    ("v_east", "ground velocity east"),
+                    ("v_down", "ground velocity down"),
+                )
+                + _fields(
+                    "airspeed_mps", "m/s", ("tas", "true airspeed"), ("cas", "calibrated airspeed")
+                )
+                + (
+                    Field("alpha", "alpha_rad", None, "rad", "angle of attack"),
+                    Field("beta", "beta_rad", None, "rad", "sideslip"),
+                )
+                + _fields(
+                    "pqr_rps", "rad/s", ("p", "roll rate"), ("q", "pitch rate"), ("r", "yaw rate")
+                )
+                + (Field("n_z", "load_factor", None, "g", "normal load factor"),)
+                + _fields(
+                    "wind_ned_mps",
+                    "m/s",
+                    (
+                        "wind_north",
+                        "total wind north (air-mass velocity: steady + gust + turbulence)",
+                    ),
+                    ("wind_east", "total wind east"),
+                    ("wind_down", "total wind down"),
+                )
+                + _fields(
+                    "turbulence_ned_mps",
+                    "m/s",
+                    ("turbulence_north", "turbulence part of the wind, north"),
+                    ("turbulence_east", "turbulence part of the wind, east"),
+                    ("turbulence_down", "turbulence part of the wind, down"),
+                ),
             ),
-        ),
-        ChannelSpec(
-            "/jsbsim/reference",
-            "dnfsim.InnerLoopReference",
-            "Inner-loop references, surface commands and the active translations (1 = on)",
-            _fields(
-                "references",
-                "",
-                ("course_ref", "course, rad"),
-                ("gamma_ref", "flight-path angle, rad"),
-                ("bank_ref", "bank, rad"),
-                ("airspeed_ref", "true airspeed, m/s"),
-                ("turn_rate_ref", "turn rate, rad/s"),
-            )
-            + _fields(
-                "surfaces",
-                "normalised",
-                ("aileron", "aileron command"),
-                ("elevator", "elevator command"),
-                ("rudder", "rudder command"),
-                ("throttle", "throttle command"),
-            )
-            + _fields(
-                "flags",
-                "0/1",
-                ("speed_clipped", "speed clipped to the envelope"),
-                ("reversing", "u < 0 demanded"),
-                ("rate_capped", "turn rate capped"),
-                ("gamma_clipped", "flight-path angle clipped"),
-                ("front_side", "x > 0: flying -grad V"),
+            ChannelSpec(
+                f"/{kind}/command",
+                "dnfsim.GuidanceCommand",
+                "The law evaluated on what the sensors told it (workspace units)",
+                _fields(
+                    "law",
+                    "",
+                    ("u", "forward speed after the cap, units/s"),
+                    ("omega1", "bank rate, rad/s"),
+                    ("omega2", "elevation rate, rad/s"),
+                    ("omega3", "azimuth rate, rad/s"),
+                    ("phi1_d", "desired bank, rad"),
+                    ("phi2_d", "desired elevation, rad"),
+                    ("phi3_d", "desired azimuth, rad"),
+                    ("V", "navigation function V"),
+                    ("dV_dx", "dV/dx, 1/units"),
+                    ("dV_dy", "dV/dy, 1/units"),
+                    ("dV_dz", "dV/dz, 1/units"),
+                    ("x_along", "coordinate along the target axis, units"),
+                    ("u_raw", "u of eq. (4a) before the cap, units/s"),
+                    ("backwards", "1: the law steers the nose against the motion it wants"),
+                ),
             ),
+            ChannelSpec(
+                f"/{kind}/reference",
+                "dnfsim.InnerLoopReference",
+                "Inner-loop references, surface commands and the active translations (1 = on)",
+                _fields(
+                    "references",
+                    "",
+                    ("course_ref", "course, rad"),
+                    ("gamma_ref", "flight-path angle, rad"),
+                    ("bank_ref", "bank, rad"),
+                    ("airspeed_ref", "true airspeed, m/s"),
+                    ("turn_rate_ref", "turn rate, rad/s"),
+                )
+                + _fields(
+                    "surfaces",
+                    "normalised",
+                    ("aileron", "aileron command"),
+                    ("elevator", "elevator command"),
+                    ("rudder", "rudder command"),
+                    ("throttle", "throttle command"),
+                )
+                + _fields(
+                    "flags",
+                    "0/1",
+                    ("speed_clipped", "speed clipped to the envelope"),
+                    ("reversing", "u < 0 demanded"),
+                    ("rate_capped", "turn rate capped"),
+                    ("gamma_clipped", "flight-path angle clipped"),
+                    ("front_side", "nose against the motion: flying -grad V"),
+                    ("throttle_saturated", "throttle at idle or full"),
+                    ("surface_saturated", "a surface command at +-1"),
+                ),
+            ),
+            ChannelSpec(
+                f"/{kind}/sensed",
+                "dnfsim.SensedState",
+                "What the law and the guidance adapter saw (the true state without sensors)",
+                _fields(
+                    "sensed",
+                    "",
+                    ("x", "NED north, units"),
+                    ("y", "NED east, units"),
+                    ("z", "NED down, units"),
+                    ("bank", "bank, rad"),
+                    ("gamma", "flight-path angle, rad"),
+                    ("course", "course, rad"),
+                    ("airspeed", "true airspeed, m/s"),
+                ),
+            ),
+            _clearance_channel(kind, "dnfsim.FlightClearance", "guidance step"),
         ),
-        _clearance_channel("jsbsim", "dnfsim.FlightClearance", "guidance step"),
+        build=_flight_builder(kind),
+        pose=Pose(
+            position=("p_ned_m", 0),
+            attitude=("euler_rad", 0),
+            in_units=False,
+            geodetic=("geodetic", 0),
+        ),  # fmt: skip
+        body_frame=body_frame,
+        color=color,
+    )
+
+
+JSBSIM = flight_spec("jsbsim", "aircraft_body", (1.0, 0.5, 0.1, 1.0))
+ENVELOPE = flight_spec("envelope", "envelope_body", (0.2, 0.7, 0.3, 1.0))
+REDUCED = flight_spec("reduced", "reduced_body", (0.6, 0.3, 0.8, 1.0))
+KINEMATIC_DRIFT = dataclasses.replace(
+    KINEMATIC,
+    name="kinematic-drift",
+    channels=tuple(
+        dataclasses.replace(c, topic=c.topic.replace("/kinematic/", "/kinematic-drift/"))
+        for c in KINEMATIC.channels
     ),
-    build=_build_flight,
-    pose=Pose(
-        position=("p_ned_m", 0), attitude=("euler_rad", 0), in_units=False, geodetic=("geodetic", 0)
-    ),  # fmt: skip
-    body_frame="aircraft_body",
-    color=(1.0, 0.5, 0.1, 1.0),
+    build=_kinematic_builder("kinematic-drift"),
+    body_frame="kinematic_drift_body",
+    color=(0.4, 0.8, 1.0, 1.0),
 )
 
-MODELS: dict[str, ModelSpec] = {KINEMATIC.name: KINEMATIC, JSBSIM.name: JSBSIM}
+MODELS: dict[str, ModelSpec] = {
+    spec.name: spec for spec in (KINEMATIC, KINEMATIC_DRIFT, ENVELOPE, REDUCED, JSBSIM)
+}
+"""Every model a log may hold, by name (the ladder in rung order)."""
 
 
 def kinematic_row(
@@ -417,11 +505,14 @@ def result_from_channels(
 
 def regenerated_summary(results: Mapping[str, Any]) -> dict[str, Any]:
     """The summary of a run rebuilt from its results, as the live run wrote it: one model's
-    summary, or for a JSBSim run the kinematic, jsbsim and comparison sections."""
-    if set(results) == {"kinematic", "jsbsim"}:
+    summary, or for a flight the kinematic, jsbsim and comparison sections (and the
+    drifting twin's)."""
+    if "kinematic" in results and "jsbsim" in results:
         from dnfsim.compare import closed_loop_summary
 
-        return closed_loop_summary(results["kinematic"], results["jsbsim"])
+        return closed_loop_summary(
+            results["kinematic"], results["jsbsim"], results.get("kinematic-drift")
+        )
     if len(results) == 1:
         return next(iter(results.values())).summary()
     return {name: result.summary() for name, result in results.items()}

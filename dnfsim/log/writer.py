@@ -474,7 +474,7 @@ class RunLog(LogBase):
         translation switching on or off. The clearances are computed here, against the
         log's scenario: fly that one."""
         from fdm_bridge.flight import P_NED, clearances, flight_row
-        from fdm_bridge.guidance import FLAGS
+        from fdm_bridge.flight_result import FLIGHT_FLAGS as FLAGS
 
         samples = self.stream("jsbsim", metres_per_unit=metres_per_unit).samples
         state: dict[str, Any] = {}  # the last position and flags of the previous block

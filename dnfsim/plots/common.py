@@ -101,10 +101,7 @@ def trajectory_views(
 
 def body_axes(state: np.ndarray) -> np.ndarray:
     """(N, 3) body l_1 axes (J_I of eq. 2) from (N, >=6) states."""
-    c2 = np.cos(state[:, 4])
-    return np.column_stack(
-        [np.cos(state[:, 5]) * c2, np.sin(state[:, 5]) * c2, -np.sin(state[:, 4])]
-    )
+    return nav.body_axes(state[:, 4], state[:, 5])
 
 
 def save(fig: plt.Figure, path: Path) -> Path:

@@ -16,6 +16,8 @@ FLAG_COLORS = {
     "rate_capped": "tab:purple",
     "gamma_clipped": "tab:green",
     "front_side": "tab:gray",
+    "throttle_saturated": "tab:brown",
+    "surface_saturated": "tab:pink",
 }
 
 
@@ -29,7 +31,7 @@ def _flag_spans(t: np.ndarray, on: np.ndarray) -> list[tuple[float, float]]:
 def flight_tracking(flight) -> plt.Figure:
     """References vs flown: bank, flight-path angle, course, airspeed; below them one band
     per translation showing when it was active."""
-    from fdm_bridge.guidance import FLAGS
+    from fdm_bridge.flight_result import FLIGHT_FLAGS as FLAGS
 
     fig, axs = plt.subplots(5, 1, figsize=(12, 12), sharex=True,
                             gridspec_kw={"height_ratios": [3, 3, 3, 3, 1.6]})  # fmt: skip
@@ -122,11 +124,9 @@ def comparison(kin: nav.KinematicResult, flight) -> plt.Figure:
     axs[1].axhline(0.0, color="r", lw=0.8)
     axs[1].set_ylabel("clearance [units]")
     axs[1].legend(fontsize=8, ncol=2)
-    dist, below_m = deviation(kin, flight)
+    dist, below = deviation(kin, flight)
     axs[2].plot(flight.t, dist, label="cross-track deviation [units]")
-    axs[2].plot(
-        flight.t, below_m / flight.metres_per_unit, label="below the kinematic path [units]"
-    )
+    axs[2].plot(flight.t, below, label="below the kinematic path [units]")
     axs[2].set_ylabel("[units]")
     axs[2].set_xlabel("t [s]")
     axs[2].legend(fontsize=8)
