@@ -1,7 +1,8 @@
-"""``dnfsim`` command line: thin wrappers over :mod:`dnfsim.runner` and friends.
+"""The dnfsim command line: thin wrappers over dnfsim.runner and friends.
 
-Bad input ends with one line on stderr (``dnfsim: error: ...``) and exit status 2; a run
-interrupted with Ctrl-C exits 130 after its files are closed properly.
+Bad input ends with one line on stderr (dnfsim: error: FILE: FIELD: problem) and exit
+status 2; a batch in which a case ended as an error exits 1 after writing everything; a
+run interrupted with Ctrl-C exits 130 after its files are closed properly.
 """
 
 from __future__ import annotations
@@ -9,50 +10,107 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tomllib
 from pathlib import Path
 
 import nav
 from dnfsim import __version__, runner
 from dnfsim.table import flight_rows, kinematic_rows, result_table
+from fdm_bridge import list_profiles
+from nav.law import BUILTIN, check_law_name
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults shown, examples kept as written."""
+
+
+def _warn(message: str) -> None:
+    print(f"dnfsim: warning: {message}", file=sys.stderr)
+
+
+def _progress(quiet: bool):
+    """A tqdm bar on stderr for long flights (off without a terminal or with --quiet)."""
+    if quiet or not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bars: dict[str, tqdm] = {}
+
+    def update(model: str, t: float, duration: float) -> None:
+        bar = bars.get(model)
+        if bar is None:
+            bar = bars[model] = tqdm(
+                total=duration,
+                desc=model,
+                unit="s",
+                leave=False,
+                bar_format="{desc}: {n:.0f}/{total:.0f} s simulated {bar} {elapsed} < {remaining}",
+            )
+        bar.update(t - bar.n)
+
+    def close() -> None:
+        for bar in bars.values():
+            bar.close()
+
+    return update, close
 
 
 def _scenario(args: argparse.Namespace) -> nav.Scenario:
-    """The scenario file with the ``--set TABLE.KEY=VALUE`` overrides applied (re-validated)."""
-    scenario = nav.load_scenario(args.scenario)
-    tables: dict[str, dict] = {}
-    for item in args.set:
-        key, sep, text = item.partition("=")
-        table, dot, name = key.strip().partition(".")
-        if not (sep and dot and table and name):
-            raise nav.InputError(f"--set {item}: expected TABLE.KEY=VALUE, e.g. flight.bank=paper")
-        try:
-            value = tomllib.loads(f"v = {text}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = text.strip()  # a bare word: a string
-        tables.setdefault(table, {})[name] = value
-    return scenario.with_overrides(**tables) if tables else scenario
+    """The scenario file with the ``--set`` overrides applied (re-validated)."""
+    return nav.with_settings(nav.load_scenario(args.scenario), args.set)
+
+
+def _law(args: argparse.Namespace) -> str | None:
+    return None if args.law is None else check_law_name(args.law, "--law", allow_files=True)
+
+
+def _run(args: argparse.Namespace, model: str) -> dict:
+    scenario = _scenario(args)
+    progress, close = _progress(args.quiet)
+    try:
+        return runner.run_case(
+            scenario,
+            model,
+            args.out,
+            log=not args.no_log,
+            log_every=args.log_every,
+            figures=True,
+            law=_law(args),
+            force=args.force,
+            progress=progress,
+            warn=_warn,
+        )
+    finally:
+        close()
 
 
 def _cmd_kinematic(args: argparse.Namespace) -> int:
-    scenario = _scenario(args)
-    summary = runner.run_case(scenario, "kinematic", args.out, log=not args.no_log,
-                              log_every=args.log_every, figures=True)  # fmt: skip
-    print(result_table(kinematic_rows(summary), f"{scenario.name}: kinematic"))
+    summary = _run(args, "kinematic")
+    print(result_table(kinematic_rows(summary), f"{summary['scenario']}: kinematic"))
     print(f"outputs in {args.out}/")
     return 0
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    scenario = _scenario(args)
-    model = f"jsbsim:{args.aircraft}"
-    log = not args.no_log
-    summary = runner.run_case(scenario, model, args.out, log=log, log_every=args.log_every,
-                              figures=True)  # fmt: skip
-    print(result_table(kinematic_rows(summary["kinematic"]), f"{scenario.name}: kinematic twin"))
+    summary = _run(args, f"jsbsim:{args.aircraft}")
+    name = summary["jsbsim"]["aircraft"]
+    print(
+        result_table(kinematic_rows(summary["kinematic"]), f"{summary['scenario']}: kinematic twin")
+    )
+    if "kinematic_drift" in summary:
+        print()
+        print(
+            result_table(
+                kinematic_rows(summary["kinematic_drift"]),
+                f"{summary['scenario']}: kinematic twin drifting in the wind",
+            )
+        )
     print()
-    print(result_table(flight_rows(summary["jsbsim"], summary["comparison"]),
-                       f"{scenario.name}: JSBSim {args.aircraft}"))  # fmt: skip
+    print(
+        result_table(
+            flight_rows(summary["jsbsim"], summary["comparison"]),
+            f"{summary['scenario']}: JSBSim {name}",
+        )
+    )
     print(f"outputs in {args.out}/")
     return 0
 
@@ -62,19 +120,32 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     from dnfsim.log.reader import load_run
 
     run = load_run(args.log)
-    args.out.mkdir(parents=True, exist_ok=True)
+    out = args.out or args.log.parent
     kin, flight = run.results.get("kinematic"), run.results.get("jsbsim")
     if kin is None:
         raise nav.InputError(f"{args.log}: no kinematic samples to plot")
+    style = plots.Style(fmt=args.format, dpi=args.dpi, t0=args.t0, t1=args.t1)
     if flight is None:
-        written = plots.kinematic_figures(kin, args.out)
+        written = plots.kinematic_figures(kin, out, style)
     else:
-        written = plots.flight_figures(kin, flight, args.out)
+        written = plots.flight_figures(kin, flight, out, style)
     for path in written:
         print(path)
     if not run.complete:
         print(f"{args.log}: incomplete log (the run was killed): figures up to the last flush")
     return 0
+
+
+def _status_text(summary: dict) -> str:
+    """``status (detail)`` of each model in a summary, one per line."""
+    if "status" in summary:
+        return f"{summary['status']} ({summary.get('detail', '')})"
+    parts = [
+        f"{name}: {section['status']}"
+        for name, section in summary.items()
+        if isinstance(section, dict) and "status" in section and "model" in section
+    ]
+    return "; ".join(parts)
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
@@ -83,35 +154,33 @@ def _cmd_info(args: argparse.Namespace) -> int:
     run = load_run(args.log)
     if not run.results:
         raise nav.InputError(f"{args.log}: a dnfsim log with no samples (the run died early)")
-    summary = run.summary or {}
-    status = summary.get("status") or {
-        k: summary[k]["status"] for k in ("kinematic", "jsbsim") if k in summary
-    }
+    versions = run.metadata.get("dnfsim.versions", {})
     rows = [
         ("file", str(args.log)),
         ("scenario", f"{run.scenario.name} ({run.scenario.source})"),
         ("aircraft", run.parameters.get("aircraft", "none (kinematic run)")),
         ("metres per unit", run.parameters.get("metres_per_unit", "-")),
-        ("complete", run.complete),
-        ("status", status),
-        (
-            "versions",
-            ", ".join(f"{k} {v}" for k, v in run.metadata.get("dnfsim.versions", {}).items()),
-        ),
+        ("law", run.parameters.get("law", run.scenario.law)),
+        ("complete", "yes" if run.complete else "no (cut short: read up to the last flush)"),
+        ("status", _status_text(run.summary or {})),
+        ("versions", ", ".join(f"{k} {v}" for k, v in versions.items())),
     ]
     for model, result in run.results.items():
         r = result.summary()
         rows.append((f"{model}: status", f"{r['status']} ({r['detail']})"))
         rows.append((f"{model}: t_end [s]", r["t_end"]))
-        if "final_position_error" in r:
-            rows.append((f"{model}: final position error [units]", r["final_position_error"]))
-        else:
-            ca = r["closest_approach"]
-            rows.append((f"{model}: closest approach [units]",
-                         f"{ca['distance']:.3g} at t = {ca['t']:.1f} s, heading error "
-                         f"{ca['heading_error_deg']:.1f} deg"))  # fmt: skip
-    rows += [(f"channel {t}", f"{run.schemas[t]}, {len(c['t'])} messages")
-             for t, c in sorted(run.channels.items())]  # fmt: skip
+        ca = r["closest_approach"]
+        rows.append(
+            (
+                f"{model}: closest approach [units]",
+                f"{ca['distance']:.3g} at t = {ca['t']:.1f} s, heading error "
+                f"{ca['heading_error_deg']:.1f} deg",
+            )
+        )
+    rows += [
+        (f"channel {t}", f"{run.schemas[t]}, {len(c['t'])} messages")
+        for t, c in sorted(run.channels.items())
+    ]
     print(result_table(rows, f"{args.log}"))
     return 0
 
@@ -137,11 +206,15 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         args.out,
         workers=args.workers,
         scheduler=args.scheduler,
-        logs=not args.no_logs,
+        logs=not args.no_log,
         retry_errors=args.retry_errors,
     )
     print(summary)
     print(f"results in {args.out}/results.csv, report in {args.out}/report.md")
+    errors = sum(counts.get("error", 0) for counts in summary.counts.values())
+    if errors:
+        print(f"dnfsim: {errors} run(s) ended in an error (see report.md)", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -152,70 +225,175 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-def _positive_int(text: str) -> int:
-    value = int(text)
+def _whole_number(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+        raise argparse.ArgumentTypeError(f"must be 1 or more, got {value}")
     return value
 
 
+def _seconds(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a time in seconds, got {text!r}") from None
+
+
 def _run_options(p: argparse.ArgumentParser, out: str) -> None:
-    p.add_argument("--out", type=Path, default=Path(out), help="output folder")
-    p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
-    p.add_argument("--log-every", type=_positive_int, default=1, metavar="N",
-                   help="log every N-th sample (default 1: every sample)")  # fmt: skip
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path(out),
+        help="output folder (dnfsim replaces its own earlier outputs there)",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="write into a folder that holds files dnfsim did not write (they are kept)",
+    )
+    p.add_argument(
+        "--no-log", "--no-logs", dest="no_log", action="store_true", help="do not write run.mcap"
+    )
+    p.add_argument(
+        "--log-every",
+        type=_whole_number,
+        default=1,
+        metavar="N",
+        help="log every N-th sample (and always the last)",
+    )
     p.add_argument(
         "--set",
         action="append",
         default=[],
         metavar="TABLE.KEY=VALUE",
-        help="override a scenario key, e.g. --set flight.bank=paper (repeatable)",
+        help="override a scenario key (repeatable), e.g. --set flight.bank=paper, "
+        "--set obstacles.0.radius=20",
     )
+    p.add_argument(
+        "--law",
+        default=None,
+        metavar="NAME|FILE.py:OBJECT",
+        help=f"the guidance law: {', '.join(BUILTIN)}, or your own "
+        "(default: the scenario's control.law, else dnf)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
-    parser = argparse.ArgumentParser(prog="dnfsim", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="dnfsim", description=__doc__.splitlines()[0], formatter_class=_Formatter
+    )
     parser.add_argument("--version", action="version", version=f"dnfsim {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    aircraft = ", ".join(list_profiles())
 
-    p = sub.add_parser("kinematic", help="run the paper's kinematic model on a scenario")
+    def command(name: str, help: str, examples: str) -> argparse.ArgumentParser:
+        return sub.add_parser(
+            name,
+            help=help,
+            description=help,
+            formatter_class=_Formatter,
+            epilog="examples:\n" + examples,
+        )
+
+    p = command(
+        "kinematic",
+        "run the paper's kinematic model on a scenario",
+        "  dnfsim kinematic scenarios/paper.toml --out out/kinematic\n"
+        "  dnfsim kinematic scenarios/paper.toml --set navigation.k=5 --no-log\n"
+        "  dnfsim kinematic scenarios/paper.toml --law pure-pursuit",
+    )
     p.add_argument("scenario", type=Path, help="scenario TOML file")
     _run_options(p, "out/kinematic")
     p.set_defaults(func=_cmd_kinematic)
 
-    p = sub.add_parser("run", help="fly a scenario on JSBSim beside its kinematic twin")
+    p = command(
+        "run",
+        "fly a scenario on JSBSim beside its kinematic twin",
+        "  dnfsim run scenarios/paper.toml --aircraft c172p --out out/demo\n"
+        "  dnfsim run scenarios/c172p-approach.toml --aircraft J3Cub\n"
+        "  dnfsim run scenarios/paper.toml --set flight.bank=paper --set "
+        "flight.metres_per_unit=50\n"
+        "  dnfsim run scenarios/c172p-approach.toml --law examples/gate_law.py:make",
+    )
     p.add_argument("scenario", type=Path, help="scenario TOML file")
-    p.add_argument("--aircraft", default="c172p", help="profile name or .toml path")
+    p.add_argument(
+        "--aircraft",
+        default="c172p",
+        help=f"a bundled profile ({aircraft}) or the path of your own .toml",
+    )
     _run_options(p, "out/run")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("plot", help="draw the figures of a run from its run.mcap")
+    p = command(
+        "plot",
+        "draw the figures of a run again from its run.mcap",
+        "  dnfsim plot out/demo/run.mcap\n"
+        "  dnfsim plot out/demo/run.mcap --out figs --format svg --t0 100 --t1 250",
+    )
     p.add_argument("log", type=Path, help="run.mcap")
-    p.add_argument("--out", type=Path, default=Path("out/plot"), help="output folder")
+    p.add_argument(
+        "--out", type=Path, default=None, help="output folder (default: the log's folder)"
+    )
+    p.add_argument(
+        "--format", choices=("png", "svg", "pdf"), default="png", help="figure file format"
+    )
+    p.add_argument("--dpi", type=_whole_number, default=110, help="resolution of png figures")
+    p.add_argument("--t0", type=_seconds, default=None, help="first simulated second shown")
+    p.add_argument("--t1", type=_seconds, default=None, help="last simulated second shown")
     p.set_defaults(func=_cmd_plot)
 
-    p = sub.add_parser("info", help="scenario, status, metrics and channels of a run.mcap")
+    p = command(
+        "info",
+        "scenario, statuses, metrics and channels of a run.mcap",
+        "  dnfsim info out/demo/run.mcap",
+    )
     p.add_argument("log", type=Path, help="run.mcap")
     p.set_defaults(func=_cmd_info)
 
-    p = sub.add_parser("export", help="export a run.mcap as CSV files or a Tacview ACMI track")
+    p = command(
+        "export",
+        "export a run.mcap as CSV files or a Tacview ACMI track",
+        "  dnfsim export out/demo/run.mcap --csv out/demo/csv\n"
+        "  dnfsim export out/demo/run.mcap --acmi out/demo/track.acmi",
+    )
     p.add_argument("log", type=Path, help="run.mcap")
     p.add_argument("--csv", type=Path, help="folder for one CSV per channel")
     p.add_argument("--acmi", type=Path, help="Tacview ACMI text file to write")
     p.set_defaults(func=_cmd_export)
 
-    p = sub.add_parser("batch", help="run a batch of scenarios (local cores or a Dask cluster)")
+    p = command(
+        "batch",
+        "run a batch of scenarios (local cores or a Dask cluster)",
+        "  dnfsim batch scenarios/batch/smoke.toml --out out/smoke\n"
+        "  dnfsim batch scenarios/batch/compare-c172p.toml --out out/cmp --workers 2\n"
+        "  dnfsim batch scenarios/batch/robustness.toml --out /shared/rob "
+        "--scheduler tcp://HOST:8786",
+    )
     p.add_argument("batch", type=Path, help="batch TOML file")
     p.add_argument("--out", type=Path, default=Path("out/batch"), help="output folder")
-    p.add_argument("--workers", type=_positive_int, default=None,
-                   help="local worker processes (default: all cores)")  # fmt: skip
+    p.add_argument(
+        "--workers",
+        type=_whole_number,
+        default=None,
+        help="local worker processes (default: all cores)",
+    )
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
-    p.add_argument("--no-logs", action="store_true", help="no run.mcap per case")
+    p.add_argument(
+        "--no-log", "--no-logs", dest="no_log", action="store_true", help="no run.mcap per case"
+    )
     p.add_argument("--retry-errors", action="store_true", help="rerun cases that ended in error")
     p.set_defaults(func=_cmd_batch)
 
-    p = sub.add_parser("report", help="rebuild results.csv, report.md and figures of a batch")
+    p = command(
+        "report",
+        "rebuild results.csv, report.md and the figures of a batch",
+        "  dnfsim report out/smoke",
+    )
     p.add_argument("dir", type=Path, help="batch output folder")
     p.set_defaults(func=_cmd_report)
     return parser

@@ -7,12 +7,18 @@ JSBSim flight beside its kinematic twin). AIRCRAFT is a profile name or a ``.tom
 from __future__ import annotations
 
 import dataclasses
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 import nav
+from dnfsim import outputs
 from dnfsim.compare import closed_loop_summary
+from dnfsim.compare.feasibility import feasibility_warning, reference_feasibility
 from dnfsim.jsonio import write_json
 from dnfsim.log.proc import BackgroundRunLog, open_log
 from dnfsim.log.writer import RunLog
@@ -27,12 +33,16 @@ from fdm_bridge.flight import (
 )
 from fdm_bridge.flight_result import FlightResult
 from nav.finish import FinishLine, finish_line
-from nav.law import make_law
+from nav.law import VehicleLimits, make_law
+from nav.scenario import DEFAULT_FLIGHT_DURATION_S
 
 MODELS_HELP = '"kinematic" or "jsbsim:AIRCRAFT" (e.g. "jsbsim:c172p")'
 FLIGHT_KINDS = ("jsbsim",)
 
 Log = RunLog | BackgroundRunLog
+Progress = Callable[[str, float, float], None]
+"""``progress(model, t, duration)``: simulated time flown so far, s."""
+Warn = Callable[[str], None]
 
 
 @dataclass(frozen=True)
@@ -63,8 +73,10 @@ class RunResults:
 
     def summary(self) -> dict:
         if self.flight is None:
-            return self.kinematic.summary()
-        return closed_loop_summary(self.kinematic, self.flight, self.drift)
+            out = self.kinematic.summary()
+        else:
+            out = closed_loop_summary(self.kinematic, self.flight, self.drift)
+        return out | {"warnings": list(self.warnings)}
 
 
 def run_case(
@@ -76,6 +88,10 @@ def run_case(
     log_every: int = 1,
     figures: bool = False,
     profile: AircraftProfile | None = None,
+    law: str | None = None,
+    force: bool = False,
+    progress: Progress | None = None,
+    warn: Warn | None = None,
 ) -> dict:
     """Run ``model`` on ``scenario``, write ``out_dir/summary.json`` (and ``run.mcap``).
 
@@ -89,6 +105,13 @@ def run_case(
     figures : draw the PNG figures too.
     profile : the aircraft profile to fly instead of loading the model's (e.g. with a
         batch's overrides of profile keys).
+    law : the law to fly instead of the scenario's ``control.law``: a built-in name or the
+        user's ``FILE.py:OBJECT`` (:mod:`nav.law`).
+    force : write into a folder that holds files dnfsim did not write
+        (:func:`dnfsim.outputs.prepare`; its own earlier outputs are always replaced).
+    progress : told the simulated time of the flight once per simulated second.
+    warn : told each pre-flight warning as soon as it is known (they are also in the
+        summary's ``warnings``).
 
     Returns
     -------
@@ -100,9 +123,11 @@ def run_case(
     if name.aircraft is not None and profile is None:
         profile = load_profile(name.aircraft)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    plan = _Plan(scenario, profile)
+    plan = _Plan(scenario, profile, law or scenario.law, progress, warn)
+    outputs.prepare(out, force)
+    written = [out / "summary.json"]
     if log:
+        written.append(out / "run.mcap")
         with open_log(out / "run.mcap", scenario, parameters=plan.parameters(model),
                       aircraft_profile=profile.text if profile else None,
                       decimation=log_every) as rl:  # fmt: skip
@@ -117,18 +142,30 @@ def run_case(
         from dnfsim import plots
 
         if results.flight is None:
-            plots.kinematic_figures(results.kinematic, out)
+            written += plots.kinematic_figures(results.kinematic, out)
         else:
-            plots.flight_figures(results.kinematic, results.flight, out)
+            written += plots.flight_figures(results.kinematic, results.flight, out)
+    outputs.record(out, written)
     return summary
 
 
 class _Plan:
     """What one run flies: the twin(s) and the flight, with their finish line and law."""
 
-    def __init__(self, scenario: nav.Scenario, profile: AircraftProfile | None):
+    def __init__(
+        self,
+        scenario: nav.Scenario,
+        profile: AircraftProfile | None,
+        law: str | None = None,
+        progress: Progress | None = None,
+        warn: Warn | None = None,
+    ):
         self.scenario = scenario
         self.profile = profile
+        self.law = law or scenario.law
+        self.progress = progress
+        self._warn = warn
+        self.warnings: list[str] = []
         if profile is None:
             self.mpu = scenario.flight.metres_per_unit
             self.finish: FinishLine = finish_line(scenario)
@@ -151,7 +188,7 @@ class _Plan:
         """The run's parameters for the log (everything its results are rebuilt from)."""
         params: dict[str, Any] = {
             "model": model,
-            "law": self.scenario.law,
+            "law": self.law,
             "finish_line": dataclasses.asdict(self.finish),
         }
         if self.wind_units is not None:
@@ -186,7 +223,7 @@ class _Plan:
         result = nav.simulate(
             s,
             observer=observer,
-            law=make_law(s.law, s, self.vehicle),
+            law=make_law(self.law, s, self.vehicle),
             finish=self.finish,
             wind_units=wind or (0.0, 0.0, 0.0),
             sensors=sensors,
@@ -197,16 +234,48 @@ class _Plan:
             run_log.end(model, result.status, result.detail)
         return result
 
+    def warn(self, message: str) -> None:
+        """Keep a warning (``FIELD: problem``) for the summary, and tell it (prefixed with
+        the scenario file)."""
+        self.warnings.append(message)
+        if self._warn is not None:
+            self._warn(f"{self.scenario.source}: {message}")
+
+    def _flight_observer(self, run_log: Log | None, model: str):
+        """The log's observer of a flight's blocks, telling ``progress`` too."""
+        log_observer = None if run_log is None else run_log.flight_observer(self.mpu)
+        if self.progress is None:
+            return log_observer
+        duration = self.scenario.flight.duration or DEFAULT_FLIGHT_DURATION_S
+        progress = self.progress
+
+        def observe(block):
+            if log_observer is not None:
+                log_observer(block)
+            progress(model, float(block[-1, 0]), duration)
+
+        return observe
+
     def run(self, run_log: Log | None) -> RunResults:
         """The kinematic twin (and its drifting copy in steady wind), then the flight."""
+        for message in preflight_warnings(self.scenario, self.profile, self.mpu, self.law,
+                                          self.vehicle):  # fmt: skip
+            self.warn(message)
         results = RunResults(self._kinematic(run_log, "kinematic", None))
         if self.profile is None:
+            results.warnings = self.warnings
             return results
+        feasible = reference_feasibility(results.kinematic, self.profile, self.mpu)
+        message = feasibility_warning(feasible, self.profile.name)
+        if message:
+            self.warn(message)
         if self.wind_units is not None:
             results.drift = self._kinematic(run_log, "kinematic-drift", self.wind_units)
-        observer = None if run_log is None else run_log.flight_observer(self.mpu)
+        observer = self._flight_observer(run_log, "jsbsim")
+        results.warnings = self.warnings
         try:
-            results.flight = fly(self.scenario, self.profile, observer=observer)
+            law = make_law(self.law, self.scenario, self.vehicle)
+            results.flight = fly(self.scenario, self.profile, observer=observer, law=law)
         except FlightModelError as err:
             raise FlightModelError(
                 f"{self.scenario.source}: flying {self.profile.name}: {err}"
@@ -214,3 +283,42 @@ class _Plan:
         if run_log is not None:
             run_log.end("jsbsim", results.flight.status, results.flight.detail)
         return results
+
+
+def preflight_warnings(
+    scenario: nav.Scenario,
+    profile: AircraftProfile | None,
+    mpu: float | None,
+    law: str,
+    vehicle: VehicleLimits | None,
+) -> list[str]:
+    """What can be said before a run about how it will go wrong (one line each).
+
+    * the law's speed at the start is negligible: the vehicle will not move in the
+      duration (the rule: ``|u(start)| * duration`` below 1e-6 of the distance to the target);
+    * the bottom of the workspace, scaled, lies below the terrain (sea level).
+
+    Each is ``FIELD: problem`` (the scenario file is named where it is shown).
+    """
+    out = []
+    cmd = make_law(law, scenario, vehicle)(scenario.start_state)
+    distance = float(np.linalg.norm(np.subtract(scenario.start_ned, scenario.target_ned)))
+    if abs(cmd.u) * scenario.simulation.duration < 1e-6 * distance:
+        slope = math.hypot(cmd.v_x, cmd.v_y, cmd.v_z)
+        out.append(
+            f"start.position: the law's speed there is {abs(cmd.u):.2g} "
+            f"units/s (|grad V| = {slope:.2g}): the vehicle will not move in "
+            f"{scenario.simulation.duration:g} s (raise control.k_u or control.k_z)"
+        )
+    if profile is not None and mpu:
+        ref = geo_reference(scenario, profile, mpu)
+        radius_km = scenario.workspace.radius * mpu / 1000
+        bottom_km = ref.h_m / 1000 - radius_km
+        if bottom_km < 0.0:
+            out.append(
+                f"workspace.radius: at {mpu:g} m/unit the workspace's bottom "
+                f"lies {-bottom_km:.3g} km below the terrain (the centre is {ref.h_m / 1000:.3g} "
+                f"km up, the radius {radius_km:.3g} km): a path through the lower part ends on "
+                "the ground"
+            )
+    return out

@@ -22,6 +22,7 @@ from nav.scenario import (
     dump_scenario,
     load_scenario,
     scenario_from_dict,
+    with_settings,
 )
 from nav.simulate import simulate
 from nav.workspace import Obstacle, Workspace
@@ -48,5 +49,6 @@ __all__ = [
     "propagate",
     "scenario_from_dict",
     "simulate",
+    "with_settings",
     "wrap_angle",
 ]

@@ -17,14 +17,15 @@ otherwise). ``backwards`` is 1 where the law points the nose *against* the motio
 wants (the paper's law on the front side of the target, ``x > 0``, arrives backwards):
 an aircraft then flies the motion, not the nose (:mod:`fdm_bridge.guidance`).
 
-Naming a law (``--law``, ``[control] law``, batch ``models = ["kinematic@pure-pursuit"]``
-and sweeps of ``control.law``):
+Naming a law:
 
-* a built-in name, :data:`BUILTIN` (``dnf``, the paper's law of eq. 4, is the default);
-* ``FILE.py:OBJECT``: ``OBJECT(scenario, vehicle)`` returns a callable ``law(n)`` giving
-  ``(u, phi1_d, phi2_d, phi3_d)`` or a :class:`LawOutput` (see ``examples/``). That file is
-  the user's own code, run as they asked; nothing else in a scenario is ever executed.
-  Its commands are checked (shape, finite numbers) at every call: a bad one is a one-line
+* a built-in name, :data:`BUILTIN` (``dnf``, the paper's law of eq. 4, is the default), in
+  a scenario's ``[control] law``, a batch sweep of ``control.law`` or ``--law``;
+* ``FILE.py:OBJECT``, with ``--law`` on the command line only: ``OBJECT(scenario, vehicle)``
+  returns a callable ``law(n)`` giving ``(u, phi1_d, phi2_d, phi3_d)`` or a
+  :class:`LawOutput` (see ``examples/``). That file is the user's own code, run because
+  they asked for it; nothing in a scenario or batch file is ever executed. Its commands are
+  checked (shape, finite numbers) at every call: a bad one is a one-line
   :class:`LawError` naming the law.
 """
 
@@ -129,14 +130,16 @@ BUILTIN: dict[str, Callable[..., Law]] = {
 """Built-in laws by name (``dnf-fixedwing`` registers itself from :mod:`nav.fixedwing`)."""
 
 
-def check_law_name(name: str, where: str) -> str:
-    """Raise :class:`LawError` unless ``name`` is a built-in law or ``FILE.py:OBJECT``."""
-    if name in BUILTIN or _split_file_spec(name) is not None:
+def check_law_name(name: str, where: str, allow_files: bool = False) -> str:
+    """Raise :class:`LawError` unless ``name`` is a built-in law (or, with
+    ``allow_files``, ``FILE.py:OBJECT``: only a law the user names on the command line is
+    code they chose to run; a scenario or batch file names built-in laws only)."""
+    if name in BUILTIN or (allow_files and _split_file_spec(name) is not None):
         return name
-    raise LawError(
-        f"{where}: unknown law {name!r} (built-in: {', '.join(BUILTIN)}; "
-        "or FILE.py:OBJECT for your own)"
-    )
+    own = "; FILE.py:OBJECT for your own" if allow_files else (
+        "; your own FILE.py:OBJECT only with --law on the command line"
+    )  # fmt: skip
+    raise LawError(f"{where}: unknown law {name!r} (built-in: {', '.join(BUILTIN)}{own})")
 
 
 def _split_file_spec(name: str) -> tuple[Path, str] | None:
@@ -159,7 +162,7 @@ def make_law(name: str, scenario: Scenario, vehicle: VehicleLimits | None = None
         return BUILTIN[name](scenario, vehicle)
     spec = _split_file_spec(name)
     if spec is None:
-        check_law_name(name, scenario.source)
+        check_law_name(name, "--law", allow_files=True)
     path, obj = spec  # type: ignore[misc]
     factory = _load_object(path, obj, name)
     try:

@@ -147,6 +147,53 @@ class Scenario:
         return scenario_from_dict(apply_overrides(self.to_dict(), tables), self.source)
 
 
+def parse_setting(item: str) -> tuple[str, str, Any]:
+    """``"TABLE.KEY=VALUE"`` (or ``KEY=VALUE`` for a top-level key, ``TABLE.INDEX.KEY`` in an
+    array of tables) as ``(table, key, value)``; the value is read as a TOML value, else as a
+    bare string. Raises :class:`ScenarioError` naming the argument."""
+    key, sep, text = item.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ScenarioError(f"--set {item}: expected TABLE.KEY=VALUE, e.g. flight.bank=paper")
+    table, dot, name = key.partition(".")
+    if not dot:
+        table, name = "", table
+    try:
+        value = tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = text.strip()  # a bare word: a string
+    return table, name, value
+
+
+def with_settings(scenario: Scenario, items: list[str]) -> Scenario:
+    """``scenario`` with ``--set`` arguments applied, re-validated.
+
+    Each one replaces whichever spelling the file used. An error names the ``--set``
+    argument that made the scenario invalid: they are applied one after the other; only
+    when that fails but all of them together are valid (two keys that must change
+    together) is the combination used.
+    """
+    if not items:
+        return scenario
+    settings = [(item, *parse_setting(item)) for item in items]
+    data = scenario.to_dict()
+    first_error: ScenarioError | None = None
+    for item, table, key, value in settings:
+        where = f"--set {item}"
+        try:
+            data = apply_overrides(data, {table: {key: value}})
+        except ScenarioError as err:
+            raise ScenarioError(f"{where}: {err}") from None
+        try:
+            scenario_from_dict(data, where)
+        except ScenarioError as err:
+            first_error = first_error or err
+    try:
+        return scenario_from_dict(data, scenario.source)
+    except ScenarioError:
+        raise first_error or ScenarioError(f"--set {' --set '.join(items)}: invalid") from None
+
+
 def apply_overrides(data: dict[str, Any], tables: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """``data`` (scenario tables) with ``tables`` of overrides applied (see
     :meth:`Scenario.with_overrides`); raises :class:`ScenarioError` for an index out of range

@@ -175,10 +175,9 @@ def test_same_results_for_1_and_2_workers_and_dask(tmp_path):
     # every case reruns from its scenario file alone
     case = next((tmp_path / "w1" / "cases").iterdir())
     rerun = nav.simulate(nav.load_scenario(case / "scenario.toml")).summary()
-    assert read_json(case / "kinematic" / "result.json")["summary"] == read_json(
-        case / "kinematic" / "summary.json"
-    )
-    assert rerun == read_json(case / "kinematic" / "summary.json")
+    stored = read_json(case / "kinematic" / "summary.json")
+    assert read_json(case / "kinematic" / "result.json")["summary"] == stored
+    assert rerun == {k: v for k, v in stored.items() if k != "warnings"}
 
 
 def test_failing_cases_are_errors_and_the_rest_completes(tmp_path):

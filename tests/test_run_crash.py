@@ -17,7 +17,7 @@ LONG_FLIGHT = (
 
 
 def start_run(tmp_path) -> subprocess.Popen:
-    scenario = tmp_path / "long.toml"
+    scenario = tmp_path.parent / f"{tmp_path.name}-long.toml"  # not in the output folder
     scenario.write_text(LONG_FLIGHT)
     cmd = [sys.executable, "-m", "dnfsim.cli", "run", str(scenario), "--out", str(tmp_path)]
     return subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
@@ -36,7 +36,7 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
     assert not run.complete
     flight = run.results["jsbsim"]
     assert flight.status == "incomplete" and flight.t[-1] >= seen
-    assert run.results["kinematic"].status == "arrived"
+    assert run.results["kinematic"].status == "arrived"  # the 0.001-unit sphere: aligned
     p = subprocess.run([sys.executable, "-m", "dnfsim.cli", "plot", str(tmp_path / "run.mcap"),
                         "--out", str(tmp_path / "fig")], cwd=ROOT, capture_output=True,
                        text=True)  # fmt: skip

@@ -254,7 +254,7 @@ def run_task(task: Task) -> dict[str, Any]:
     try:
         data = tomllib.loads(task.scenario_text)
         scenario = nav.scenario_from_dict(data, task.scenario_path, task.scenario_text)
-        summary = run_case(scenario, task.model, out, log=task.logs)
+        summary = run_case(scenario, task.model, out, log=task.logs, force=True)
         record = {"status": batch_report.outcome(summary), "error": None, "traceback": None,
                   "summary": summary}  # fmt: skip
     except nav.InputError as err:

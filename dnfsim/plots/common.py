@@ -6,8 +6,11 @@ NED positions are drawn as North, East, altitude (= -z).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypeVar
 
 import matplotlib
 
@@ -104,8 +107,55 @@ def body_axes(state: np.ndarray) -> np.ndarray:
     return nav.body_axes(state[:, 4], state[:, 5])
 
 
-def save(fig: plt.Figure, path: Path) -> Path:
-    """Write a figure as PNG and release it."""
-    fig.savefig(path, dpi=110)
+@dataclass(frozen=True)
+class Style:
+    """How figures are written: file format, resolution, the time window shown, and the
+    most points a series is drawn with (longer runs are drawn decimated: the metrics use
+    every sample, a line of 10^5 points only costs memory)."""
+
+    fmt: str = "png"
+    dpi: int = 110
+    t0: float | None = None
+    t1: float | None = None
+    max_points: int = 20_000
+
+
+DEFAULT_STYLE = Style()
+R = TypeVar("R")
+
+
+def prepared(result: R, style: Style) -> R:
+    """``result`` cut to the style's time window and decimated to at most
+    ``style.max_points`` samples (views of its arrays, every n-th sample and the last)."""
+    t = result.t  # type: ignore[attr-defined]
+    lo = 0 if style.t0 is None else int(np.searchsorted(t, style.t0, side="left"))
+    hi = len(t) if style.t1 is None else int(np.searchsorted(t, style.t1, side="right"))
+    if hi - lo < 1:
+        raise nav.InputError(
+            f"--t0 {style.t0} --t1 {style.t1}: no sample in that window "
+            f"(the run spans {t[0]:g} .. {t[-1]:g} s)"
+        )
+    step = max(1, -(-(hi - lo) // style.max_points))
+    index = np.r_[np.arange(lo, hi, step), hi - 1] if (hi - 1 - lo) % step else slice(lo, hi, step)
+    changes: dict[str, Any] = {}
+    for f in dataclasses.fields(result):  # type: ignore[arg-type]
+        value = getattr(result, f.name)
+        if isinstance(value, np.ndarray) and value.ndim and len(value) == len(t):
+            changes[f.name] = value[index]
+    return dataclasses.replace(result, **changes)  # type: ignore[type-var]
+
+
+def unwrapped(angle: np.ndarray, around: np.ndarray | None = None) -> np.ndarray:
+    """Degrees without 360-degree jumps: ``angle`` unwrapped, or (with ``around``, itself
+    unwrapped in rad) the branch of ``angle`` nearest to ``around`` at each sample."""
+    if around is None:
+        return np.degrees(np.unwrap(angle))
+    return np.degrees(around + nav.result.wrap(angle - around))
+
+
+def save(fig: plt.Figure, path: Path, style: Style = DEFAULT_STYLE) -> Path:
+    """Write a figure (the style's format and resolution) and release it."""
+    path = path.with_suffix(f".{style.fmt}")
+    fig.savefig(path, dpi=style.dpi)
     plt.close(fig)
     return path

@@ -7,7 +7,16 @@ from pathlib import Path
 import numpy as np
 
 import nav
-from dnfsim.plots.common import body_axes, plt, save, trajectory_views
+from dnfsim.plots.common import (
+    DEFAULT_STYLE,
+    Style,
+    body_axes,
+    plt,
+    prepared,
+    save,
+    trajectory_views,
+    unwrapped,
+)
 from dnfsim.plots.kinematic import kinematic_figures
 
 FLAG_COLORS = {
@@ -36,16 +45,16 @@ def flight_tracking(flight) -> plt.Figure:
     fig, axs = plt.subplots(5, 1, figsize=(12, 12), sharex=True,
                             gridspec_kw={"height_ratios": [3, 3, 3, 3, 1.6]})  # fmt: skip
     t, ref = flight.t, flight.references
+    course = np.unwrap(flight.course_rad)
     series = (
         ("bank [deg]", np.degrees(flight.euler_rad[:, 0]), np.degrees(ref[:, 2])),
         ("flight-path angle gamma [deg]", np.degrees(flight.gamma_rad), np.degrees(ref[:, 1])),
-        ("course chi [deg]", np.degrees(nav.result.wrap(flight.course_rad)),
-         np.degrees(nav.result.wrap(ref[:, 0]))),
+        ("course chi [deg], unwrapped", np.degrees(course), unwrapped(ref[:, 0], course)),
         ("true airspeed [m/s]", flight.airspeed_mps[:, 0], ref[:, 3]),
-    )  # fmt: skip
+    )
     for ax, (label, flown, wanted) in zip(axs, series, strict=False):
         ax.plot(t, wanted, "k--", lw=1.0, label="reference")
-        ax.plot(t, flown, lw=1.4, label="flown")
+        ax.plot(t, flown, lw=1.4, label=f"flown ({flight.model})")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axs[0].legend(loc="upper right", fontsize=8)
@@ -78,7 +87,7 @@ def flight_rates(flight) -> plt.Figure:
     ax.plot(t, flight.pqr_rps[:, 2], color="k", lw=1.6, label="body yaw rate r")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("rate [rad/s]")
-    ax.set_title(f"Fig. 6 on {flight.profile.name}: rotation rates history")
+    ax.set_title(f"Fig. 6 on {flight.model}: rotation rates history")
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
@@ -99,61 +108,158 @@ def flight_surfaces(flight) -> plt.Figure:
     axs[1].set_xlabel("t [s]")
     for ax in axs:
         ax.grid(alpha=0.3)
-    fig.suptitle(f"{flight.profile.name}: inner-loop commands and aerodynamic state")
+    fig.suptitle(f"{flight.model}: inner-loop commands and aerodynamic state")
     fig.tight_layout()
     return fig
 
 
-def comparison(kin: nav.KinematicResult, flight) -> plt.Figure:
-    """V(t) for both, clearances of both, and the deviation of the flown path over time."""
-    from dnfsim.compare import deviation
+def comparison(kin: nav.KinematicResult, flight, deviation: tuple | None = None) -> plt.Figure:
+    """V over time and along the path for both, clearances of both, and the deviation of the
+    flown path over time (``deviation``: :func:`dnfsim.compare.deviation` of the full runs)."""
+    from dnfsim.compare import deviation as deviation_of
 
-    fig, axs = plt.subplots(3, 1, figsize=(12, 10), sharex=True)
+    name = flight.model
+    fig, axs = plt.subplots(4, 1, figsize=(12, 13))
     axs[0].semilogy(kin.t, np.maximum(kin.v, 1e-300), label="kinematic")
-    axs[0].semilogy(flight.t, np.maximum(flight.law[:, 7], 1e-300), label="JSBSim")
+    axs[0].semilogy(flight.t, np.maximum(flight.law[:, 7], 1e-300), label=name)
     axs[0].set_ylabel("V [-]")
-    axs[0].legend(fontsize=8)
+    axs[0].set_xlabel("t [s]")
+    for label, p, v in (("kinematic", kin.state[:, :3], kin.v),
+                        (name, flight.p_units, flight.law[:, 7])):  # fmt: skip
+        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
+        axs[1].semilogy(s, np.maximum(v, 1e-300), label=label)
+    axs[1].set_ylabel("V [-]")
+    axs[1].set_xlabel("arc length along the path [units]")
     kc = np.column_stack([kin.clearance_obstacles.min(axis=1, initial=np.inf),
                           kin.clearance_boundary])  # fmt: skip
     fc = np.column_stack([flight.clearance_obstacles.min(axis=1, initial=np.inf),
                           flight.clearance_boundary])  # fmt: skip
-    axs[1].plot(kin.t, kc[:, 0], "C0", label="kinematic: nearest obstacle")
-    axs[1].plot(kin.t, kc[:, 1], "C0--", label="kinematic: boundary")
-    axs[1].plot(flight.t, fc[:, 0], "C1", label="JSBSim: nearest obstacle")
-    axs[1].plot(flight.t, fc[:, 1], "C1--", label="JSBSim: boundary")
-    axs[1].axhline(0.0, color="r", lw=0.8)
-    axs[1].set_ylabel("clearance [units]")
-    axs[1].legend(fontsize=8, ncol=2)
-    dist, below = deviation(kin, flight)
-    axs[2].plot(flight.t, dist, label="cross-track deviation [units]")
-    axs[2].plot(flight.t, below, label="below the kinematic path [units]")
-    axs[2].set_ylabel("[units]")
+    axs[2].plot(kin.t, kc[:, 0], "C0", label="kinematic: nearest obstacle")
+    axs[2].plot(kin.t, kc[:, 1], "C0--", label="kinematic: boundary")
+    axs[2].plot(flight.t, fc[:, 0], "C1", label=f"{name}: nearest obstacle")
+    axs[2].plot(flight.t, fc[:, 1], "C1--", label=f"{name}: boundary")
+    axs[2].axhline(0.0, color="r", lw=0.8)
+    axs[2].set_ylabel("clearance [units]")
     axs[2].set_xlabel("t [s]")
-    axs[2].legend(fontsize=8)
+    t_dev, dist, below = (
+        deviation if deviation is not None else (flight.t, *deviation_of(kin, flight))
+    )
+    axs[3].plot(t_dev, dist, label="cross-track deviation (nearest kinematic point)")
+    axs[3].plot(t_dev, below, label="below the kinematic path")
+    axs[3].set_ylabel("[units]")
+    axs[3].set_xlabel("t [s]")
     for ax in axs:
         ax.grid(alpha=0.3)
-    fig.suptitle(f"{flight.scenario.name}: kinematic twin vs {flight.profile.name} "
+        ax.legend(fontsize=8, ncol=2)
+    fig.suptitle(f"{flight.scenario.name}: kinematic twin vs {name} "
                  f"({kin.status} / {flight.status})")  # fmt: skip
     fig.tight_layout()
     return fig
 
 
-def flight_figures(kin: nav.KinematicResult, flight, out_dir: str | Path) -> list[Path]:
+def flight_environment(flight) -> plt.Figure:
+    """The air flown in: the total wind and its turbulence part over time, and the ground
+    track with wind arrows (top view, north up)."""
+    fig = plt.figure(figsize=(13, 8))
+    grid = fig.add_gridspec(2, 2, width_ratios=[1.4, 1])
+    t, w, turb = flight.t, flight.wind_ned_mps, flight.turbulence_ned_mps
+    ax = fig.add_subplot(grid[0, 0])
+    for k, axis in enumerate(("north", "east", "down")):
+        ax.plot(t, w[:, k], lw=1.0, label=f"wind {axis}")
+    ax.set_ylabel("total wind (air-mass velocity) [m/s]")
+    ax.legend(fontsize=8, ncol=3)
+    ax = fig.add_subplot(grid[1, 0], sharex=ax)
+    for k, axis in enumerate(("north", "east", "down")):
+        ax.plot(t, turb[:, k], lw=0.8, label=f"turbulence {axis}")
+    ax.set_ylabel("turbulence [m/s]")
+    ax.set_xlabel("t [s]")
+    ax.legend(fontsize=8, ncol=3)
+    ax = fig.add_subplot(grid[:, 1])
+    p = flight.p_units
+    ax.plot(p[:, 1], p[:, 0], lw=1.2, label=f"{flight.model} ground track")
+    idx = np.linspace(0, len(t) - 1, min(25, len(t))).astype(int)
+    ax.quiver(p[idx, 1], p[idx, 0], w[idx, 1], w[idx, 0], color="tab:blue", width=0.004,
+              label="wind (blows to)")  # fmt: skip
+    for ob in flight.scenario.workspace.obstacles:
+        ax.add_patch(plt.Circle((ob.center_ned[1], ob.center_ned[0]), ob.radius,
+                                color="tab:red", alpha=0.3))  # fmt: skip
+    target = flight.scenario.target_ned
+    ax.plot(target[1], target[0], "k*", ms=12)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("East y [units]")
+    ax.set_ylabel("North x [units]")
+    ax.legend(fontsize=8)
+    for a in fig.axes:
+        a.grid(alpha=0.3)
+    env = flight.scenario.environment
+    fig.suptitle(f"{flight.scenario.name}: wind {env.wind_speed_mps:.1f} m/s from "
+                 f"{env.wind_from_deg:.0f} deg, turbulence {env.turbulence}, "
+                 f"{len(env.gusts)} gust(s)")  # fmt: skip
+    fig.tight_layout()
+    return fig
+
+
+def flight_sensed(flight) -> plt.Figure:
+    """What the law saw against the truth: position error, bank, gamma, course, airspeed."""
+    fig, axs = plt.subplots(5, 1, figsize=(12, 12), sharex=True)
+    t, seen = flight.t, flight.sensed
+    err_m = np.linalg.norm(seen[:, :3] - flight.p_units, axis=1) * flight.metres_per_unit
+    axs[0].plot(t, err_m, lw=1.0)
+    axs[0].set_ylabel("position error [m]")
+    course = np.unwrap(flight.course_rad)
+    for ax, label, true, sensed in (
+        (axs[1], "bank [deg]", np.degrees(flight.euler_rad[:, 0]), np.degrees(seen[:, 3])),
+        (axs[2], "gamma [deg]", np.degrees(flight.gamma_rad), np.degrees(seen[:, 4])),
+        (axs[3], "course [deg], unwrapped", np.degrees(course), unwrapped(seen[:, 5], course)),
+        (axs[4], "true airspeed [m/s]", flight.airspeed_mps[:, 0], seen[:, 6]),
+    ):
+        ax.plot(t, sensed, lw=0.8, alpha=0.8, label="sensed (what the law saw)")
+        ax.plot(t, true, "k", lw=1.2, label="true")
+        ax.set_ylabel(label)
+    axs[1].legend(fontsize=8)
+    axs[-1].set_xlabel("t [s]")
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    sn = flight.scenario.sensors
+    fig.suptitle(
+        f"{flight.scenario.name} on {flight.model}: sensed vs true (latency "
+        f"{sn.latency_s:g} s, position fix "
+        f"{'every sample' if sn.update_rate_hz is None else f'{sn.update_rate_hz:g} Hz'})"
+    )
+    fig.tight_layout()
+    return fig
+
+
+def flight_figures(
+    kin: nav.KinematicResult, flight, out_dir: str | Path, style: Style = DEFAULT_STYLE
+) -> list[Path]:
     """All figures of a closed-loop run (the kinematic twin's too); returns the paths."""
+    from dnfsim.compare import deviation
+
     out = Path(out_dir)
+    full_t = flight.t
+    dist, below = deviation(kin, flight)
+    kin, flight = prepared(kin, style), prepared(flight, style)
+    keep = np.isin(full_t, flight.t)
     s = flight.scenario
     v = flight.v_ned_mps
     axis = v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-9)
     paths = [
         ("kinematic", kin.state[:, :3], body_axes(kin.state)),
-        (f"JSBSim {flight.profile.name}", flight.p_units, axis),
+        (flight.model, flight.p_units, axis),
     ]
-    title = f"{s.name}: kinematic ({kin.status}) vs {flight.profile.name} ({flight.status})"
-    return kinematic_figures(kin, out) + [
+    title = f"{s.name}: kinematic ({kin.status}) vs {flight.model} ({flight.status})"
+    written = kinematic_figures(kin, out, style) + [
         save(trajectory_views(s.workspace, s.target_ned, paths, title),
-             out / "compare_trajectory.png"),
-        save(flight_rates(flight), out / "fig6_rates_jsbsim.png"),
-        save(flight_tracking(flight), out / "flight_tracking.png"),
-        save(flight_surfaces(flight), out / "flight_surfaces.png"),
-        save(comparison(kin, flight), out / "compare_timeseries.png"),
+             out / "compare_trajectory.png", style),
+        save(flight_rates(flight), out / "fig6_rates_jsbsim.png", style),
+        save(flight_tracking(flight), out / "flight_tracking.png", style),
+        save(flight_surfaces(flight), out / "flight_surfaces.png", style),
+        save(comparison(kin, flight, (full_t[keep], dist[keep], below[keep])),
+             out / "compare_timeseries.png", style),
     ]  # fmt: skip
+    if not s.environment.still_air:
+        written.append(save(flight_environment(flight), out / "flight_environment.png", style))
+    if s.sensors.enabled:
+        written.append(save(flight_sensed(flight), out / "flight_sensed.png", style))
+    return written

@@ -7,7 +7,15 @@ from pathlib import Path
 import numpy as np
 
 import nav
-from dnfsim.plots.common import body_axes, plt, save, trajectory_views
+from dnfsim.plots.common import (
+    DEFAULT_STYLE,
+    Style,
+    body_axes,
+    plt,
+    prepared,
+    save,
+    trajectory_views,
+)
 
 
 def kinematic_rates(result: nav.KinematicResult) -> plt.Figure:
@@ -66,16 +74,19 @@ def kinematic_diagnostics(result: nav.KinematicResult) -> plt.Figure:
     return fig
 
 
-def kinematic_figures(result: nav.KinematicResult, out_dir: str | Path) -> list[Path]:
+def kinematic_figures(
+    result: nav.KinematicResult, out_dir: str | Path, style: Style = DEFAULT_STYLE
+) -> list[Path]:
     """All figures of a kinematic run, written to ``out_dir`` (created); returns the paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    result = prepared(result, style)
     s = result.scenario
     paths = [("kinematic", result.state[:, :3], body_axes(result.state))]
+    title = f"{s.name}: trajectory ({result.status})"
     return [
-        save(trajectory_views(s.workspace, s.target_ned, paths,
-                              f"{s.name}: trajectory ({result.status})"),
-             out / "fig3-5_trajectory.png"),
-        save(kinematic_rates(result), out / "fig6_rates.png"),
-        save(kinematic_diagnostics(result), out / "kinematic_diagnostics.png"),
+        save(trajectory_views(s.workspace, s.target_ned, paths, title),
+             out / "fig3-5_trajectory.png", style),
+        save(kinematic_rates(result), out / "fig6_rates.png", style),
+        save(kinematic_diagnostics(result), out / "kinematic_diagnostics.png", style),
     ]  # fmt: skip
