@@ -11,7 +11,9 @@ motion, so a vehicle moving backwards counts the way it moves) is judged on:
   turn radius at cruise, ``V_cruise / min(g tan(phi_max) / V_cruise, max_turn_rate)``;
 * ``speed_above_cruise_fraction`` -- a speed above the cruise airspeed;
 
-each as a fraction of the path's length; ``unflyable_fraction`` is the share failing any.
+each as a fraction of the path's length up to the twin's capture (the reference an
+aircraft flies towards: what the twin does inside the capture sphere is not asked of it);
+``unflyable_fraction`` is the share failing any.
 """
 
 from __future__ import annotations
@@ -32,7 +34,9 @@ def reference_feasibility(kin: KinematicResult, profile: AircraftProfile, mpu: f
     lim = limits_of(profile)
     cruise = lim.cruise_airspeed_mps
     min_radius_m = cruise / min(lim.g_tan_max_bank / cruise, lim.max_turn_rate_rps)
-    p = kin.state[:, :3]
+    inside = np.flatnonzero(kin.position_error <= kin.finish.capture_radius)
+    end = int(inside[0]) + 1 if inside.size else len(kin.t)
+    p = kin.state[:end, :3]
     step = np.diff(p, axis=0)
     length = np.linalg.norm(step, axis=1)
     moving = length > 0
@@ -55,7 +59,7 @@ def reference_feasibility(kin: KinematicResult, profile: AircraftProfile, mpu: f
     direction[moving] = step[moving] / length[moving, None]
     gamma = -np.arcsin(np.clip(direction[:, 2], -1.0, 1.0))
     steep = (gamma > lim.max_climb_gamma_rad) | (gamma < -lim.max_descent_gamma_rad)
-    speed_mps = length / np.diff(kin.t) * mpu
+    speed_mps = length / np.diff(kin.t[:end]) * mpu
     fast = speed_mps > cruise
     cos_turn = np.clip(np.einsum("ij,ij->i", direction[:-1], direction[1:]), -1.0, 1.0)
     mean_length = 0.5 * (length[:-1] + length[1:])
