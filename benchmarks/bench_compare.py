@@ -1,13 +1,22 @@
-"""Cost of the comparison's cross-track distance (``dnfsim.compare.distance_to_path``).
+"""Cost of the comparison's path metrics (``dnfsim.compare.paths``), with references.
 
-Side by side in one run, best of several repeats: the k-d tree search against testing
-every segment of the kinematic path (numpy, in chunks of points), on
+Two cases:
 
-* ``paper``: the c172p flight of scenarios/paper.toml against its kinematic twin;
-* ``long``: 12 000 points (a 600 s flight at 20 Hz) near a 30 000-sample random walk (a
-  600 s kinematic run at 50 Hz).
+* ``paper``: the c172p flight of scenarios/paper.toml (20 Hz, about 5000 samples) against
+  its kinematic twin (50 Hz, about 3700 samples);
+* ``long``: two 30 000-sample paths (600 s at 50 Hz): a smooth winding reference and a
+  flown path lagging it in time, a few units off to the side, with sample noise.
 
-Both must give the same distances. The last line is one JSON object of the figures.
+For each, side by side in one run (best of several repeats, interleaved):
+
+* cross-track: the k-d tree search (``distance_to_path``) against testing every segment
+  (numpy, in chunks of points); both must give the same distances;
+* Fréchet: the banded dynamic programme (``discrete_frechet`` inside ``frechet``) against
+  the same programme over every cell of the grid (once for ``long``); both must agree;
+* Hausdorff (continuous, ``hausdorff``) beside its vertex-only lower bound;
+* the arc-length and time aligned deviations, and ``path_metrics`` (all of them at once).
+
+The last line is one JSON object of the figures.
 """
 
 import json
@@ -18,13 +27,22 @@ from pathlib import Path
 import numpy as np
 
 import nav
-from dnfsim.compare import distance_to_path
+from dnfsim.compare.paths import (
+    aligned_arclength,
+    aligned_time,
+    distance_to_path,
+    frechet,
+    hausdorff,
+    path_metrics,
+    resample,
+)
 from fdm_bridge import load_profile
 from fdm_bridge.flight import fly
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper.toml"
 REPEATS = 3
 SEED = 11
+LONG_SAMPLES = 30_000
 
 
 def every_segment(points: np.ndarray, path: np.ndarray, chunk: int = 256) -> np.ndarray:
@@ -41,38 +59,132 @@ def every_segment(points: np.ndarray, path: np.ndarray, chunk: int = 256) -> np.
     return out
 
 
-def best_of(fn, repeats: int = REPEATS) -> tuple[float, object]:
-    best, value = math.inf, None
+def every_cell_frechet(p: np.ndarray, q: np.ndarray) -> float:
+    """Discrete Fréchet distance by the anti-diagonal programme over every cell."""
+    n, m = len(p), len(q)
+    qr = q[::-1]
+    prev2 = np.full(n + 1, np.inf)
+    prev1 = np.full(n + 1, np.inf)
+    prev1[1] = np.sum((p[0] - q[0]) ** 2)
+    for k in range(1, n + m - 1):
+        a, b = max(0, k - m + 1), min(k, n - 1)
+        cur = np.full(n + 1, np.inf)
+        e = p[a : b + 1] - qr[m - 1 - k + a : m - k + b]
+        best = np.minimum(np.minimum(prev1[a + 1 : b + 2], prev1[a : b + 1]), prev2[a : b + 1])
+        cur[a + 1 : b + 2] = np.maximum(best, np.einsum("ij,ij->i", e, e))
+        prev2, prev1 = prev1, cur
+    return float(np.sqrt(prev1[n]))
+
+
+def timed(fn) -> tuple[float, object]:
+    start = time.perf_counter()
+    value = fn()
+    return time.perf_counter() - start, value
+
+
+def best_of(fns: dict, repeats: int) -> tuple[dict, dict]:
+    """Best wall time and last value of each function, the functions interleaved."""
+    best = dict.fromkeys(fns, math.inf)
+    values = {}
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        value = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, value
+        for name, fn in fns.items():
+            elapsed, values[name] = timed(fn)
+            best[name] = min(best[name], elapsed)
+    return best, values
 
 
-def bench(name: str, points: np.ndarray, path: np.ndarray) -> dict:
-    tree_s, (d_tree, _) = best_of(lambda: distance_to_path(points, path))
-    # the reference once where it takes seconds
-    brute_s, d_brute = best_of(
-        lambda: every_segment(points, path), 1 if len(path) > 10**4 else REPEATS
+def long_paths(rng: np.random.Generator) -> tuple:
+    """A smooth 30 000-sample reference and a flown path lagging and beside it."""
+    t = np.arange(LONG_SAMPLES) / 50.0
+
+    def ref_at(s):
+        return np.c_[
+            120.0 * np.sin(0.011 * s) + 0.25 * s,
+            90.0 * np.sin(0.017 * s + 0.4),
+            15.0 * np.sin(0.031 * s),
+        ]
+
+    lag = 2.0 + 3.0 * np.sin(0.01 * t) ** 2
+    side = np.c_[np.zeros_like(t), 4.0 * np.sin(0.05 * t), 1.5 * np.cos(0.07 * t)]
+    flown = ref_at(t - lag) + side + rng.normal(0.0, 0.05, (len(t), 3))
+    return t, ref_at(t), t, flown
+
+
+def bench(name: str, t_ref, p_ref, t_flown, p_flown, full_reference_repeats: int) -> dict:
+    n_ref, n_flown = len(p_ref), len(p_flown)
+    # cross-track against every segment
+    times, values = best_of(
+        {"tree": lambda: distance_to_path(p_flown, p_ref)[0],
+         "every_segment": lambda: every_segment(p_flown, p_ref)},
+        REPEATS if n_ref * n_flown < 10**8 else 1,
+    )  # fmt: skip
+    cross_diff = float(np.max(np.abs(values["tree"] - values["every_segment"])))
+    if cross_diff > 1e-9:
+        raise RuntimeError(f"{name}: the two cross-track searches differ by {cross_diff}")
+    # Fréchet: the banded programme against every cell, on the same resampled paths
+    f_times, f_values = best_of({"frechet": lambda: frechet(p_ref, p_flown)}, REPEATS)
+    result = f_values["frechet"]
+    spacing = max(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)) for p in (p_ref, p_flown))
+    ra, rb = resample(p_ref, spacing / 10_000), resample(p_flown, spacing / 10_000)
+    assert (len(ra), len(rb)) == result.samples
+    full_times, full_values = best_of(
+        {"every_cell": lambda: every_cell_frechet(ra, rb)}, full_reference_repeats
     )
-    agree = float(np.max(np.abs(d_tree - d_brute)))
-    if agree > 1e-9:
-        raise RuntimeError(f"{name}: the two searches differ by {agree}")
-    print(
-        f"{name:6s} {len(points):6d} points, {len(path):6d}-sample path: k-d tree "
-        f"{tree_s * 1e3:8.1f} ms, every segment {brute_s * 1e3:8.1f} ms, "
-        f"speed-up {brute_s / tree_s:6.1f} x (max difference {agree:.1e})"
+    frechet_diff = abs(full_values["every_cell"] - result.distance)
+    if frechet_diff > 1e-9:
+        raise RuntimeError(f"{name}: banded and every-cell Fréchet differ by {frechet_diff}")
+    # the rest
+    m_times, m_values = best_of(
+        {
+            "hausdorff": lambda: hausdorff(p_flown, p_ref),
+            "vertex_hausdorff": lambda: max(
+                distance_to_path(p_flown, p_ref)[0].max(), distance_to_path(p_ref, p_flown)[0].max()
+            ),
+            "aligned_arclength": lambda: aligned_arclength(p_ref, p_flown),
+            "aligned_time": lambda: aligned_time(t_ref, p_ref, t_flown, p_flown),
+            "path_metrics": lambda: path_metrics(t_ref, p_ref, t_flown, p_flown),
+        },
+        REPEATS,
     )
-    return {
+    h = m_values["hausdorff"]
+    figures = {
         "case": name,
-        "points": len(points),
-        "path_samples": len(path),
-        "tree_s": tree_s,
-        "every_segment_s": brute_s,
-        "speedup": brute_s / tree_s,
-        "max_difference": agree,
+        "ref_samples": n_ref,
+        "flown_samples": n_flown,
+        "cross_track_tree_s": times["tree"],
+        "cross_track_every_segment_s": times["every_segment"],
+        "cross_track_speedup": times["every_segment"] / times["tree"],
+        "cross_track_max_difference": cross_diff,
+        "frechet_s": f_times["frechet"],
+        "frechet_every_cell_s": full_times["every_cell"],
+        "frechet_speedup": full_times["every_cell"] / f_times["frechet"],
+        "frechet_samples": list(result.samples),
+        "frechet_max_difference": frechet_diff,
+        "hausdorff_s": m_times["hausdorff"],
+        "vertex_hausdorff_s": m_times["vertex_hausdorff"],
+        "hausdorff_minus_vertex_only": h.distance - m_values["vertex_hausdorff"],
+        "aligned_arclength_s": m_times["aligned_arclength"],
+        "aligned_time_s": m_times["aligned_time"],
+        "path_metrics_s": m_times["path_metrics"],
+        "metrics": m_values["path_metrics"],
     }
+    print(
+        f"{name}: {n_flown} flown samples against a {n_ref}-sample reference\n"
+        f"  cross-track  k-d tree {times['tree'] * 1e3:8.1f} ms, every segment "
+        f"{times['every_segment'] * 1e3:8.1f} ms: {figures['cross_track_speedup']:.1f} x "
+        f"(max difference {cross_diff:.1e})\n"
+        f"  Fréchet      banded   {f_times['frechet'] * 1e3:8.1f} ms, every cell   "
+        f"{full_times['every_cell'] * 1e3:8.1f} ms: {figures['frechet_speedup']:.1f} x "
+        f"({result.samples[0]} x {result.samples[1]} resampled, difference {frechet_diff:.1e})\n"
+        f"  Hausdorff    {m_times['hausdorff'] * 1e3:8.1f} ms (vertex-only lower bound "
+        f"{m_times['vertex_hausdorff'] * 1e3:.1f} ms, {figures['hausdorff_minus_vertex_only']:.2e}"
+        f" below)\n"
+        f"  aligned      arc length {m_times['aligned_arclength'] * 1e3:.1f} ms, time "
+        f"{m_times['aligned_time'] * 1e3:.1f} ms\n"
+        f"  path_metrics {m_times['path_metrics'] * 1e3:8.1f} ms: "
+        + ", ".join(f"{k} {v:.3f}" for k, v in m_values["path_metrics"].items())
+    )
+    return figures
 
 
 def main() -> None:
@@ -80,9 +192,10 @@ def main() -> None:
     flight = fly(scenario, load_profile("c172p"))
     kin = nav.simulate(scenario)
     rng = np.random.default_rng(SEED)
-    walk = np.cumsum(rng.normal(0.0, 0.3, (30_000, 3)), axis=0)
-    near = walk[rng.integers(0, len(walk), 12_000)] + rng.normal(0.0, 5.0, (12_000, 3))
-    results = [bench("paper", flight.p_units, kin.state[:, :3]), bench("long", near, walk)]
+    results = [
+        bench("paper", kin.t, kin.state[:, :3], flight.t, flight.p_units, REPEATS),
+        bench("long", *long_paths(rng), 1),
+    ]
     print(json.dumps({"compare_benchmark": results}))
 
 

@@ -81,7 +81,8 @@ class _Segments:
             self.a, self.ab = v, np.zeros_like(v)
         self.ab2 = np.maximum(np.einsum("ij,ij->i", self.ab, self.ab), 1e-300)
         length = np.sqrt(self.ab2)
-        size_class = np.floor(np.log(length / length.max()) / np.log(4.0)).clip(-12, 0)
+        # classes [4^c, 4^(c+1)) times the longest, c = -1 holding the longest itself
+        size_class = np.floor(np.log(length / length.max()) / np.log(4.0)).clip(-12, -1)
         self.classes = []  # (tree of the midpoints, their segment indices, half the longest)
         for c in np.unique(size_class):
             members = np.flatnonzero(size_class == c)
@@ -117,19 +118,24 @@ class _Segments:
             d_lo, i_lo = self._nearest_chunk(p[:mid])
             d_hi, i_hi = self._nearest_chunk(p[mid:])
             return np.r_[d_lo, d_hi], np.r_[i_lo, i_hi]
-        n_seg = len(self.a)
-        keys = [
-            np.repeat(np.arange(len(p)), n) * n_seg
-            + members[np.concatenate(tree.query_ball_point(p, r)).astype(int)]
-            for (tree, members, _), r, n in zip(classes, reach, counts, strict=True)
-        ]
-        rows, cols = np.divmod(np.unique(np.concatenate(keys)), n_seg)  # row-major, in order
-        d = self.distance_to_segments(p[rows], cols)
-        starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
-        best = np.minimum.reduceat(d, starts)
-        at_best = np.flatnonzero(d == np.repeat(best, np.diff(np.r_[starts, len(d)])))
-        _, first = np.unique(rows[at_best], return_index=True)  # first segment at the minimum
-        return best, cols[at_best[first]]
+        best = np.full(len(p), np.inf)
+        arg = np.full(len(p), len(self.a))
+        for (tree, members, _), r, n in zip(classes, reach, counts, strict=True):
+            has = np.flatnonzero(n)
+            if has.size == 0:
+                continue
+            found = tree.query_ball_point(p, r, return_sorted=False)
+            rows = np.repeat(np.arange(len(p)), n)  # grouped by point
+            cols = members[np.concatenate(found).astype(int)]
+            d = self.distance_to_segments(p[rows], cols)
+            starts = (np.cumsum(n) - n)[has]
+            c_best = np.minimum.reduceat(d, starts)
+            tie = d == np.repeat(c_best, n[has])
+            c_arg = np.minimum.reduceat(np.where(tie, cols, len(self.a)), starts)
+            # the classes are disjoint: keep the nearer, the lower segment index on a tie
+            better = (c_best < best[has]) | ((c_best == best[has]) & (c_arg < arg[has]))
+            best[has[better]], arg[has[better]] = c_best[better], c_arg[better]
+        return best, arg
 
 
 def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 1024) -> tuple:
