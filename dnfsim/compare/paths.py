@@ -341,23 +341,48 @@ def discrete_frechet(p: np.ndarray, q: np.ndarray) -> float:
     -----
     The dynamic programme ``D[i, j] = max(d_ij, min(D[i-1, j], D[i, j-1], D[i-1, j-1]))``
     runs over anti-diagonals ``i + j = k`` (one vectorised numpy step each, on squared
-    distances), and only over the band of cells that can lie on an optimal coupling:
-    any coupling's largest distance is an upper bound (the one walking both sequences
-    by arc-length fraction is used), and a cell whose ``D`` exceeds it is dropped; each
-    diagonal spans only the cells reachable from the previous kept ones. The cost is
-    ``O((n + m) w)`` for a band ``w`` cells wide (the cells within the bound of each
-    other): narrow for two paths near each other, ``O(n m)`` at worst (a path and its
-    reversal).
+    distances), and only over a band of cells: given a bound ``e``, a cell whose ``D``
+    exceeds ``e`` cannot lead to a coupling within ``e``, so each diagonal spans only the
+    cells reachable from the previous ones within ``e``; every cell with ``D <= e`` is
+    then exact (its best predecessor is within ``e`` too), so if the end cell is within
+    ``e``, its value is the answer. ``e`` starts
+    a quarter above a lower bound (the two end pairs; every vertex is paired with some
+    vertex of the other sequence, so the largest nearest-vertex distance) and doubles on
+    failure, up to an upper bound (the largest distance of the coupling walking both
+    sequences by arc-length fraction), where it cannot fail. The cost is ``O((n + m) w)``
+    for a band ``w`` cells wide (the cells within ``e`` of each other): narrow for two
+    paths near each other, ``O(n m)`` at worst (a path against its reversal).
     """
     p = _as_path(p, "p")
     q = _as_path(q, "q")
-    n, m = len(p), len(q)
     ip, iq = _fraction_coupling(p, q)
     diff = p[ip] - q[iq]
-    ub2 = float(np.einsum("ij,ij->i", diff, diff).max())
-    if ub2 == 0.0:
+    upper2 = float(np.einsum("ij,ij->i", diff, diff).max())
+    if upper2 == 0.0:
         return 0.0
-    ub2 *= 1.0 + 1e-9  # slack for rounding: dropping fewer cells only costs time
+    upper2 *= 1.0 + 1e-9  # slack for rounding: a wider band only costs time
+    lower = max(
+        float(np.linalg.norm(p[0] - q[0])),
+        float(np.linalg.norm(p[-1] - q[-1])),
+        float(cKDTree(q).query(p)[0].max()),
+        float(cKDTree(p).query(q)[0].max()),
+    )
+    bound2 = (1.25 * lower) ** 2 if lower > 0.0 else upper2 / 256.0
+    while True:
+        bound2 = min(bound2, upper2)
+        end2 = _banded_frechet2(p, q, bound2)
+        if end2 is not None:
+            return float(np.sqrt(end2))
+        if bound2 == upper2:
+            raise RuntimeError("discrete_frechet: no coupling within the upper bound (a bug)")
+        bound2 *= 4.0
+
+
+def _banded_frechet2(p: np.ndarray, q: np.ndarray, bound2: float) -> float | None:
+    """``D[n-1, m-1]`` (squared, exact) of :func:`discrete_frechet`'s programme restricted
+    to the cells reachable within ``bound2``; ``None`` if some diagonal has no cell within
+    it (the last diagonal is the end cell: the distance is then above the bound)."""
+    n, m = len(p), len(q)
     qr = np.ascontiguousarray(q[::-1])
     inf = np.inf
     # three rotating diagonals; entry i + 1 holds cell i (entry 0 stays inf: "i = -1")
@@ -365,8 +390,10 @@ def discrete_frechet(p: np.ndarray, q: np.ndarray) -> float:
     written = [(0, -1)] * 3  # range of cells written in each buffer (reset before reuse)
     diag[0][1] = np.sum((p[0] - q[0]) ** 2)
     written[0] = (0, 0)
-    lo1, hi1 = 0, 0  # kept (finite) cells of diagonal k - 1
-    lo2, hi2 = n, -1  # ... of diagonal k - 2 (none yet)
+    if diag[0][1] > bound2:
+        return None
+    lo1, hi1 = 0, 0  # first and last cell within the bound on diagonal k - 1
+    lo2, hi2 = n, -1  # ... on diagonal k - 2 (none yet)
     for k in range(1, n + m - 1):
         prev1, prev2, cur = diag[(k - 1) % 3], diag[(k - 2) % 3], diag[k % 3]
         a = max(k - m + 1, min(lo1, lo2 + 1))
@@ -374,21 +401,19 @@ def discrete_frechet(p: np.ndarray, q: np.ndarray) -> float:
         w0, w1 = written[k % 3]
         cur[w0 + 1 : w1 + 2] = inf
         written[k % 3] = (a, b)
-        if a > b:
-            raise RuntimeError("discrete_frechet: no coupling within the bound (a bug)")
         e = p[a : b + 1] - qr[m - 1 - k + a : m - k + b]  # cells (i, k - i), i = a..b
-        best = np.minimum(prev1[a + 1 : b + 2], prev1[a : b + 1])  # from (i, j-1), (i-1, j)
+        best = cur[a + 1 : b + 2]
+        np.minimum(prev1[a + 1 : b + 2], prev1[a : b + 1], out=best)  # (i, j-1), (i-1, j)
         np.minimum(best, prev2[a : b + 1], out=best)  # from (i-1, j-1)
         np.maximum(best, np.einsum("ij,ij->i", e, e), out=best)
-        best[best > ub2] = inf
-        cur[a + 1 : b + 2] = best
-        kept = best < inf
+        # cells above the bound stay (they only lead to cells above it), but bound the band
+        kept = best <= bound2
         first = int(kept.argmax())
         if not kept[first]:
-            raise RuntimeError("discrete_frechet: no coupling within the bound (a bug)")
+            return None
         lo2, hi2 = lo1, hi1
         lo1, hi1 = a + first, b - int(kept[::-1].argmax())
-    return float(np.sqrt(diag[(n + m - 2) % 3][n]))
+    return float(diag[(n + m - 2) % 3][n])
 
 
 class FrechetResult(NamedTuple):
