@@ -10,7 +10,8 @@ Two cases:
 For each, side by side in one run (best of several repeats, interleaved):
 
 * cross-track: the k-d tree search (``distance_to_path``) against testing every segment
-  (numpy, in chunks of points); both must give the same distances;
+  (numpy, in chunks of points; on an evenly spaced ninth of the flown samples for
+  ``long``); both must give the same distances;
 * Fréchet: the banded dynamic programme (``discrete_frechet`` inside ``frechet``) against
   the same programme over every cell of the grid (once for ``long``); both must agree;
 * Hausdorff (continuous, ``hausdorff``) beside its vertex-only lower bound;
@@ -43,6 +44,7 @@ SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper.toml"
 REPEATS = 3
 SEED = 11
 LONG_SAMPLES = 30_000
+CROSS_TRACK_PAIRS = 1e8  # (point, segment) pairs the every-segment reference tests
 
 
 def every_segment(points: np.ndarray, path: np.ndarray, chunk: int = 256) -> np.ndarray:
@@ -112,11 +114,14 @@ def long_paths(rng: np.random.Generator) -> tuple:
 
 def bench(name: str, t_ref, p_ref, t_flown, p_flown, full_reference_repeats: int) -> dict:
     n_ref, n_flown = len(p_ref), len(p_flown)
-    # cross-track against every segment
+    # cross-track against every segment (on a subset of the flown samples where that
+    # would take minutes)
+    step = max(1, round(n_ref * n_flown / CROSS_TRACK_PAIRS))
+    sub = p_flown[::step]
     times, values = best_of(
-        {"tree": lambda: distance_to_path(p_flown, p_ref)[0],
-         "every_segment": lambda: every_segment(p_flown, p_ref)},
-        REPEATS if n_ref * n_flown < 10**8 else 1,
+        {"tree": lambda: distance_to_path(sub, p_ref)[0],
+         "every_segment": lambda: every_segment(sub, p_ref)},
+        REPEATS if step == 1 else 1,
     )  # fmt: skip
     cross_diff = float(np.max(np.abs(values["tree"] - values["every_segment"])))
     if cross_diff > 1e-9:
@@ -151,6 +156,7 @@ def bench(name: str, t_ref, p_ref, t_flown, p_flown, full_reference_repeats: int
         "case": name,
         "ref_samples": n_ref,
         "flown_samples": n_flown,
+        "cross_track_compared_samples": len(sub),
         "cross_track_tree_s": times["tree"],
         "cross_track_every_segment_s": times["every_segment"],
         "cross_track_speedup": times["every_segment"] / times["tree"],
@@ -172,7 +178,7 @@ def bench(name: str, t_ref, p_ref, t_flown, p_flown, full_reference_repeats: int
         f"{name}: {n_flown} flown samples against a {n_ref}-sample reference\n"
         f"  cross-track  k-d tree {times['tree'] * 1e3:8.1f} ms, every segment "
         f"{times['every_segment'] * 1e3:8.1f} ms: {figures['cross_track_speedup']:.1f} x "
-        f"(max difference {cross_diff:.1e})\n"
+        f"(on {len(sub)} flown samples, max difference {cross_diff:.1e})\n"
         f"  Fréchet      banded   {f_times['frechet'] * 1e3:8.1f} ms, every cell   "
         f"{full_times['every_cell'] * 1e3:8.1f} ms: {figures['frechet_speedup']:.1f} x "
         f"({result.samples[0]} x {result.samples[1]} resampled, difference {frechet_diff:.1e})\n"

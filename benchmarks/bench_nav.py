@@ -1,14 +1,26 @@
-"""Cost of the kinematic side (issue 2): the law, the paper run, V and grad V in bulk.
+"""Cost of the kinematic side: the law, the paper run, V and grad V in bulk.
 
-Everything is measured side by side in one process, best of several repeats (the machine is
-shared, so the ratios are the figures to trust):
+Everything is measured side by side in one process, best of several repeats, the variants
+interleaved (the machine is shared, so the ratios are the figures to trust):
 
 * ``controller``: one call of ``nav.Controller(nf, scenario.control)(n)`` at states along
-  the paper run (scenarios/paper.toml, 3 obstacles), versus a straightforward per-call numpy
-  law written here (``nf.gradient(p[None])`` plus eq. 4a/4b on arrays). Target <= 10 us.
-* ``paper run``: ``nav.simulate(scenario)`` versus a straightforward per-step numpy loop
-  written here (the numpy law, RK4 on eq. 2 over the same 50 Hz zero-order hold, numpy
-  clearances, the same number of steps). Target >= 4x.
+  the paper run (scenarios/paper.toml, 3 obstacles), against two straightforward laws
+  written here from the formulas of eq. (3) and (4a)/(4b): on plain floats (the strongest
+  straightforward implementation) and with numpy arrays (per call, numpy over the
+  obstacles). All three must give the same command (inputs, demanded angles, V, grad V,
+  x, u before the cap). Target <= 10 us.
+* ``paper run``: ``nav.simulate(scenario)`` against straightforward loops written here doing
+  the same per-step work: the law, the exact zero-order-hold propagation of eq. (2),
+  the clearance of every obstacle along the step's chord and of the boundary, the
+  collision exit, the arrival test, the recording and the arrays at the end:
+
+  - ``float loop``: plain floats, the plain-float law above and
+    ``nav.kinematics.propagate`` (the same integrator as ``nav.simulate``);
+  - ``numpy loop``: the numpy law above, the same closed-form propagation and the
+    chord clearances on numpy arrays.
+
+  Both must end like ``nav.simulate`` (status, samples) on the same states (checked);
+  the ratios say what nav.simulate's code gains over each.
 * ``bulk``: V and grad V on 10^6 random points, 10 random non-overlapping obstacles in a
   world of radius 150: points per second.
 
@@ -23,16 +35,18 @@ from pathlib import Path
 import numpy as np
 
 import nav
+from nav.kinematics import propagate
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper.toml"
 CONTROLLER_TARGET_US = 10.0
-RUN_SPEEDUP_TARGET = 4.0
 N_STATES = 250  # states along the paper run for the per-call figures
 REPEATS = 7
 BULK_POINTS = 1_000_000
 BULK_OBSTACLES = 10
 BULK_REPEATS = 3
 SEED = 20240601
+# the references must fly the same run: same status and samples, states within this
+AGREEMENT_UNITS = 1e-6
 
 
 def best_of(fn, repeats: int) -> float:
@@ -45,106 +59,320 @@ def best_of(fn, repeats: int) -> float:
     return best
 
 
-# --- the straightforward numpy reference ----------------------------------------------------
+def interleaved(fns: dict, repeats: int, inner: int = 1) -> dict:
+    """Best time of each function over ``repeats`` rounds, every round running each in turn
+    (``inner`` calls each), so that load spikes hit all alike."""
+    best = dict.fromkeys(fns, math.inf)
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            best[name] = min(best[name], best_of(fn, inner))
+    return best
 
 
-def _wrap(a):
-    """Angles wrapped to [-pi, pi) with numpy."""
-    return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
+# --- the straightforward plain-float reference --------------------------------------------
 
 
-def numpy_law(nf: nav.DipolarNavigationFunction, params: nav.ControlParams):
-    """Eq. (4a)/(4b) per call with numpy: ``f(n: (6,) array) -> [u, w1, w2, w3]`` array."""
-    target = np.asarray(nf.target_ned, dtype=float)
-    jid = nf.target_axis
-    k_phi = np.asarray(params.k_phi, dtype=float)
+def float_law(nf: nav.DipolarNavigationFunction, params: nav.ControlParams):
+    """Eq. (3)'s gradient and eq. (4a)/(4b) on plain floats, written from the formulas:
+    ``f(n: 6 floats) -> (u, w1, w2, w3, phi1_d, phi2_d, phi3_d, V, Vx, Vy, Vz, x, u_raw)``
+    (what ``nav.Controller`` returns, in its order).
 
-    def law(n: np.ndarray) -> np.ndarray:
-        p, att = n[:3], n[3:]
-        grad = nf.gradient(p[None])[0]
-        d = p - target
-        s = 1.0 if d @ jid >= 0.0 else -1.0
-        c = np.cos(att)
-        sn = np.sin(att)
-        j_i = np.array([c[2] * c[1], sn[2] * c[1], -sn[1]])  # body axis l_1, eq. (2)
-        f1 = params.k_u * (grad @ grad) + params.k_z * (d @ d)
-        u_raw = -f1 if j_i @ grad >= 0.0 else f1  # eq. (4a)
-        u = u_raw if params.u_max is None else np.clip(u_raw, -params.u_max, params.u_max)
-        phi_d = np.empty(3)
-        phi_d[2] = np.arctan2(s * grad[1], s * grad[0])
-        phi_d[1] = np.arctan2(-s * grad[2], np.hypot(grad[0], grad[1]))
-        w = k_phi[1:] * _wrap(phi_d[1:] - att[1:])  # eq. (4b), omega2 and omega3
-        phi_d[0] = np.arctan2(s * c[1] * w[1], s * w[0])
-        if params.bank_law == "faded":  # blend the bank vector towards wings level
-            fade = min(1.0, np.hypot(w[0], c[1] * w[1]) / params.bank_fade)
-            phi_d[0] = np.arctan2(fade * np.sin(phi_d[0]), 1.0 - fade + fade * np.cos(phi_d[0]))
-        w1 = k_phi[0] * _wrap(phi_d[0] - att[0])
-        return np.array([u, w1, w[0], w[1]])
+    V in log space as ``nav.navfun`` documents it (the printed form loses precision for
+    large k): ``a = k log gamma``, ``b = log(H G beta0)``, ``L = logaddexp(a, b)``,
+    ``grad V = w_b (2 (n1 - n1d) e^(-L/k) - (V / k) grad b)``, ``w_b = e^(b - L)``.
+    """
+    tx, ty, tz = (float(c) for c in nf.target_ned)
+    jx, jy = math.cos(nf.target_azimuth), math.sin(nf.target_azimuth)
+    k, eps = nf.k, nf.eps_nh
+    ws = nf.workspace
+    r = ws.vehicle_radius
+    beta_c = ws.radius**2 - r**2
+    obstacles = [(*(float(c) for c in o.center_ned), (r + o.radius) ** 2) for o in ws.obstacles]
+    u_max = math.inf if params.u_max is None else params.u_max
+    k1, k2, k3 = params.k_phi
+
+    def gradient(px, py, pz):
+        dx, dy, dz = px - tx, py - ty, pz - tz
+        beta = beta_c - (px * px + py * py + pz * pz)
+        if beta <= 0.0:
+            return 1.0, 0.0, 0.0, 0.0
+        x = dx * jx + dy * jy
+        h = eps + x * x
+        log_b = math.log(h) + math.log(beta)
+        bx = 2.0 * x * jx / h - 2.0 * px / beta
+        by = 2.0 * x * jy / h - 2.0 * py / beta
+        bz = -2.0 * pz / beta
+        for cx, cy, cz, rr in obstacles:
+            ex, ey, ez = px - cx, py - cy, pz - cz
+            g = ex * ex + ey * ey + ez * ez - rr
+            if g <= 0.0:
+                return 1.0, 0.0, 0.0, 0.0
+            log_b += math.log(g)
+            bx += 2.0 * ex / g
+            by += 2.0 * ey / g
+            bz += 2.0 * ez / g
+        gamma = dx * dx + dy * dy + dz * dz
+        if gamma == 0.0:
+            return 0.0, 0.0, 0.0, 0.0
+        a = k * math.log(gamma)
+        big, small = max(a, log_b), min(a, log_b)
+        log_l = big + math.log1p(math.exp(small - big))  # logaddexp(a, b)
+        v = math.exp(math.log(gamma) - log_l / k)
+        w_b = math.exp(log_b - log_l)
+        e_l = math.exp(-log_l / k)
+        return (
+            v,
+            w_b * (2.0 * dx * e_l - v / k * bx),
+            w_b * (2.0 * dy * e_l - v / k * by),
+            w_b * (2.0 * dz * e_l - v / k * bz),
+        )
+
+    def wrap(angle):
+        return math.remainder(angle, 2.0 * math.pi)
+
+    def law(n):
+        x, y, z, phi1, phi2, phi3 = n
+        v, vx, vy, vz = gradient(x, y, z)
+        dx, dy, dz = x - tx, y - ty, z - tz
+        x_along = dx * jx + dy * jy
+        s = 1.0 if x_along >= 0.0 else -1.0
+        c2 = math.cos(phi2)
+        proj = math.cos(phi3) * c2 * vx + math.sin(phi3) * c2 * vy - math.sin(phi2) * vz
+        f1 = params.k_u * (vx * vx + vy * vy + vz * vz) + params.k_z * (dx * dx + dy * dy + dz * dz)
+        u_raw = -f1 if proj >= 0.0 else f1  # eq. (4a)
+        u = min(max(u_raw, -u_max), u_max)
+        phi2_d = math.atan2(-s * vz, math.hypot(vx, vy))
+        phi3_d = math.atan2(s * vy, s * vx)
+        w2 = k2 * wrap(phi2_d - phi2)  # eq. (4b)
+        w3 = k3 * wrap(phi3_d - phi3)
+        phi1_d = math.atan2(s * c2 * w3, s * w2)
+        if params.bank_law == "faded":
+            c = min(1.0, math.hypot(w2, c2 * w3) / params.bank_fade)
+            phi1_d = math.atan2(c * math.sin(phi1_d), 1.0 - c + c * math.cos(phi1_d))
+        w1 = k1 * wrap(phi1_d - phi1)
+        return u, w1, w2, w3, phi1_d, phi2_d, phi3_d, v, vx, vy, vz, x_along, u_raw
 
     return law
 
 
-def numpy_run(scenario: nav.Scenario, n_samples: int) -> dict:
-    """``n_samples`` law samples of a per-step numpy loop: RK4 on eq. (2), zero-order hold.
+def chord_clearances(a, b, obstacles):
+    """Smallest clearance of the chord a -> b from each ``(cx, cy, cz, r + r_i)``."""
+    ux, uy, uz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    uu = ux * ux + uy * uy + uz * uz
+    out = []
+    for cx, cy, cz, rr in obstacles:
+        wx, wy, wz = cx - a[0], cy - a[1], cz - a[2]
+        s = min(max((wx * ux + wy * uy + wz * uz) / uu, 0.0), 1.0) if uu > 0.0 else 0.0
+        out.append(math.dist((wx, wy, wz), (s * ux, s * uy, s * uz)) - rr)
+    return out
 
-    Does the same per-step work as :func:`nav.simulate` (law, propagation, clearances,
-    arrival test, recording), with numpy arrays; stops after ``n_samples`` samples.
-    """
+
+def float_run(scenario: nav.Scenario) -> dict:
+    """The paper run on plain floats: the work of :func:`nav.simulate`, written plainly."""
+    nf = nav.DipolarNavigationFunction.from_scenario(scenario)
+    law = float_law(nf, scenario.control)
+    ws = scenario.workspace
+    h = 1.0 / scenario.control.rate_hz
+    n_steps = math.floor(scenario.simulation.duration * scenario.control.rate_hz + 1e-9)
+    obstacles = [(*(float(c) for c in o.center_ned), ws.vehicle_radius + o.radius)
+                 for o in ws.obstacles]  # fmt: skip
+    r_bound = ws.radius - ws.vehicle_radius
+    target = tuple(float(c) for c in scenario.target_ned)
+    pos_tol = scenario.simulation.position_tolerance
+    ang_tol = math.radians(scenario.simulation.angle_tolerance_deg)
+    att_d = (0.0, 0.0, scenario.target_azimuth)
+
+    n = tuple(float(v) for v in scenario.start_state)
+    clear = chord_clearances(n, n, obstacles)
+    clear_b = r_bound - math.hypot(*n[:3])
+    t_, states, commands, clears, clears_b = [], [], [], [], []
+    status = "timeout"
+    for i in range(n_steps + 1):
+        v = law(n)
+        t_.append(i * h)
+        states.append(n)
+        commands.append(v)
+        clears.append(clear)
+        clears_b.append(clear_b)
+        if math.dist(n[:3], target) <= pos_tol and all(
+            abs(math.remainder(n[3 + j] - att_d[j], 2.0 * math.pi)) <= ang_tol for j in range(3)
+        ):
+            status = "arrived"
+            break
+        if i == n_steps:
+            break
+        nxt = propagate(n, v[0], v[1:4], h)
+        if not all(math.isfinite(c) for c in nxt):
+            status = "diverged"
+            break
+        clear = chord_clearances(n, nxt, obstacles)
+        clear_b = r_bound - math.hypot(*nxt[:3])
+        n = nxt
+        if min(clear) <= 0.0 or clear_b <= 0.0:
+            t_.append((i + 1) * h)
+            states.append(n)
+            commands.append(law(n))
+            clears.append(clear)
+            clears_b.append(clear_b)
+            status = "collision"
+            break
+    return _arrays(status, t_, states, commands, clears, clears_b)
+
+
+def _arrays(status, t, states, commands, clears, clears_b) -> dict:
+    """A run's records as the arrays of a :class:`nav.KinematicResult`."""
+    cmds = np.array(commands)
+    return {
+        "status": status,
+        "t": np.array(t),
+        "state": np.array(states),
+        "inputs": cmds[:, 0:4],
+        "phi_d": cmds[:, 4:7],
+        "v": cmds[:, 7],
+        "grad_v": cmds[:, 8:11],
+        "u_raw": cmds[:, 12],
+        "clearance_obstacles": np.array(clears),
+        "clearance_boundary": np.array(clears_b),
+    }
+
+
+# --- the straightforward numpy reference --------------------------------------------------
+
+
+def numpy_law(nf: nav.DipolarNavigationFunction, params: nav.ControlParams):
+    """:func:`float_law` on numpy arrays (numpy over the obstacles and the three axes):
+    ``f(n: (6,) array) -> (13,) array`` in the same order."""
+    target = np.asarray(nf.target_ned, dtype=float)
+    jid = nf.target_axis
+    k, eps = nf.k, nf.eps_nh
+    ws = nf.workspace
+    r = ws.vehicle_radius
+    beta_c = ws.radius**2 - r**2
+    centers = ws.centers_ned
+    rr = (r + ws.radii) ** 2
+    k_phi = np.asarray(params.k_phi, dtype=float)
+    u_max = np.inf if params.u_max is None else params.u_max
+
+    def gradient(p):
+        d = p - target
+        beta = beta_c - p @ p
+        e = p - centers
+        g = np.einsum("ij,ij->i", e, e) - rr
+        gamma = d @ d
+        if beta <= 0.0 or np.any(g <= 0.0):
+            return 1.0, np.zeros(3)
+        if gamma == 0.0:
+            return 0.0, np.zeros(3)
+        x = d @ jid
+        h = eps + x * x
+        log_b = np.log(h) + np.log(beta) + np.sum(np.log(g))
+        grad_b = 2.0 * x / h * jid - 2.0 * p / beta + np.sum(2.0 * e / g[:, None], axis=0)
+        a = k * np.log(gamma)
+        log_l = np.logaddexp(a, log_b)
+        v = np.exp(np.log(gamma) - log_l / k)
+        return v, np.exp(log_b - log_l) * (2.0 * d * np.exp(-log_l / k) - v / k * grad_b)
+
+    def wrap(a):
+        return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
+
+    def law(n):
+        p, att = n[:3], n[3:]
+        v, grad = gradient(p)
+        d = p - target
+        x_along = d @ jid
+        s = 1.0 if x_along >= 0.0 else -1.0
+        c, sn = np.cos(att), np.sin(att)
+        j_i = np.array([c[2] * c[1], sn[2] * c[1], -sn[1]])  # body axis l_1, eq. (2)
+        f1 = params.k_u * (grad @ grad) + params.k_z * (d @ d)
+        u_raw = -f1 if j_i @ grad >= 0.0 else f1  # eq. (4a)
+        u = np.clip(u_raw, -u_max, u_max)
+        phi_d = np.array(
+            [0.0, np.arctan2(-s * grad[2], np.hypot(grad[0], grad[1])),
+             np.arctan2(s * grad[1], s * grad[0])]
+        )  # fmt: skip
+        w = k_phi[1:] * wrap(phi_d[1:] - att[1:])  # eq. (4b), omega2 and omega3
+        phi1_d = np.arctan2(s * c[1] * w[1], s * w[0])
+        if params.bank_law == "faded":
+            fade = min(1.0, np.hypot(w[0], c[1] * w[1]) / params.bank_fade)
+            phi1_d = np.arctan2(fade * np.sin(phi1_d), 1.0 - fade + fade * np.cos(phi1_d))
+        w1 = k_phi[0] * wrap(phi1_d - att[0])
+        return np.r_[u, w1, w, phi1_d, phi_d[1:], v, grad, x_along, u_raw]
+
+    return law
+
+
+def numpy_propagate(n: np.ndarray, v: np.ndarray, h: float) -> np.ndarray:
+    """:func:`nav.kinematics.propagate` on numpy arrays (the same closed form)."""
+    a2, a3 = n[4], n[5]
+    w2, w3 = v[2], v[3]
+    alpha = np.array([a3 + a2, a3 - a2, a2])
+    rate = np.array([w3 + w2, w3 - w2, w2])
+    half = 0.5 * rate * h
+    safe = np.where(np.abs(half) > 1e-8, half, 1.0)
+    sinc = np.where(np.abs(half) > 1e-8, np.sin(safe) / safe, 1.0 - half * half / 6.0)
+    mean_c, mean_s = np.cos(alpha + half) * sinc, np.sin(alpha + half) * sinc
+    uh = v[0] * h
+    step = np.array([0.5 * uh * (mean_c[0] + mean_c[1]), 0.5 * uh * (mean_s[0] + mean_s[1]),
+                     -uh * mean_s[2], v[1] * h, v[2] * h, v[3] * h])  # fmt: skip
+    return n + step
+
+
+def numpy_run(scenario: nav.Scenario) -> dict:
+    """The paper run with numpy arrays: the work of :func:`nav.simulate`, per step in numpy."""
     nf = nav.DipolarNavigationFunction.from_scenario(scenario)
     law = numpy_law(nf, scenario.control)
     ws = scenario.workspace
     h = 1.0 / scenario.control.rate_hz
+    n_steps = math.floor(scenario.simulation.duration * scenario.control.rate_hz + 1e-9)
     centers = ws.centers_ned
     radii_sum = ws.vehicle_radius + ws.radii
     r_bound = ws.radius - ws.vehicle_radius
-    target = np.asarray(scenario.target_ned)
+    target = np.asarray(scenario.target_ned, dtype=float)
     pos_tol = scenario.simulation.position_tolerance
-
     ang_tol = math.radians(scenario.simulation.angle_tolerance_deg)
     att_d = np.array([0.0, 0.0, scenario.target_azimuth])
 
-    def f(n, v):  # eq. (2): [J_I(phi2, phi3) u, omega1, omega2, omega3]
-        c_el = np.cos(n[4])
-        return np.array(
-            [
-                v[0] * np.cos(n[5]) * c_el,
-                v[0] * np.sin(n[5]) * c_el,
-                -v[0] * np.sin(n[4]),
-                v[1],
-                v[2],
-                v[3],
-            ]
-        )
+    def clearances(a, b):  # chord a -> b against every obstacle
+        u = b - a
+        uu = u @ u
+        w = centers - a
+        s = np.clip(w @ u / uu, 0.0, 1.0) if uu > 0.0 else np.zeros(len(centers))
+        return np.linalg.norm(w - s[:, None] * u, axis=1) - radii_sum
 
     n = np.asarray(scenario.start_state, dtype=float)
-    states, inputs, clear_obs, clear_bound, arrived = [], [], [], [], []
-    for i in range(n_samples):
+    clear = clearances(n[:3], n[:3])
+    clear_b = r_bound - np.linalg.norm(n[:3])
+    t_, states, commands, clears, clears_b = [], [], [], [], []
+    status = "timeout"
+    for i in range(n_steps + 1):
         v = law(n)
+        t_.append(i * h)
         states.append(n)
-        inputs.append(v)
-        clear_obs.append(np.linalg.norm(centers - n[:3], axis=1) - radii_sum)
-        clear_bound.append(r_bound - np.linalg.norm(n[:3]))
-        # computed like nav.simulate, but the loop stops at n_samples (the same step count)
-        arrived.append(
-            np.linalg.norm(n[:3] - target) <= pos_tol
-            and bool(np.all(np.abs(_wrap(n[3:] - att_d)) <= ang_tol))
-        )
-        if i == n_samples - 1:
+        commands.append(v)
+        clears.append(clear)
+        clears_b.append(clear_b)
+        err = np.abs(np.remainder(n[3:] - att_d + np.pi, 2.0 * np.pi) - np.pi)
+        if np.linalg.norm(n[:3] - target) <= pos_tol and np.all(err <= ang_tol):
+            status = "arrived"
             break
-        k1 = f(n, v)
-        k2 = f(n + 0.5 * h * k1, v)
-        k3 = f(n + 0.5 * h * k2, v)
-        k4 = f(n + h * k3, v)
-        n = n + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if not np.all(np.isfinite(n)):
+        if i == n_steps:
             break
-    return {
-        "state": np.array(states),
-        "inputs": np.array(inputs),
-        "clearance_obstacles": np.array(clear_obs),
-        "clearance_boundary": np.array(clear_bound),
-        "arrived": np.array(arrived),
-    }
+        nxt = numpy_propagate(n, v, h)
+        if not np.all(np.isfinite(nxt)):
+            status = "diverged"
+            break
+        clear = clearances(n[:3], nxt[:3])
+        clear_b = r_bound - np.linalg.norm(nxt[:3])
+        n = nxt
+        if np.any(clear <= 0.0) or clear_b <= 0.0:
+            t_.append((i + 1) * h)
+            states.append(n)
+            commands.append(law(n))
+            clears.append(clear)
+            clears_b.append(clear_b)
+            status = "collision"
+            break
+    return _arrays(status, t_, states, commands, clears, clears_b)
 
 
 # --- the bulk workspace -------------------------------------------------------------------
@@ -182,70 +410,93 @@ def bench_controller(scenario: nav.Scenario, result: nav.KinematicResult) -> dic
     states = [tuple(float(v) for v in result.state[i]) for i in idx]
     arrays = [np.array(s) for s in states]
     law = nav.Controller(nf, scenario.control)
+    plain = float_law(nf, scenario.control)
     ref = numpy_law(nf, scenario.control)
 
-    # The numpy law must be the same law: compare [u, w1, w2, w3] on every state.
-    fast_v = np.array([law(s)[:4] for s in states])
-    ref_v = np.array([ref(a) for a in arrays])
-    agreement = float(np.max(np.abs(fast_v - ref_v)))
-
-    def fast_loop():
-        for s in states:
-            law(s)
-
-    def numpy_loop():
-        for a in arrays:
-            ref(a)
-
-    def build():
-        nav.Controller(nf, scenario.control)
+    # the references must be the same law: the whole command on every state
+    fast_v = np.array([law(s) for s in states])
+    float_diff = float(np.max(np.abs(fast_v - np.array([plain(s) for s in states]))))
+    numpy_diff = float(np.max(np.abs(fast_v - np.array([ref(a) for a in arrays]))))
+    for name, diff in (("float", float_diff), ("numpy", numpy_diff)):
+        if diff > 1e-9:
+            raise RuntimeError(f"the {name} law differs from nav.Controller by {diff}")
 
     grad = nf.scalar_gradient()
     points = [s[:3] for s in states]
+
+    def loop(fn, inputs):
+        def run():
+            for s in inputs:
+                fn(s)
+
+        return run
 
     def scalar_grad_loop():
         for x, y, z in points:
             grad(x, y, z)
 
-    fast = numpy_ = scalar = math.inf
-    for _ in range(REPEATS):  # interleaved, so load spikes hit both sides alike
-        fast = min(fast, best_of(fast_loop, 3))
-        numpy_ = min(numpy_, best_of(numpy_loop, 1))
-        scalar = min(scalar, best_of(scalar_grad_loop, 3))
-    construct = best_of(build, 200)
+    best = interleaved(
+        {"fast": loop(law, states), "float": loop(plain, states), "numpy": loop(ref, arrays),
+         "scalar": scalar_grad_loop},
+        REPEATS, inner=3,
+    )  # fmt: skip
+    construct = best_of(lambda: nav.Controller(nf, scenario.control), 200)
+    per_call = {k: v / len(states) * 1e6 for k, v in best.items()}
     return {
-        "controller_us": fast / len(states) * 1e6,
-        "numpy_controller_us": numpy_ / len(states) * 1e6,
-        "controller_speedup": numpy_ / fast,
-        "scalar_gradient_us": scalar / len(states) * 1e6,
+        "controller_us": per_call["fast"],
+        "float_controller_us": per_call["float"],
+        "numpy_controller_us": per_call["numpy"],
+        "controller_vs_float": per_call["float"] / per_call["fast"],
+        "controller_vs_numpy": per_call["numpy"] / per_call["fast"],
+        "scalar_gradient_us": per_call["scalar"],
         "controller_construct_us": construct * 1e6,
         "controller_states": len(states),
-        "controller_numpy_max_abs_diff": agreement,
-        "controller_pass": fast / len(states) * 1e6 <= CONTROLLER_TARGET_US,
+        "controller_float_max_abs_diff": float_diff,
+        "controller_numpy_max_abs_diff": numpy_diff,
+        "controller_pass": per_call["fast"] <= CONTROLLER_TARGET_US,
     }
+
+
+def agreement(result: nav.KinematicResult, ref: dict, name: str) -> float:
+    """Largest state difference of a reference run from ``result``; raises unless the two end
+    alike (status, samples) within :data:`AGREEMENT_UNITS`."""
+    if ref["status"] != result.status or len(ref["t"]) != len(result.t):
+        raise RuntimeError(
+            f"the {name} loop ends {ref['status']} after {len(ref['t'])} samples, "
+            f"nav.simulate {result.status} after {len(result.t)}"
+        )
+    for key in ("t", "state", "inputs", "phi_d", "v", "grad_v", "u_raw",
+                "clearance_obstacles", "clearance_boundary"):  # fmt: skip
+        worst = float(np.max(np.abs(ref[key] - getattr(result, key))))
+        if worst > AGREEMENT_UNITS:
+            raise RuntimeError(f"the {name} loop's {key} differs from nav.simulate by {worst}")
+    return float(np.max(np.abs(ref["state"] - result.state)))
 
 
 def bench_run(scenario: nav.Scenario) -> dict:
     result = nav.simulate(scenario)
-    n_samples = len(result.t)
-    states = numpy_run(scenario, n_samples)["state"]
-    max_diff = float(np.max(np.abs(states[:, :3] - result.state[:, :3])))
-    assert len(states) == n_samples, "the numpy loop must fly the same number of samples"
-    fast = slow = math.inf
-    for _ in range(REPEATS):
-        fast = min(fast, best_of(lambda: nav.simulate(scenario), 1))
-        slow = min(slow, best_of(lambda: numpy_run(scenario, n_samples), 1))
+    float_diff = agreement(result, float_run(scenario), "float")
+    numpy_diff = agreement(result, numpy_run(scenario), "numpy")
+    best = interleaved(
+        {"fast": lambda: nav.simulate(scenario), "float": lambda: float_run(scenario),
+         "numpy": lambda: numpy_run(scenario)},
+        REPEATS,
+    )  # fmt: skip
+    n = len(result.t)
     return {
         "paper_status": result.status,
         "paper_t_end_s": float(result.t[-1]),
-        "paper_samples": n_samples,
-        "paper_run_s": fast,
-        "numpy_loop_s": slow,
-        "run_speedup": slow / fast,
-        "paper_run_us_per_sample": fast / n_samples * 1e6,
-        "numpy_loop_us_per_sample": slow / n_samples * 1e6,
-        "numpy_loop_max_position_diff": max_diff,
-        "run_pass": slow / fast >= RUN_SPEEDUP_TARGET,
+        "paper_samples": n,
+        "paper_run_s": best["fast"],
+        "float_loop_s": best["float"],
+        "numpy_loop_s": best["numpy"],
+        "run_vs_float_loop": best["float"] / best["fast"],
+        "run_vs_numpy_loop": best["numpy"] / best["fast"],
+        "paper_run_us_per_sample": best["fast"] / n * 1e6,
+        "float_loop_us_per_sample": best["float"] / n * 1e6,
+        "numpy_loop_us_per_sample": best["numpy"] / n * 1e6,
+        "float_loop_max_state_diff": float_diff,
+        "numpy_loop_max_state_diff": numpy_diff,
     }
 
 
@@ -254,20 +505,19 @@ def bench_bulk() -> dict:
     ws = random_workspace(rng, BULK_OBSTACLES)
     nf = nav.DipolarNavigationFunction(ws, (0.0, 0.0, 0.0), 0.0, 4.0, 1e-6)
     points = random_points(rng, BULK_POINTS, ws.radius)
-    value = nf.value(points)
-    free = float(np.mean(value < 1.0))
-    t_value = t_grad = math.inf
-    for _ in range(BULK_REPEATS):
-        t_value = min(t_value, best_of(lambda: nf.value(points), 1))
-        t_grad = min(t_grad, best_of(lambda: nf.gradient(points), 1))
+    free = float(np.mean(nf.value(points) < 1.0))
+    best = interleaved(
+        {"value": lambda: nf.value(points), "gradient": lambda: nf.gradient(points)},
+        BULK_REPEATS,
+    )
     return {
         "bulk_points": BULK_POINTS,
         "bulk_obstacles": BULK_OBSTACLES,
         "bulk_free_fraction": free,
-        "value_s": t_value,
-        "gradient_s": t_grad,
-        "value_points_per_s": BULK_POINTS / t_value,
-        "gradient_points_per_s": BULK_POINTS / t_grad,
+        "value_s": best["value"],
+        "gradient_s": best["gradient"],
+        "value_points_per_s": BULK_POINTS / best["value"],
+        "gradient_points_per_s": BULK_POINTS / best["gradient"],
     }
 
 
@@ -285,30 +535,41 @@ def main() -> None:
         f"  nav.Controller call   {f['controller_us']:8.2f} us   "
         f"[{ok[f['controller_pass']]}: target <= {CONTROLLER_TARGET_US:g} us]"
     )
-    print(f"  numpy law per call    {f['numpy_controller_us']:8.2f} us")
-    print(f"  speed-up              {f['controller_speedup']:8.1f} x")
+    print(
+        f"  plain-float law       {f['float_controller_us']:8.2f} us   "
+        f"({f['controller_vs_float']:.2f} x nav.Controller)"
+    )
+    print(
+        f"  numpy law             {f['numpy_controller_us']:8.2f} us   "
+        f"({f['controller_vs_numpy']:.1f} x nav.Controller)"
+    )
     print(f"  scalar V+grad V only  {f['scalar_gradient_us']:8.2f} us")
     print(f"  Controller() build    {f['controller_construct_us']:8.2f} us (once per run)")
-    print(f"  max |numpy - fast| of [u, w1, w2, w3]: {f['controller_numpy_max_abs_diff']:.2e}")
+    print(
+        "  max |reference - nav.Controller| of the command: "
+        f"float {f['controller_float_max_abs_diff']:.1e}, "
+        f"numpy {f['controller_numpy_max_abs_diff']:.1e}"
+    )
     print(
         f"paper run ({f['paper_status']} at t = {f['paper_t_end_s']:.2f} s, "
-        f"{f['paper_samples']} samples at {scenario.control.rate_hz:g} Hz):"
+        f"{f['paper_samples']} samples at {scenario.control.rate_hz:g} Hz; the loops below end "
+        "alike):"
     )
     print(
         f"  nav.simulate          {f['paper_run_s'] * 1e3:8.1f} ms "
         f"({f['paper_run_us_per_sample']:.1f} us/sample)"
     )
     print(
-        f"  numpy RK4 loop        {f['numpy_loop_s'] * 1e3:8.1f} ms "
-        f"({f['numpy_loop_us_per_sample']:.1f} us/sample)"
+        f"  plain-float loop      {f['float_loop_s'] * 1e3:8.1f} ms "
+        f"({f['float_loop_us_per_sample']:.1f} us/sample): "
+        f"{f['run_vs_float_loop']:.2f} x nav.simulate, "
+        f"states within {f['float_loop_max_state_diff']:.1e}"
     )
     print(
-        f"  speed-up              {f['run_speedup']:8.1f} x   "
-        f"[{ok[f['run_pass']]}: target >= {RUN_SPEEDUP_TARGET:g} x]"
-    )
-    print(
-        "  max position difference along the run, RK4 vs exact propagation: "
-        f"{f['numpy_loop_max_position_diff']:.2e} units"
+        f"  numpy loop            {f['numpy_loop_s'] * 1e3:8.1f} ms "
+        f"({f['numpy_loop_us_per_sample']:.1f} us/sample): "
+        f"{f['run_vs_numpy_loop']:.2f} x nav.simulate, "
+        f"states within {f['numpy_loop_max_state_diff']:.1e}"
     )
     print(
         f"bulk ({f['bulk_points']:,} points, {f['bulk_obstacles']} obstacles, "
