@@ -1,28 +1,44 @@
-"""Batch throughput (runs/s) with 1 and 2 workers, and the batch machinery's overhead.
+"""Batch throughput (runs/s) with 1 and 2 workers, the batch machinery's overhead, and the
+cost of starting the worker pool.
 
 For each family (kinematic; c172p when ``jsbsim:c172p`` runs, else reported skipped):
 
-* ``thr1``, ``thr2``: runs per second of :func:`dnfsim.batch.run_batch` (no logs, no
-  report) with 1 and 2 local workers, end to end (generation, pool start, result files);
+* ``thr1``, ``thr2``: successful runs per second of :func:`dnfsim.batch.run_batch` (no
+  logs, no report) with 1 and 2 local workers, end to end (generation, pool start,
+  result files);
 * ``efficiency = thr2 / (2 thr1)``;
 * ``overhead = (t_batch_1worker - t_direct) / t_direct`` with ``t_direct`` the time of
-  :func:`dnfsim.runner.run_case` called in a loop on the same cases' scenario files.
+  :func:`dnfsim.runner.run_case` called in a loop, in this process, on the same cases.
 
-Best of ``--repeat`` runs. Prints a table; the last line is one JSON object.
+The three variants run interleaved, in alternating order from one repeat to the next, and
+all after the pool's first start (the forkserver and its preload of the batch module,
+paid once per process): that start is measured on its own beforehand, as the extra time
+of the first batch of two short runs over the same batch run again, and reported
+separately (``pool_first_start_s``), with the warm batch of two short runs
+(``tiny_batch_warm_s``) for 1 and 2 workers. Best of ``--repeat``.
 
-    python benchmarks/bench_batch.py [--count 60] [--repeat 2]
+A run recorded as an ``error`` is not counted in a throughput, and makes the benchmark
+exit with status 1 after printing its figures. Prints a table; the last line is one JSON
+object.
+
+    python benchmarks/bench_batch.py [--count 60] [--c172p-count 40] [--repeat 2]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 import nav
 from dnfsim.batch import run_batch
+from dnfsim.batch.file import load_batch
+from dnfsim.batch.run import prepare_cases
 from dnfsim.runner import run_case
 
 BASE = Path(__file__).resolve().parents[1] / "scenarios" / "batch" / "base.toml"
@@ -41,44 +57,102 @@ start_min_distance = 60.0
 start_region = {{ x = [-140.0, -20.0], y = [-100.0, 100.0], z = [-20.0, 20.0] }}
 attitude_deg = {{ bank = 0.0, elevation = 0.0, azimuth = [-60.0, 60.0] }}
 """
+TINY_REPEATS = 3
 
 
-def _timed_batch(batch: Path, out: Path, workers: int) -> float:
+class Failures:
+    """The runs recorded as errors, per batch, for the exit status."""
+
+    def __init__(self) -> None:
+        self.batches: list[str] = []
+
+    def check(self, what: str, summary) -> int:
+        """Successful runs of a finished batch; a batch with errors is remembered."""
+        if summary.ran != summary.total:
+            raise RuntimeError(f"{what}: ran {summary.ran} of {summary.total} runs")
+        if summary.failed:
+            self.batches.append(f"{what}: {summary.failed} of {summary.total} runs failed")
+        return summary.ran - summary.failed
+
+
+def write_family(tmp: Path, label: str, model: str, count: int) -> Path:
+    batch = tmp / f"{label}.toml"
+    batch.write_text(FAMILY.format(label=label, model=model, count=count, base=BASE))
+    return batch
+
+
+def timed_batch(batch: Path, out: Path, workers: int, failures: Failures) -> tuple[float, int]:
+    """Wall time of one batch into a fresh folder and its successful runs."""
     start = time.perf_counter()
     summary = run_batch(batch, out, workers=workers, logs=False, progress=False, report=False)
     elapsed = time.perf_counter() - start
-    if summary.ran != summary.total:
-        raise RuntimeError(f"batch ran {summary.ran} of {summary.total} runs")
-    return elapsed
+    return elapsed, failures.check(f"{batch.stem} with {workers} worker(s) into {out}", summary)
 
 
-def _timed_direct(out: Path, model: str, folder: Path) -> float:
-    scenarios = [nav.load_scenario(p) for p in sorted(out.glob("cases/*/scenario.toml"))]
+def family_scenarios(batch: Path) -> list[nav.Scenario]:
+    """The family's cases as their workers parse them (from each case's scenario text)."""
+    return [
+        nav.scenario_from_dict(tomllib.loads(case.text), case.id, case.text)
+        for case in prepare_cases(load_batch(batch))
+    ]
+
+
+def timed_direct(scenarios: list[nav.Scenario], model: str, folder: Path) -> float:
     start = time.perf_counter()
     for i, scenario in enumerate(scenarios):
         run_case(scenario, model, folder / f"{i:04d}", log=False)
     return time.perf_counter() - start
 
 
-def bench_family(label: str, model: str, count: int, repeat: int, tmp: Path) -> dict:
-    """Throughputs, efficiency and overhead of one family (best of ``repeat``)."""
-    batch = tmp / f"{label}.toml"
-    batch.write_text(FAMILY.format(label=label, model=model, count=count, base=BASE))
-    times: dict[str, list[float]] = {"batch1": [], "batch2": [], "direct": []}
-    for r in range(repeat):
-        times["batch1"].append(_timed_batch(batch, tmp / f"{label}-1-{r}", 1))
-        times["batch2"].append(_timed_batch(batch, tmp / f"{label}-2-{r}", 2))
-        times["direct"].append(_timed_direct(tmp / f"{label}-1-{r}", model, tmp / f"d{r}"))
-    t1, t2, td = (min(times[k]) for k in ("batch1", "batch2", "direct"))
-    runs = count
+def bench_pool_start(tmp: Path, failures: Failures) -> dict:
+    """The first start of the worker pool, against the same small batch once warm."""
+    batch = write_family(tmp, "tiny", "kinematic", 2)
+    first, _ = timed_batch(batch, tmp / "tiny-first", 2, failures)
+    warm = {1: math.inf, 2: math.inf}
+    for r in range(TINY_REPEATS):
+        for workers in (1, 2) if r % 2 == 0 else (2, 1):
+            elapsed, _ = timed_batch(batch, tmp / f"tiny-{workers}-{r}", workers, failures)
+            warm[workers] = min(warm[workers], elapsed)
     return {
-        "runs": runs,
+        "pool_first_start_s": first - warm[2],
+        "tiny_batch_first_s": first,
+        "tiny_batch_warm_s": {"1": warm[1], "2": warm[2]},
+    }
+
+
+def bench_family(
+    label: str, model: str, count: int, repeat: int, tmp: Path, failures: Failures
+) -> dict:
+    """Throughputs, efficiency and overhead of one family (best of ``repeat``)."""
+    batch = write_family(tmp, label, model, count)
+    scenarios = family_scenarios(batch)
+    best = {"batch1": math.inf, "batch2": math.inf, "direct": math.inf}
+    good = {"batch1": count, "batch2": count}
+
+    def run(variant: str, r: int) -> None:
+        if variant == "direct":
+            elapsed = timed_direct(scenarios, model, tmp / f"{label}-direct-{r}")
+        else:
+            workers = int(variant[-1])
+            elapsed, ok = timed_batch(batch, tmp / f"{label}-{workers}-{r}", workers, failures)
+            good[variant] = min(good[variant], ok)
+        best[variant] = min(best[variant], elapsed)
+
+    variants = ["batch1", "batch2", "direct"]
+    for r in range(repeat):
+        for variant in variants if r % 2 == 0 else variants[::-1]:
+            run(variant, r)
+    t1, t2, td = best["batch1"], best["batch2"], best["direct"]
+    thr1, thr2 = good["batch1"] / t1, good["batch2"] / t2
+    return {
+        "runs": count,
+        "successful_runs": {"batch1": good["batch1"], "batch2": good["batch2"]},
         "t_direct_s": td,
         "t_batch1_s": t1,
         "t_batch2_s": t2,
-        "thr1": runs / t1,
-        "thr2": runs / t2,
-        "efficiency": runs / t2 / (2 * runs / t1),
+        "thr1": thr1,
+        "thr2": thr2,
+        "efficiency": thr2 / (2 * thr1) if thr1 > 0 else None,
         "overhead": (t1 - td) / td,
     }
 
@@ -93,23 +167,33 @@ def c172p_available(tmp: Path) -> str | None:
     return None
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=60, help="kinematic runs per family")
     parser.add_argument("--c172p-count", type=int, default=40, help="c172p runs per family")
     parser.add_argument("--repeat", type=int, default=2)
     args = parser.parse_args()
+    failures = Failures()
     report: dict = {}
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
-        report["kinematic"] = bench_family("kinematic", "kinematic", args.count, args.repeat, tmp)
+        report["pool"] = bench_pool_start(tmp, failures)
+        report["kinematic"] = bench_family("kinematic", "kinematic", args.count, args.repeat,
+                                           tmp, failures)  # fmt: skip
         why = c172p_available(tmp)
         if why is None:
             report["c172p"] = bench_family("c172p", "jsbsim:c172p", args.c172p_count,
-                                           args.repeat, tmp)  # fmt: skip
+                                           args.repeat, tmp, failures)  # fmt: skip
         else:
             report["c172p"] = {"skipped": why}
-    for family, figures in report.items():
+    pool = report["pool"]
+    print(
+        f"pool first start {pool['pool_first_start_s']:.2f} s (a batch of 2 short runs: "
+        f"first {pool['tiny_batch_first_s']:.2f} s, warm {pool['tiny_batch_warm_s']['1']:.2f} s "
+        f"with 1 worker, {pool['tiny_batch_warm_s']['2']:.2f} s with 2); not in the figures below"
+    )
+    for family in ("kinematic", "c172p"):
+        figures = report[family]
         if "skipped" in figures:
             print(f"{family:10s} skipped: {figures['skipped']}")
             continue
@@ -120,8 +204,12 @@ def main() -> None:
             f"efficiency {figures['efficiency']:.2f} (target >= 0.85), "
             f"overhead {100 * figures['overhead']:.1f} % (target <= 5 %)"
         )
+    report["failed_batches"] = failures.batches
+    for line in failures.batches:
+        print(f"FAILED {line}")
     print(json.dumps(report))
+    return 1 if failures.batches else 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
