@@ -1,5 +1,7 @@
 """Shared fixtures: the repository's scenarios."""
 
+import os
+import signal
 import subprocess
 import time
 from pathlib import Path
@@ -29,8 +31,16 @@ def paper_result(paper) -> nav.KinematicResult:
     return nav.simulate(paper)
 
 
-def wait_for_logged_time(proc: subprocess.Popen, path: Path, topic: str, seconds: float) -> float:
-    """Poll a growing run.mcap until ``topic`` holds ``seconds`` of simulated time."""
+def wait_for_logged_time(
+    proc: subprocess.Popen, path: Path, topic: str, seconds: float, timeout: float = 120.0
+) -> float:
+    """Poll a growing run.mcap until ``topic`` holds ``seconds`` of simulated time.
+
+    Fails if the process exits first, or after ``timeout`` s of wall time; then the
+    process is killed (its whole process group if it leads one) and left for the caller
+    to reap.
+    """
+    deadline = time.monotonic() + timeout
     while proc.poll() is None:
         try:
             t = load_channels(path)[topic]["t"]
@@ -38,5 +48,21 @@ def wait_for_logged_time(proc: subprocess.Popen, path: Path, topic: str, seconds
             t = np.empty(0)
         if t.size and t[-1] >= seconds:
             return float(t[-1])
+        if time.monotonic() > deadline:
+            _kill(proc)
+            raise AssertionError(
+                f"{path}: {topic} did not reach {seconds} s of simulated time in {timeout} s"
+            )
         time.sleep(0.05)
     raise AssertionError(f"the run exited early with code {proc.returncode}")
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    """SIGKILL a test's process, with its process group if it leads one (not reaped)."""
+    try:
+        if os.getpgid(proc.pid) == proc.pid:  # started with start_new_session=True
+            os.killpg(proc.pid, signal.SIGKILL)
+        else:
+            proc.send_signal(signal.SIGKILL)
+    except ProcessLookupError:  # already gone
+        pass

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import os
 import signal
 import subprocess
@@ -170,7 +171,6 @@ def test_same_results_for_1_and_2_workers_and_dask(tmp_path):
     assert one.total == one.ran == 8 and one.failed == 0
     assert (tmp_path / "w2" / "results.csv").read_bytes() == reference
     assert (tmp_path / "dask" / "results.csv").read_bytes() == reference
-    assert (tmp_path / "w1" / "results.parquet").exists()
     assert (tmp_path / "w1" / "report.md").read_text().count("| kinematic |") >= 3
     # every case reruns from its scenario file alone
     case = next((tmp_path / "w1" / "cases").iterdir())
@@ -179,6 +179,17 @@ def test_same_results_for_1_and_2_workers_and_dask(tmp_path):
         case / "kinematic" / "summary.json"
     )
     assert rerun == read_json(case / "kinematic" / "summary.json")
+
+
+def test_results_parquet_holds_the_csv_rows(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")  # the optional [parquet] extra
+    run_batch(write(tmp_path, "b.toml", FAMILY), tmp_path / "out", workers=1, progress=False)
+    with (tmp_path / "out" / "results.csv").open(newline="") as f:
+        header, *rows = list(csv.reader(f))
+    table = pq.read_table(tmp_path / "out" / "results.parquet")
+    assert table.column_names == header and table.num_rows == len(rows) == 8
+    cells = [["" if v is None else str(v) for v in row.values()] for row in table.to_pylist()]
+    assert cells == rows
 
 
 def test_failing_cases_are_errors_and_the_rest_completes(tmp_path):
@@ -223,14 +234,18 @@ def _start_batch(batch: Path, out: Path, workers: int) -> subprocess.Popen:
     return subprocess.Popen([PYTHON, "-c", code], cwd=ROOT)
 
 
-def _wait_for(predicate, what: str, proc: subprocess.Popen) -> None:
-    for _ in range(600):
-        if predicate():
-            return
-        assert proc.poll() is None, f"batch ended before {what}"
+def _wait_for(predicate, what: str, proc: subprocess.Popen, timeout: float = 60.0) -> None:
+    """Poll ``predicate`` until true; fail if the batch ends first or after ``timeout`` s
+    of wall time (then the batch is killed)."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if proc.poll() is not None:
+            raise AssertionError(f"batch ended (code {proc.returncode}) before {what}")
+        if time.monotonic() > deadline:
+            proc.kill()
+            proc.wait(timeout=30)
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
         time.sleep(0.05)
-    proc.kill()
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 def test_killed_worker_is_an_error_and_the_rest_completes(tmp_path):
