@@ -516,6 +516,7 @@ def aligned_arclength(path_a: np.ndarray, path_b: np.ndarray) -> Deviation:
 
 
 def _as_times(t, n: int, name: str) -> np.ndarray:
+    """``t`` as ``(n,)`` finite, strictly increasing times, else ValueError."""
     t = np.asarray(t, dtype=float)
     if t.shape != (n,):
         raise ValueError(f"{name}: expected shape ({n},) like its path, got {t.shape}")
