@@ -1,6 +1,24 @@
 """How two models' runs differ: path distances, the comparison section of ``summary.json``."""
 
-from dnfsim.compare.paths import distance_to_path
-from dnfsim.compare.summary import closed_loop_summary, compare, deviation
+from dnfsim.compare.paths import (
+    aligned_arclength,
+    aligned_time,
+    distance_to_path,
+    frechet,
+    hausdorff,
+    path_metrics,
+)
+from dnfsim.compare.summary import closed_loop_summary, compare, deviation, path_comparison
 
-__all__ = ["closed_loop_summary", "compare", "deviation", "distance_to_path"]
+__all__ = [
+    "aligned_arclength",
+    "aligned_time",
+    "closed_loop_summary",
+    "compare",
+    "deviation",
+    "distance_to_path",
+    "frechet",
+    "hausdorff",
+    "path_comparison",
+    "path_metrics",
+]

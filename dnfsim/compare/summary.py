@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from dnfsim.compare.feasibility import reference_feasibility
-from dnfsim.compare.paths import distance_to_path
+from dnfsim.compare.paths import arc_length, distance_to_path, path_metrics
 from fdm_bridge.flight_result import FlightResult
 from nav import KinematicResult
 from nav.result import wrap
@@ -30,17 +30,24 @@ def deviation(reference: Result, flown: Result) -> tuple[np.ndarray, np.ndarray]
     return dist, p_flown[:, 2] - p_ref[index, 2]
 
 
+FRECHET_SAMPLES = 2000  # arc-length resampling of the longer path for the Frechet distance
+
+
 def path_comparison(reference: Result, flown: Result, mpu: float | None) -> dict:
-    """How far ``flown``'s path lies from ``reference``'s, in units (and metres)."""
-    dist, below = deviation(reference, flown)
-    out = {
-        "cross_track_max": float(dist.max()),
-        "cross_track_rms": float(np.sqrt(np.mean(dist**2))),
-        "max_below_reference": float(max(below.max(), 0.0)),
-    }
+    """How far ``flown``'s path lies from ``reference``'s, over both whole runs, in units
+    (and metres): :func:`dnfsim.compare.paths.path_metrics` (the one-sided cross-track,
+    the symmetric Hausdorff distance, the discrete Frechet distance on paths resampled to
+    ``length / FRECHET_SAMPLES``, arc-length and time aligned deviations) and the height
+    flown below the reference."""
+    p_ref, p_flown = reference.n[:, :3], flown.n[:, :3]
+    length = max(float(arc_length(p_ref)[-1]), float(arc_length(p_flown)[-1]), 1e-9)
+    out = path_metrics(reference.t, p_ref, flown.t, p_flown,
+                       max_spacing=length / FRECHET_SAMPLES)  # fmt: skip
+    _, below = deviation(reference, flown)
+    out["max_below_reference"] = float(max(below.max(), 0.0))
     if mpu:
         out |= {f"{k}_m": v * mpu for k, v in list(out.items())}
-    return out
+    return {k: float(v) for k, v in out.items()}
 
 
 def _ratio(a: dict | None, b: dict | None) -> float | None:
