@@ -15,11 +15,11 @@ def dumps(obj: Any, *, indent: bool = False) -> bytes:
     return orjson.dumps(obj, option=_OPTS | (orjson.OPT_INDENT_2 if indent else 0))
 
 
-def write_json(path: str | Path, obj: Any) -> Path:
+def write_json(path: str | Path, obj: Any, *, indent: bool = True) -> Path:
     """Write ``obj`` to ``path`` atomically (temporary file, then rename)."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(dumps(obj, indent=True) + b"\n")
+    tmp.write_bytes(dumps(obj, indent=indent) + b"\n")
     tmp.replace(path)
     return path
 

@@ -20,7 +20,7 @@ import orjson
 from nav import InputError
 
 MANIFEST = ".dnfsim-outputs.json"
-KNOWN = ("summary.json", "summary.json.tmp", "run.mcap", "*.png")
+KNOWN = ("summary.json", "summary.json.tmp", "track.json", "run.mcap", "*.png", "*.svg", "*.pdf")
 """Names dnfsim writes into a run folder (for folders without the list)."""
 
 

@@ -40,6 +40,8 @@ MODELS_HELP = '"kinematic" or "jsbsim:AIRCRAFT" (e.g. "jsbsim:c172p")'
 FLIGHT_KINDS = ("jsbsim",)
 
 Log = RunLog | BackgroundRunLog
+TRACK = "track.json"
+TRACK_POINTS = 400
 Progress = Callable[[str, float, float], None]
 """``progress(model, t, duration)``: simulated time flown so far, s."""
 Warn = Callable[[str], None]
@@ -70,6 +72,19 @@ class RunResults:
     drift: nav.KinematicResult | None = None
     flight: FlightResult | None = None
     warnings: list[str] = dataclasses.field(default_factory=list)
+
+    def tracks(self) -> dict[str, list[list[float]]]:
+        """Each model's path, workspace units, decimated to at most :data:`TRACK_POINTS`
+        points (the last one kept): what a batch report draws without the run's log."""
+        out = {}
+        for result in (self.kinematic, self.drift, self.flight):
+            if result is None:
+                continue
+            p = result.n[:, :3]
+            step = max(1, -(-len(p) // TRACK_POINTS))
+            keep = np.r_[np.arange(0, len(p), step), len(p) - 1] if len(p) else []
+            out[result.model] = np.round(p[np.unique(keep)], 4).tolist()
+        return out
 
     def summary(self) -> dict:
         if self.flight is None:
@@ -138,6 +153,7 @@ def run_case(
         results = plan.run(None)
         summary = results.summary()
     write_json(out / "summary.json", summary)
+    written.append(write_json(out / TRACK, results.tracks(), indent=False))
     if figures:
         from dnfsim import plots
 
