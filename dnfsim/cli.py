@@ -8,13 +8,14 @@ run interrupted with Ctrl-C exits 130 after its files are closed properly.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 from pathlib import Path
 
 import nav
 from dnfsim import __version__, runner
-from dnfsim.table import flight_rows, kinematic_rows, result_table
+from dnfsim.table import flight_rows, kinematic_rows, ladder_rows, result_table
 from fdm_bridge import list_profiles
 from nav.law import BUILTIN, check_law_name
 
@@ -78,6 +79,7 @@ def _run(args: argparse.Namespace, model: str) -> dict:
             force=args.force,
             progress=progress,
             warn=_warn,
+            ladder=getattr(args, "ladder", False),
         )
     finally:
         close()
@@ -111,7 +113,35 @@ def _cmd_run(args: argparse.Namespace) -> int:
             f"{summary['scenario']}: JSBSim {name}",
         )
     )
+    if "ladder" in summary:
+        print()
+        print(result_table(ladder_rows(summary["ladder"]), f"{summary['scenario']}: the ladder"))
     print(f"outputs in {args.out}/")
+    return 0
+
+
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from dnfsim.jsonio import write_json
+    from dnfsim.ladder.identify import identify, simulate_all
+    from dnfsim.plots.common import save
+    from dnfsim.plots.ladder import identification
+    from fdm_bridge import load_profile
+
+    profile = load_profile(args.aircraft)
+    result, responses = identify(profile, args.autopilot, use_cache=False)
+    args.out.mkdir(parents=True, exist_ok=True)
+    written = [write_json(args.out / "identified.json", result.as_dict())]
+    model = simulate_all(result.params, responses)
+    figure = identification(responses, model, profile.name, result.residuals)
+    written.append(save(figure, args.out / "identification.png"))
+    rows = [(k, f"{v:.4g}") for k, v in dataclasses.asdict(result.params).items()]
+    rows += [
+        (f"residual RMS {name}", ", ".join(f"{k} {v:.3g}" for k, v in r.items()))
+        for name, r in result.residuals.items()
+    ]
+    print(result_table(rows, f"reduced model of the {profile.name} ({result.autopilot})"))
+    for path in written:
+        print(path)
     return 0
 
 
@@ -326,8 +356,33 @@ def build_parser() -> argparse.ArgumentParser:
         default="c172p",
         help=f"a bundled profile ({aircraft}) or the path of your own .toml",
     )
+    p.add_argument(
+        "--ladder",
+        action="store_true",
+        help="fly every rung: kinematic, envelope, reduced (identified) and JSBSim",
+    )
     _run_options(p, "out/run")
     p.set_defaults(func=_cmd_run)
+
+    p = command(
+        "identify",
+        "identify the reduced-order model of an aircraft's closed loop from JSBSim",
+        "  dnfsim identify --aircraft c172p --out out/identify-c172p\n"
+        "  dnfsim identify --aircraft f16 --autopilot classic",
+    )
+    p.add_argument(
+        "--aircraft",
+        default="c172p",
+        help=f"a bundled profile ({aircraft}) or the path of your own .toml",
+    )
+    p.add_argument(
+        "--autopilot",
+        default=None,
+        choices=nav.scenario.AUTOPILOTS,
+        help="the inner loop (default: the profile's)",
+    )
+    p.add_argument("--out", type=Path, default=Path("out/identify"), help="output folder")
+    p.set_defaults(func=_cmd_identify)
 
     p = command(
         "plot",

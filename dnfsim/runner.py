@@ -1,7 +1,10 @@
 """One run of one model on one scenario, with its outputs: the layer the CLI and batches call.
 
-Models: ``kinematic`` (the paper's model), and for an aircraft ``jsbsim:AIRCRAFT`` (the
-JSBSim flight beside its kinematic twin). AIRCRAFT is a profile name or a ``.toml`` path.
+Models, the rungs of the assumption ladder (:mod:`dnfsim.ladder`): ``kinematic`` (the
+paper's model), and for an aircraft ``envelope:AIRCRAFT``, ``reduced:AIRCRAFT`` (point
+masses through the guidance adapter) and ``jsbsim:AIRCRAFT`` (the JSBSim flight), each
+beside its kinematic twin; ``ladder=True`` flies every rung of the aircraft at once.
+AIRCRAFT is a profile name or a ``.toml`` path.
 """
 
 from __future__ import annotations
@@ -20,6 +23,10 @@ from dnfsim import outputs
 from dnfsim.compare import closed_loop_summary
 from dnfsim.compare.feasibility import feasibility_warning, reference_feasibility
 from dnfsim.jsonio import write_json
+from dnfsim.ladder import ladder_summary
+from dnfsim.ladder.envelope import fly_envelope
+from dnfsim.ladder.identify import identify
+from dnfsim.ladder.reduced import fly_reduced
 from dnfsim.log.proc import BackgroundRunLog, open_log
 from dnfsim.log.writer import RunLog
 from fdm_bridge import AircraftProfile, FlightModelError, load_profile
@@ -36,8 +43,10 @@ from nav.finish import FinishLine, finish_line
 from nav.law import VehicleLimits, make_law
 from nav.scenario import DEFAULT_FLIGHT_DURATION_S
 
-MODELS_HELP = '"kinematic" or "jsbsim:AIRCRAFT" (e.g. "jsbsim:c172p")'
-FLIGHT_KINDS = ("jsbsim",)
+MODELS_HELP = (
+    '"kinematic" or KIND:AIRCRAFT, KIND one of envelope, reduced, jsbsim (e.g. "jsbsim:c172p")'
+)
+FLIGHT_KINDS = ("envelope", "reduced", "jsbsim")  # the ladder above the kinematic rung
 
 Log = RunLog | BackgroundRunLog
 TRACK = "track.json"
@@ -66,10 +75,12 @@ class ModelName:
 
 @dataclass
 class RunResults:
-    """Everything one :func:`run_case` computed (the twins, the flight)."""
+    """Everything one :func:`run_case` computed: the twins, the rungs flown (by kind) and
+    the main flight (the model asked for)."""
 
     kinematic: nav.KinematicResult
     drift: nav.KinematicResult | None = None
+    rungs: dict[str, FlightResult] = dataclasses.field(default_factory=dict)
     flight: FlightResult | None = None
     warnings: list[str] = dataclasses.field(default_factory=list)
 
@@ -77,7 +88,7 @@ class RunResults:
         """Each model's path, workspace units, decimated to at most :data:`TRACK_POINTS`
         points (the last one kept): what a batch report draws without the run's log."""
         out = {}
-        for result in (self.kinematic, self.drift, self.flight):
+        for result in (self.kinematic, self.drift, *self.rungs.values()):
             if result is None:
                 continue
             p = result.n[:, :3]
@@ -91,6 +102,11 @@ class RunResults:
             out = self.kinematic.summary()
         else:
             out = closed_loop_summary(self.kinematic, self.flight, self.drift)
+            for kind, rung in self.rungs.items():
+                if rung is not self.flight:
+                    out[kind] = rung.summary()
+            if len(self.rungs) == len(FLIGHT_KINDS):
+                out["ladder"] = ladder_summary(self.kinematic, list(self.rungs.values()))
         return out | {"warnings": list(self.warnings)}
 
 
@@ -107,6 +123,7 @@ def run_case(
     force: bool = False,
     progress: Progress | None = None,
     warn: Warn | None = None,
+    ladder: bool = False,
 ) -> dict:
     """Run ``model`` on ``scenario``, write ``out_dir/summary.json`` (and ``run.mcap``).
 
@@ -127,6 +144,8 @@ def run_case(
     progress : told the simulated time of the flight once per simulated second.
     warn : told each pre-flight warning as soon as it is known (they are also in the
         summary's ``warnings``).
+    ladder : fly every rung of the model's aircraft (envelope, reduced and JSBSim) and add
+        the ``ladder`` section (:func:`dnfsim.ladder.ladder_summary`).
 
     Returns
     -------
@@ -137,15 +156,22 @@ def run_case(
     name = ModelName.parse(model)
     if name.aircraft is not None and profile is None:
         profile = load_profile(name.aircraft)
+    if ladder and profile is None:
+        raise nav.InputError("--ladder: the ladder climbs to an aircraft: give one (run)")
     out = Path(out_dir)
-    plan = _Plan(scenario, profile, law or scenario.law, progress, warn)
+    kinds = FLIGHT_KINDS if ladder else () if name.kind == "kinematic" else (name.kind,)
+    plan = _Plan(scenario, profile, law or scenario.law, progress, warn, kinds)
     outputs.prepare(out, force)
     written = [out / "summary.json"]
     if log:
         written.append(out / "run.mcap")
-        with open_log(out / "run.mcap", scenario, parameters=plan.parameters(model),
-                      aircraft_profile=profile.text if profile else None,
-                      decimation=log_every) as rl:  # fmt: skip
+        with open_log(
+            out / "run.mcap",
+            scenario,
+            parameters=plan.parameters(model),
+            aircraft_profile=profile.text if profile else None,
+            decimation=log_every,
+        ) as rl:
             results = plan.run(rl)
             summary = results.summary()
             rl.finish(summary)
@@ -161,6 +187,11 @@ def run_case(
             written += plots.kinematic_figures(results.kinematic, out)
         else:
             written += plots.flight_figures(results.kinematic, results.flight, out)
+        if "ladder" in summary:
+            from dnfsim.plots.ladder import ladder_figures
+
+            rungs = [results.kinematic, *results.rungs.values()]
+            written += ladder_figures(rungs, summary["ladder"], out)
     outputs.record(out, written)
     return summary
 
@@ -175,10 +206,12 @@ class _Plan:
         law: str | None = None,
         progress: Progress | None = None,
         warn: Warn | None = None,
+        kinds: tuple[str, ...] = (),
     ):
         self.scenario = scenario
         self.profile = profile
         self.law = law or scenario.law
+        self.kinds = kinds
         self.progress = progress
         self._warn = warn
         self.warnings: list[str] = []
@@ -274,8 +307,9 @@ class _Plan:
 
     def run(self, run_log: Log | None) -> RunResults:
         """The kinematic twin (and its drifting copy in steady wind), then the flight."""
-        for message in preflight_warnings(self.scenario, self.profile, self.mpu, self.law,
-                                          self.vehicle):  # fmt: skip
+        for message in preflight_warnings(
+            self.scenario, self.profile, self.mpu, self.law, self.vehicle
+        ):
             self.warn(message)
         results = RunResults(self._kinematic(run_log, "kinematic", None))
         if self.profile is None:
@@ -287,18 +321,34 @@ class _Plan:
             self.warn(message)
         if self.wind_units is not None:
             results.drift = self._kinematic(run_log, "kinematic-drift", self.wind_units)
-        observer = self._flight_observer(run_log, "jsbsim")
+        for kind in self.kinds:
+            results.rungs[kind] = self._fly(run_log, kind)
+        results.flight = results.rungs[self.kinds[-1]]
         results.warnings = self.warnings
-        try:
-            law = make_law(self.law, self.scenario, self.vehicle)
-            results.flight = fly(self.scenario, self.profile, observer=observer, law=law)
-        except FlightModelError as err:
-            raise FlightModelError(
-                f"{self.scenario.source}: flying {self.profile.name}: {err}"
-            ) from None
-        if run_log is not None:
-            run_log.end("jsbsim", results.flight.status, results.flight.detail)
         return results
+
+    def _fly(self, run_log: Log | None, kind: str) -> FlightResult:
+        """One rung above the kinematic one: a point mass, or the JSBSim flight."""
+        s, profile = self.scenario, self.profile
+        law = make_law(self.law, s, self.vehicle)
+        if kind == "envelope":
+            return fly_envelope(s, profile, law)
+        if kind == "reduced":
+            identified, flown = identify(profile, s.flight.autopilot)
+            if flown is not None:
+                self.warn(
+                    f"identified the reduced model of the {profile.name} from JSBSim "
+                    "(cached for the next runs)"
+                )
+            return fly_reduced(s, profile, law, identified.params)
+        observer = self._flight_observer(run_log, "jsbsim")
+        try:
+            flight = fly(s, profile, observer=observer, law=law)
+        except FlightModelError as err:
+            raise FlightModelError(f"{s.source}: flying {profile.name}: {err}") from None
+        if run_log is not None:
+            run_log.end("jsbsim", flight.status, flight.detail)
+        return flight
 
 
 def preflight_warnings(

@@ -96,3 +96,20 @@ def _gate(event: dict | None) -> str:
 
 def _converged(conv: dict) -> str:
     return f"at t = {conv['t']:.2f} s" if conv["converged"] else "no"
+
+
+def ladder_rows(ladder: list[dict]) -> list[tuple[str, object]]:
+    """One row per rung: status, time, heading error at capture, deviations."""
+    rows: list[tuple[str, object]] = [
+        ("rung", "status, t_end, heading error at capture, cross-track RMS to JSBSim / "
+                 "from the previous rung [units]")
+    ]  # fmt: skip
+    for r in ladder:
+        heading = r["heading_error_at_capture_deg"]
+        prev = r["vs_previous"]
+        at_capture = "-" if heading is None else f"{heading:.1f} deg"
+        from_previous = "-" if prev is None else f"{prev['cross_track_rms']:.3g}"
+        to_jsbsim = f"{r['vs_jsbsim']['cross_track_rms']:.3g}"
+        rows.append((r["model"], f"{r['status']}, {r['t_end']:.1f} s, {at_capture}, "
+                                 f"{to_jsbsim} / {from_previous}"))  # fmt: skip
+    return rows

@@ -30,6 +30,19 @@ def deviation(reference: Result, flown: Result) -> tuple[np.ndarray, np.ndarray]
     return dist, p_flown[:, 2] - p_ref[index, 2]
 
 
+def cross_track(reference: Result, flown: Result, mpu: float | None) -> dict:
+    """The one-sided cross-track deviation of ``flown`` from ``reference``: max and RMS in
+    units (and metres)."""
+    dist, _ = deviation(reference, flown)
+    out = {
+        "cross_track_max": float(dist.max()),
+        "cross_track_rms": float(np.sqrt(np.mean(dist**2))),
+    }
+    if mpu:
+        out |= {f"{k}_m": v * mpu for k, v in list(out.items())}
+    return out
+
+
 FRECHET_SAMPLES = 2000  # arc-length resampling of the longer path for the Frechet distance
 
 
@@ -92,25 +105,27 @@ def wind_statistics(flight: FlightResult) -> dict:
 
 
 def compare(kin: KinematicResult, flight: FlightResult) -> dict:
-    """The ``comparison`` section of ``summary.json``: the twin against the flight."""
+    """The ``comparison`` section of ``summary.json``: the twin against the flight (the
+    JSBSim flight, or a point-mass rung: the sections are named by its kind)."""
     ks, fs = kin.summary(), flight.summary()
     mpu = flight.metres_per_unit
+    k = flight.kind
 
     def lowest(s: dict) -> float:
         return min(s["min_clearance"]["obstacles"] + [s["min_clearance"]["boundary"]])
 
     paths = path_comparison(kin, flight, mpu)
     return {
-        "status": {"kinematic": kin.status, "jsbsim": flight.status},
+        "status": {"kinematic": kin.status, k: flight.status},
         **paths,
         "max_altitude_below_kinematic_m": paths["max_below_reference_m"],
         "capture_time_ratio": _ratio(ks["capture"], fs["capture"]),
         "gate_time_ratio": _ratio(ks["gate"], fs["gate"]),
-        "capture": {"kinematic": ks["capture"], "jsbsim": fs["capture"]},
-        "gate": {"kinematic": ks["gate"], "jsbsim": fs["gate"]},
+        "capture": {"kinematic": ks["capture"], k: fs["capture"]},
+        "gate": {"kinematic": ks["gate"], k: fs["gate"]},
         "kinematic_converged": ks["converged"],
-        "min_clearance": {"kinematic": lowest(ks), "jsbsim": lowest(fs)},
-        "v_metrics": {"kinematic": ks["v_metrics"], "jsbsim": fs["v_metrics"]},
+        "min_clearance": {"kinematic": lowest(ks), k: lowest(fs)},
+        "v_metrics": {"kinematic": ks["v_metrics"], k: fs["v_metrics"]},
         "reference_feasibility": reference_feasibility(kin, flight.profile, mpu),
         "start_mismatch": start_mismatch(kin, flight, mpu),
         "wind": wind_statistics(flight),
@@ -124,12 +139,13 @@ def compare(kin: KinematicResult, flight: FlightResult) -> dict:
 def closed_loop_summary(
     kin: KinematicResult, flight: FlightResult, drift: KinematicResult | None = None
 ) -> dict:
-    """``summary.json`` of a JSBSim run: the twin's, the flight's and the comparison (and,
-    in steady wind, the drifting twin's with its comparison to the flight)."""
+    """``summary.json`` of a flight: the twin's, the flight's (named by its kind: ``jsbsim``,
+    ``envelope``, ``reduced``) and the comparison (and, in steady wind, the drifting twin's
+    with its comparison to the flight)."""
     out = {
         "scenario": flight.scenario.name,
         "kinematic": kin.summary(),
-        "jsbsim": flight.summary(),
+        flight.kind: flight.summary(),
         "comparison": compare(kin, flight),
     }
     if drift is not None:

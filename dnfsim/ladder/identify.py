@@ -1,0 +1,234 @@
+"""Identification of the reduced rung's parameters from JSBSim, cached per aircraft.
+
+``identify(profile)`` flies the manoeuvres of :mod:`fdm_bridge.step_responses` with the
+profile's inner loop and fits :class:`~dnfsim.ladder.reduced.ReducedParams` to them by least
+squares (scipy), one channel at a time:
+
+* bank: ``omega_b``, ``zeta_b``, ``p_max`` to the bank steps;
+* flight-path angle: ``tau_gamma`` and the reference slew ``gamma_dot_max`` to the gamma steps;
+* the sustained climb at full throttle from the climb beyond the envelope, by energy: the
+  specific excess power ``V sin(gamma) + V V_dot / g`` averaged over its last 25 s gives
+  ``gamma_max = asin(P_s / V)``;
+* airspeed: ``tau_V`` to the airspeed steps (with that climb limit).
+
+The residuals (RMS of model minus JSBSim, per manoeuvre and channel) are part of the
+result. Results are cached in the user cache folder, keyed by the profile's text, the
+JSBSim version, the inner-loop definition it flew with and this module's version, so a run
+identifies once per profile and automatically again when any of them changes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsbsim
+import numpy as np
+import orjson
+import platformdirs
+from scipy.optimize import least_squares
+
+from dnfsim.ladder.reduced import ReducedParams, simulate_response
+from fdm_bridge.guidance import G0_MPS2
+from fdm_bridge.inner_loop import system_xml
+from fdm_bridge.profile import AircraftProfile
+from fdm_bridge.step_responses import StepResponse, fly_step_responses
+
+VERSION = "1"  # of the manoeuvres and the fit: a change re-identifies every aircraft
+CACHE_ENV = "DNFSIM_CACHE_DIR"  # overrides the cache folder
+
+
+@dataclass(frozen=True)
+class Identification:
+    """Identified parameters, their residuals and what they were identified on."""
+
+    params: ReducedParams
+    residuals: dict[str, dict[str, float]]
+    aircraft: str
+    autopilot: str
+    key: str
+
+    def as_dict(self) -> dict:
+        return {
+            "params": dataclasses.asdict(self.params),
+            "residuals": self.residuals,
+            "aircraft": self.aircraft,
+            "autopilot": self.autopilot,
+            "key": self.key,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Identification:
+        return cls(
+            ReducedParams(**data["params"]),
+            data["residuals"],
+            data["aircraft"],
+            data["autopilot"],
+            data["key"],
+        )
+
+
+def cache_key(profile: AircraftProfile, autopilot: str) -> str:
+    """What the identified parameters depend on, hashed."""
+    digest = hashlib.sha256()
+    for part in (
+        VERSION,
+        jsbsim.__version__,
+        autopilot,
+        profile.text,
+        system_xml(profile, 1.0 / 120.0),
+    ):
+        digest.update(part.encode() + b"\0")
+    return digest.hexdigest()[:32]
+
+
+def cache_dir() -> Path:
+    """Where identified parameters are kept (``$DNFSIM_CACHE_DIR`` or the user cache)."""
+    return Path(os.environ.get(CACHE_ENV) or platformdirs.user_cache_dir("dnfsim")) / "identified"
+
+
+def _start(response: StepResponse) -> tuple[float, float, float]:
+    return response.bank[0], response.gamma[0], response.airspeed[0]
+
+
+def _residual(
+    params: ReducedParams, response: StepResponse, column: int, scale: float, limits=None
+) -> np.ndarray:
+    model = simulate_response(
+        params,
+        limits or params.limits,
+        response.t,
+        response.reference,
+        _start(response),
+        float(response.altitude[0]),
+    )
+    flown = np.column_stack([response.bank, response.gamma, response.airspeed])
+    return (model[:, column] - flown[:, column]) / scale
+
+
+def fit(responses: dict[str, StepResponse], profile: AircraftProfile) -> tuple[ReducedParams, dict]:
+    """The reduced parameters fitted to the manoeuvres, and the residuals (see the module
+    docstring)."""
+    env = profile.envelope
+    p = ReducedParams(
+        bank_omega_rps=2.0,
+        bank_zeta=0.7,
+        roll_rate_max_rps=math.radians(30.0),
+        gamma_tau_s=1.0,
+        gamma_rate_max_rps=profile.actuators.gamma_ref_rate_rps,
+        airspeed_tau_s=5.0,
+        climb_max_rad=env.max_climb_gamma_rad,
+        descent_max_rad=env.max_descent_gamma_rad,
+        gamma_cmd_min_rad=-env.max_descent_gamma_rad,
+        gamma_cmd_max_rad=env.max_climb_gamma_rad,
+    )
+
+    def solve(names, x0, lo, hi, response, column, scale):
+        def f(x):
+            return _residual(
+                dataclasses.replace(p, **dict(zip(names, x, strict=True))), response, column, scale
+            )
+
+        sol = least_squares(f, x0, bounds=(lo, hi), x_scale="jac")
+        return dict(zip(names, (float(v) for v in sol.x), strict=True))
+
+    bank = responses["bank"]
+    p = dataclasses.replace(
+        p,
+        **solve(
+            ("bank_omega_rps", "bank_zeta", "roll_rate_max_rps"),
+            (2.0, 0.7, math.radians(30)),
+            (0.2, 0.1, math.radians(2)),
+            (20.0, 3.0, math.radians(300)),
+            bank,
+            0,
+            math.radians(1),
+        ),
+    )
+    gamma = responses["gamma"]
+    p = dataclasses.replace(
+        p,
+        **solve(
+            ("gamma_tau_s", "gamma_rate_max_rps"),
+            (1.0, p.gamma_rate_max_rps),
+            (0.05, math.radians(0.2)),
+            (20.0, math.radians(60)),
+            gamma,
+            1,
+            math.radians(0.1),
+        ),
+    )
+    climb = responses["climb"]
+    v, g = climb.airspeed, climb.gamma
+    v_dot = np.gradient(v, climb.t)
+    late = climb.t >= climb.t[-1] - 25.0
+    excess = np.mean(v[late] * (np.sin(g[late]) + v_dot[late] / G0_MPS2))
+    p = dataclasses.replace(p, climb_max_rad=float(math.asin(excess / np.mean(v[late]))))
+    speed = responses["airspeed"]
+    p = dataclasses.replace(
+        p, **solve(("airspeed_tau_s",), (5.0,), (0.2,), (120.0,), speed, 2, 1.0)
+    )
+    residuals = {}
+    for name, response in responses.items():
+        model = simulate_response(
+            p,
+            p.limits,
+            response.t,
+            response.reference,
+            _start(response),
+            float(response.altitude[0]),
+        )
+        residuals[name] = {
+            "bank_deg": _rms(np.degrees(model[:, 0] - response.bank)),
+            "gamma_deg": _rms(np.degrees(model[:, 1] - response.gamma)),
+            "airspeed_mps": _rms(model[:, 2] - response.airspeed),
+        }
+    return p, residuals
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def identify(
+    profile: AircraftProfile, autopilot: str | None = None, *, use_cache: bool = True
+) -> tuple[Identification, dict[str, StepResponse] | None]:
+    """The identified reduced model of ``profile`` flown by ``autopilot`` (the profile's by
+    default): from the cache when it holds one for the same key, else flown and fitted (and
+    cached). Returns the identification and the manoeuvres flown (``None`` from the cache).
+    """
+    from fdm_bridge import Aircraft
+
+    with Aircraft(profile, autopilot=autopilot) as probe:
+        autopilot = probe.autopilot
+    key = cache_key(profile, autopilot)
+    path = cache_dir() / f"{profile.name}-{key}.json"
+    if use_cache and path.exists():
+        try:
+            return Identification.from_dict(orjson.loads(path.read_bytes())), None
+        except (orjson.JSONDecodeError, KeyError, TypeError):
+            pass  # a damaged cache entry: identify again
+    responses = fly_step_responses(profile, autopilot)
+    params, residuals = fit(responses, profile)
+    result = Identification(params, residuals, profile.name, autopilot, key)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")  # batch workers may race
+    tmp.write_bytes(orjson.dumps(result.as_dict(), option=orjson.OPT_INDENT_2))
+    tmp.replace(path)
+    return result, responses
+
+
+def simulate_all(
+    params: ReducedParams, responses: dict[str, StepResponse]
+) -> dict[str, np.ndarray]:
+    """The model's [bank, gamma, airspeed] on each manoeuvre (what the figure draws)."""
+    return {
+        name: simulate_response(
+            params, params.limits, r.t, r.reference, _start(r), float(r.altitude[0])
+        )
+        for name, r in responses.items()
+    }

@@ -1,0 +1,103 @@
+"""Figures of the assumption ladder: the rungs' paths, the waterfall of deviations, and the
+identified reduced model against the JSBSim manoeuvres it was fitted to."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from dnfsim.plots.common import DEFAULT_STYLE, Style, plt, save, trajectory_views
+
+
+def ladder_paths(results: list, title: str) -> plt.Figure:
+    """The rungs' paths in the paper's three views (rung order)."""
+    s = results[0].scenario
+    paths = [(r.model, r.n[:, :3], None) for r in results]
+    return trajectory_views(s.workspace, s.target_ned, paths, title)
+
+
+def ladder_waterfall(ladder: list[dict], aircraft: str) -> plt.Figure:
+    """How much of the kinematic-to-JSBSim deviation each rung adds: the cross-track RMS of
+    each rung's path from the previous rung's (bars stacked into a waterfall), beside each
+    rung's distance from the JSBSim flight; the status of each rung on top."""
+    fig, axs = plt.subplots(1, 2, figsize=(13, 4.8))
+    names = [row["model"] for row in ladder]
+    steps = [0.0] + [row["vs_previous"]["cross_track_rms"] for row in ladder[1:]]
+    bottom = np.r_[0.0, np.cumsum(steps)[:-1]]
+    colors = ["tab:gray"] + [
+        "tab:red" if row["status"] != ladder[i]["status"] else "tab:blue"
+        for i, row in enumerate(ladder[1:])
+    ]
+    axs[0].bar(names, steps, bottom=bottom, color=colors)
+    for i, row in enumerate(ladder):
+        axs[0].text(i, bottom[i] + steps[i], row["status"], ha="center", va="bottom", fontsize=8)
+    axs[0].set_ylabel("cross-track RMS from the previous rung [units]")
+    axs[0].set_title("what each rung adds (red: the outcome changes there)", fontsize=10)
+    to_jsbsim = [row["vs_jsbsim"]["cross_track_rms"] for row in ladder]
+    axs[1].bar(names, to_jsbsim, color="tab:orange")
+    axs[1].set_ylabel(f"cross-track RMS of the {aircraft} flight from the rung [units]")
+    axs[1].set_title("how well each rung predicts the JSBSim flight", fontsize=10)
+    for ax in axs:
+        ax.grid(alpha=0.3, axis="y")
+        ax.tick_params(axis="x", labelsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def identification(responses: dict, model: dict, aircraft: str, residuals: dict) -> plt.Figure:
+    """The reduced model (dashed) against JSBSim (solid) on each identification manoeuvre:
+    ``model[name]`` is the model's (N, 3) [bank, gamma, airspeed]."""
+    rows = (
+        ("bank", 0, "bank [deg]", np.degrees),
+        ("gamma", 1, "gamma [deg]", np.degrees),
+        ("airspeed", 2, "true airspeed [m/s]", None),
+    )
+    fig, axs = plt.subplots(2, 2, figsize=(13, 8))
+    for ax, (name, column, label, unit) in zip(axs.flat, rows, strict=False):
+        r = responses[name]
+        flown = (r.bank, r.gamma, r.airspeed)[column]
+        ref = r.reference[:, (1, 0, 2)[column]]
+        conv = unit or (lambda x: x)
+        ax.step(r.t, conv(ref), where="post", color="k", lw=0.8, label="reference")
+        ax.plot(r.t, conv(flown), lw=1.6, label=f"JSBSim {aircraft}")
+        ax.plot(r.t, conv(model[name][:, column]), "--", lw=1.4, label="reduced model")
+        rms = residuals[name][("bank_deg", "gamma_deg", "airspeed_mps")[column]]
+        ax.set_title(f"{name} steps: residual RMS {rms:.3g}", fontsize=10)
+        ax.set_ylabel(label)
+    climb = responses["climb"]
+    ax = axs[1, 1]
+    ax.plot(climb.t, np.degrees(climb.gamma), lw=1.6, label="JSBSim gamma [deg]")
+    ax.plot(climb.t, np.degrees(model["climb"][:, 1]), "--", label="model gamma [deg]")
+    ax.plot(
+        climb.t, climb.airspeed - climb.airspeed[0], lw=1.6, label="JSBSim airspeed change [m/s]"
+    )
+    ax.plot(
+        climb.t, model["climb"][:, 2] - climb.airspeed[0], "--", label="model airspeed change [m/s]"
+    )
+    res = residuals["climb"]
+    ax.set_title(
+        f"climb beyond the envelope at full throttle: residual RMS "
+        f"{res['gamma_deg']:.3g} deg, {res['airspeed_mps']:.3g} m/s",
+        fontsize=10,
+    )
+    for ax in axs.flat:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        ax.set_xlabel("t [s]")
+    fig.suptitle(f"reduced model of the {aircraft} identified from JSBSim")
+    fig.tight_layout()
+    return fig
+
+
+def ladder_figures(
+    results: list, ladder: list[dict], out_dir: str | Path, style: Style = DEFAULT_STYLE
+) -> list[Path]:
+    """``ladder.png`` and ``ladder_waterfall.png`` of a ladder run."""
+    out = Path(out_dir)
+    aircraft = results[-1].profile.name
+    title = f"{results[0].scenario.name}: the ladder on the {aircraft}"
+    return [
+        save(ladder_paths(results, title), out / "ladder.png", style),
+        save(ladder_waterfall(ladder, aircraft), out / "ladder_waterfall.png", style),
+    ]
