@@ -14,6 +14,7 @@ made of. Statuses, clearances and the finish line use the true state.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from operator import itemgetter
@@ -29,7 +30,7 @@ from nav import Command, Scenario, ScenarioError, wrap_angle
 from nav.control import clamp
 from nav.environment import GUST_FRAMES, derive_seed
 from nav.finish import FinishLine, finish_line
-from nav.law import Law, VehicleLimits, make_law
+from nav.law import Law, VehicleLimits, law_name, make_law
 from nav.scenario import DEFAULT_FLIGHT_DURATION_S
 from nav.sensors import Sensors
 from nav.simulate import chord_clearances, segment_clearances
@@ -231,7 +232,8 @@ def fly(
         if own:
             ac.close()
     samples = np.concatenate(blocks) if blocks else np.empty((0, len(SAMPLE_FIELDS)))
-    return _to_result(scenario, profile, mpu, status, detail, samples, start_note, autopilot)
+    result = _to_result(scenario, profile, mpu, status, detail, samples, start_note, autopilot)
+    return dataclasses.replace(result, law_name=law_name(law, scenario.law))
 
 
 def _loop(scenario, profile, ac, law, mpu, blocks, observer, observer_period_s):

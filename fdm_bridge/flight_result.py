@@ -70,6 +70,7 @@ class FlightResult:
     finish : the finish line the flight was judged by.
     kind : ``jsbsim``, or the point-mass rung (``envelope``, ``reduced``): columns a point
         mass does not model (alpha, beta, body rates, surfaces) are NaN.
+    law_name : the law flown (:mod:`nav.law`; empty: the scenario's ``control.law``).
     """
 
     scenario: Scenario
@@ -103,6 +104,7 @@ class FlightResult:
     autopilot: str = "classic"
     finish: FinishLine = field(default_factory=FinishLine)
     kind: str = "jsbsim"
+    law_name: str = ""
 
     @property
     def model(self) -> str:
@@ -259,7 +261,7 @@ class FlightResult:
             "model": self.model,
             "aircraft": self.profile.name,
             "autopilot": self.autopilot,
-            "law": s.law,
+            "law": self.law_name or s.law,
             "status": self.status,
             "detail": self.detail,
             "t_end": float(self.t[-1]),

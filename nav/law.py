@@ -159,7 +159,7 @@ def make_law(name: str, scenario: Scenario, vehicle: VehicleLimits | None = None
         factory that raises.
     """
     if name in BUILTIN:
-        return BUILTIN[name](scenario, vehicle)
+        return _named(BUILTIN[name](scenario, vehicle), name)
     spec = _split_file_spec(name)
     if spec is None:
         check_law_name(name, "--law", allow_files=True)
@@ -171,8 +171,19 @@ def make_law(name: str, scenario: Scenario, vehicle: VehicleLimits | None = None
         raise LawError(f"law {name}: making the law failed: {type(err).__name__}: {err}") from None
     if not callable(user_law):
         raise LawError(f"law {name}: {obj}(scenario, vehicle) returned {user_law!r}, not a law")
-    return checked_law(user_law, name, scenario.control.k_phi, scenario.target_ned,
-                       scenario.target_azimuth)  # fmt: skip
+    return _named(checked_law(user_law, name, scenario.control.k_phi, scenario.target_ned,
+                              scenario.target_azimuth), name)  # fmt: skip
+
+
+def _named(law: Law, name: str) -> Law:
+    """``law`` with its name (what results record as the law flown)."""
+    law.name = name  # type: ignore[attr-defined]
+    return law
+
+
+def law_name(law: Law, default: str) -> str:
+    """The name :func:`make_law` gave ``law`` (``default`` for a law made otherwise)."""
+    return getattr(law, "name", default)
 
 
 def _load_object(path: Path, obj: str, name: str) -> Any:

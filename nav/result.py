@@ -54,6 +54,7 @@ class KinematicResult:
     model : ``kinematic`` (the paper's model) or ``kinematic-drift`` (drifting with the
         steady wind).
     wind_units : the steady wind it drifted with, units/s NED.
+    law_name : the law flown (:mod:`nav.law`; empty: the scenario's ``control.law``).
     """
 
     scenario: Scenario
@@ -71,6 +72,7 @@ class KinematicResult:
     finish: FinishLine = field(default_factory=FinishLine)
     model: str = "kinematic"
     wind_units: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    law_name: str = ""
 
     @property
     def n(self) -> np.ndarray:
@@ -169,7 +171,7 @@ class KinematicResult:
         return {
             "scenario": s.name,
             "model": self.model,
-            "law": s.law,
+            "law": self.law_name or s.law,
             "status": self.status,
             "detail": self.detail,
             "t_end": float(self.t[-1]),

@@ -142,7 +142,8 @@ class Scenario:
 
         A key replaces whichever spelling of its setting the scenario used (``attitude_deg``
         replaces ``attitude``, ``k_u`` replaces ``k_u_speed_one_unit_behind``, ...).
-        ``obstacles={"0.radius": 20}`` sets a key of one table of an array of tables.
+        ``obstacles={"0.radius": 20}`` sets a key of one table of an array of tables,
+        ``obstacles=[...]`` replaces the whole array.
         """
         return scenario_from_dict(apply_overrides(self.to_dict(), tables), self.source)
 
@@ -201,6 +202,9 @@ def apply_overrides(data: dict[str, Any], tables: dict[str, dict[str, Any]]) -> 
     data = {k: (list(v) if isinstance(v, list) else dict(v) if isinstance(v, dict) else v)
             for k, v in data.items()}  # fmt: skip
     for table, values in tables.items():
+        if not isinstance(values, dict):  # a whole array of tables, e.g. obstacles=[]
+            data[table] = values
+            continue
         for key, value in values.items():
             _override(data, table, key, value)
     return data

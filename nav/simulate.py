@@ -18,7 +18,7 @@ import numpy as np
 from nav.control import Command
 from nav.finish import FinishLine, finish_line
 from nav.kinematics import propagate
-from nav.law import Law, make_law
+from nav.law import Law, law_name, make_law
 from nav.result import KinematicResult
 from nav.scenario import Scenario
 from nav.sensors import Sensors
@@ -159,6 +159,7 @@ def simulate(
             failure = ("collision", f"obstacles[{hit[0]}]" if hit else "boundary")
             break
     result = _to_result(scenario, "timeout", "", rows, len(centers), finish, model, wind_units)
+    result = dataclasses.replace(result, law_name=law_name(law, scenario.law))
     status, detail = failure or (captured or "timeout", "")
     return dataclasses.replace(result, status=status, detail=detail or result.outcome_detail())
 

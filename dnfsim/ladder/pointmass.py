@@ -12,6 +12,7 @@ are NaN; its load factor is the coordinated turn's, 1 / cos(bank).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Protocol
 
@@ -32,7 +33,7 @@ from fdm_bridge.frames import ned_to_geodetic
 from fdm_bridge.guidance import AirState, Guidance, Reference
 from fdm_bridge.profile import AircraftProfile
 from nav import Command, Scenario
-from nav.law import Law
+from nav.law import Law, law_name
 from nav.scenario import DEFAULT_FLIGHT_DURATION_S
 from nav.simulate import segment_clearances
 
@@ -195,7 +196,8 @@ def fly_point_mass(
         status, detail = captured[0], captured[2]
     if observer is not None and len(rows) % round(1.0 / period):
         observer(rows[-(len(rows) % round(1.0 / period)) :])
-    return _to_result(scenario, profile, kind, mpu, ref, wind, status, detail, rows, finish)
+    result = _to_result(scenario, profile, kind, mpu, ref, wind, status, detail, rows, finish)
+    return dataclasses.replace(result, law_name=law_name(law, scenario.law))
 
 
 def _to_result(scenario, profile, kind, mpu, ref, wind, status, detail, rows, finish):

@@ -173,7 +173,7 @@ def _kinematic_builder(model: str) -> Callable[..., Any]:
         wind = tuple(params.get("wind_units", {}).get(model, (0.0, 0.0, 0.0)))
         return nav.KinematicResult(scenario=scenario, status=status, detail=detail,
                                    finish=finish, model=model, wind_units=wind,
-                                   **arrays)  # fmt: skip
+                                   law_name=params.get("law", ""), **arrays)  # fmt: skip
 
     return build
 
@@ -247,7 +247,7 @@ def _flight_builder(kind: str) -> Callable[..., Any]:
                             detail=detail, start_note=end.get("start_note") or None,
                             autopilot=params.get("autopilot", {}).get(kind, "none"),
                             finish=aircraft_finish_line(scenario, profile), kind=kind,
-                            **arrays)  # fmt: skip
+                            law_name=params.get("law", ""), **arrays)  # fmt: skip
 
     return build
 
