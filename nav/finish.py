@@ -48,11 +48,12 @@ class FinishLine:
         return abs(heading_error) <= self.heading_tolerance and abs(gamma) <= self.gamma_tolerance
 
     def as_dict(self) -> dict:
-        """The settings for ``summary.json`` (degrees)."""
+        """The settings for ``summary.json`` (degrees, without the float noise of the
+        conversion: 15 deg is 15, not 14.999999999999998)."""
         return {
             "radius": self.capture_radius,
-            "heading_tolerance_deg": math.degrees(self.heading_tolerance),
-            "gamma_tolerance_deg": math.degrees(self.gamma_tolerance),
+            "heading_tolerance_deg": round(math.degrees(self.heading_tolerance), 9),
+            "gamma_tolerance_deg": round(math.degrees(self.gamma_tolerance), 9),
             "gate_radius": self.gate_radius,
             "fly_past_s": self.fly_past_s,
         }

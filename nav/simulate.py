@@ -119,8 +119,9 @@ def simulate(
     rows: list[tuple] = []
     captured: str | None = None
     failure: tuple[str, str] | None = None
+    rate = scenario.control.rate_hz
     for i in range(n_steps + 1):
-        t = i * h
+        t = i / rate  # not i * h: 3 * 0.1 is 0.30000000000000004
         seen = n if sensors is None else sensors(t, (*n, math.nan))[:6]
         cmd = law(seen)
         rows.append((t, n, cmd, clear_obs, clear_bound))
@@ -152,10 +153,11 @@ def simulate(
         n = nxt
         hit = [j for j, c in enumerate(clear_obs) if c <= 0.0]
         if hit or clear_bound <= 0.0:
-            cmd = law(n if sensors is None else sensors((i + 1) * h, (*n, math.nan))[:6])
-            rows.append(((i + 1) * h, n, cmd, clear_obs, clear_bound))
+            t = (i + 1) / rate
+            cmd = law(n if sensors is None else sensors(t, (*n, math.nan))[:6])
+            rows.append((t, n, cmd, clear_obs, clear_bound))
             if observer is not None:
-                observer((i + 1) * h, n, cmd, clear_obs, clear_bound)
+                observer(t, n, cmd, clear_obs, clear_bound)
             failure = ("collision", f"obstacles[{hit[0]}]" if hit else "boundary")
             break
     result = _to_result(scenario, "timeout", "", rows, len(centers), finish, model, wind_units)

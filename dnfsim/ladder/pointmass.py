@@ -111,7 +111,7 @@ def fly_point_mass(
     failure = None
     prev = None
     for i in range(n_max + 1):
-        t = i * period
+        t = i / scenario.flight.guidance_rate_hz
         north, east, down = vehicle.p_ned_m
         v_n, v_e, v_d = ground_velocity(vehicle, wind)
         v_gh = math.hypot(v_n, v_e)

@@ -124,17 +124,22 @@ DEFAULT_STYLE = Style()
 R = TypeVar("R")
 
 
-def prepared(result: R, style: Style) -> R:
+def prepared(result: R, style: Style, required: bool = True) -> R:
     """``result`` cut to the style's time window and decimated to at most
-    ``style.max_points`` samples (views of its arrays, every n-th sample and the last)."""
+    ``style.max_points`` samples (views of its arrays, every n-th sample and the last).
+    A run with no sample in the window is an error when ``required``, else it keeps the
+    sample nearest to the window (a twin that ended before it)."""
     t = result.t  # type: ignore[attr-defined]
     lo = 0 if style.t0 is None else int(np.searchsorted(t, style.t0, side="left"))
     hi = len(t) if style.t1 is None else int(np.searchsorted(t, style.t1, side="right"))
     if hi - lo < 1:
-        raise nav.InputError(
-            f"--t0 {style.t0} --t1 {style.t1}: no sample in that window "
-            f"(the run spans {t[0]:g} .. {t[-1]:g} s)"
-        )
+        if required:
+            raise nav.InputError(
+                f"--t0 {style.t0} --t1 {style.t1}: no sample in that window "
+                f"(the run spans {t[0]:g} .. {t[-1]:g} s)"
+            )
+        lo = min(lo, len(t) - 1)
+        hi = lo + 1
     step = max(1, -(-(hi - lo) // style.max_points))
     index = np.r_[np.arange(lo, hi, step), hi - 1] if (hi - 1 - lo) % step else slice(lo, hi, step)
     changes: dict[str, Any] = {}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -239,7 +240,8 @@ def flight_figures(
     out = Path(out_dir)
     full_t = flight.t
     dist, below = deviation(kin, flight)
-    kin, flight = prepared(kin, style), prepared(flight, style)
+    flight = prepared(flight, style)
+    kin = prepared(kin, style, required=False)
     keep = np.isin(full_t, flight.t)
     s = flight.scenario
     v = flight.v_ned_mps
@@ -249,7 +251,7 @@ def flight_figures(
         (flight.model, flight.p_units, axis),
     ]
     title = f"{s.name}: kinematic ({kin.status}) vs {flight.model} ({flight.status})"
-    written = kinematic_figures(kin, out, style) + [
+    written = kinematic_figures(kin, out, dataclasses.replace(style, t0=None, t1=None)) + [
         save(trajectory_views(s.workspace, s.target_ned, paths, title),
              out / "compare_trajectory.png", style),
         save(flight_rates(flight), out / "fig6_rates_jsbsim.png", style),
