@@ -146,19 +146,21 @@ def _cmd_identify(args: argparse.Namespace) -> int:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from dnfsim import plots
     from dnfsim.log.reader import load_run
+    from dnfsim.plots.data import Style
+    from dnfsim.plots.flight import flight_figures
+    from dnfsim.plots.kinematic import kinematic_figures
 
     run = load_run(args.log)
     out = args.out or args.log.parent
     kin, flight = run.results.get("kinematic"), run.results.get("jsbsim")
     if kin is None:
         raise nav.InputError(f"{args.log}: no kinematic samples to plot")
-    style = plots.Style(fmt=args.format, dpi=args.dpi, t0=args.t0, t1=args.t1)
+    style = Style(fmt=args.format, dpi=args.dpi, t0=args.t0, t1=args.t1)
     if flight is None:
-        written = plots.kinematic_figures(kin, out, style)
+        written = kinematic_figures(kin, out, style)
     else:
-        written = plots.flight_figures(kin, flight, out, style)
+        written = flight_figures(kin, flight, out, style)
     for path in written:
         print(path)
     if not run.complete:

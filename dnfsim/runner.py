@@ -25,7 +25,6 @@ from dnfsim.compare.feasibility import feasibility_warning, reference_feasibilit
 from dnfsim.jsonio import write_json
 from dnfsim.ladder import ladder_summary
 from dnfsim.ladder.envelope import fly_envelope
-from dnfsim.ladder.identify import identify
 from dnfsim.ladder.reduced import fly_reduced
 from dnfsim.log.proc import BackgroundRunLog, open_log
 from dnfsim.log.writer import RunLog
@@ -181,19 +180,51 @@ def run_case(
     write_json(out / "summary.json", summary)
     written.append(write_json(out / TRACK, results.tracks(), indent=False))
     if figures:
-        from dnfsim import plots
+        from dnfsim.plots.data import release_memory
 
-        if results.flight is None:
-            written += plots.kinematic_figures(results.kinematic, out)
-        else:
-            written += plots.flight_figures(results.kinematic, results.flight, out)
-        if "ladder" in summary:
-            from dnfsim.plots.ladder import ladder_figures
-
-            rungs = [results.kinematic, *results.rungs.values()]
-            written += ladder_figures(rungs, summary["ladder"], out)
+        drawing = _Drawing.of(results, summary)
+        del results  # the full runs: the figures draw decimated copies
+        release_memory()
+        written += drawing.draw(out)
     outputs.record(out, written)
     return summary
+
+
+@dataclass(frozen=True)
+class _Drawing:
+    """A run's figures, ready to draw from decimated copies: a 7200 s flight holds 144 000
+    samples, its figures need a few thousand, so the full runs can be released first."""
+
+    kinematic: nav.KinematicResult | None  # a kinematic run's own figures
+    flight: Any  # dnfsim.plots.data.FlightFigureData
+    ladder: list
+    ladder_summary: list
+
+    @classmethod
+    def of(cls, results: RunResults, summary: dict) -> _Drawing:
+        from dnfsim.plots.data import DEFAULT_STYLE, FlightFigureData, prepared
+
+        if results.flight is None:
+            return cls(results.kinematic, None, [], [])
+        rungs = [results.kinematic, *results.rungs.values()] if "ladder" in summary else []
+        return cls(
+            None,
+            FlightFigureData.of(results.kinematic, results.flight),
+            [prepared(r, DEFAULT_STYLE, required=False) for r in rungs],
+            summary.get("ladder", []),
+        )
+
+    def draw(self, out: Path) -> list[Path]:
+        from dnfsim.plots.flight import draw_flight_figures
+        from dnfsim.plots.kinematic import kinematic_figures
+        from dnfsim.plots.ladder import ladder_figures
+
+        if self.flight is None:
+            return kinematic_figures(self.kinematic, out)
+        written = draw_flight_figures(self.flight, out)
+        if self.ladder:
+            written += ladder_figures(self.ladder, self.ladder_summary, out)
+        return written
 
 
 class _Plan:
@@ -334,6 +365,8 @@ class _Plan:
         if kind == "envelope":
             return fly_envelope(s, profile, law)
         if kind == "reduced":
+            from dnfsim.ladder.identify import identify  # scipy.optimize: only when needed
+
             identified, flown = identify(profile, s.flight.autopilot)
             if flown is not None:
                 self.warn(

@@ -41,20 +41,25 @@ SAMPLE_FIELDS: tuple[str, ...] = (
     RECORD_FIELDS
     + Command._fields
     + tuple(f"ref_{f}" for f in Reference._fields)
-    + tuple(f"sensed_{f}" for f in SENSED_FIELDS)
     + LOOP_FLAGS
+    + tuple(f"sensed_{f}" for f in SENSED_FIELDS)
 )
 """One guidance sample: the aircraft record, the law's command, the references and flags
-(``ref_`` + the :class:`~fdm_bridge.guidance.Reference` fields), what the law saw
-(``sensed_``) and the flight's own flags."""
+(``ref_`` + the :class:`~fdm_bridge.guidance.Reference` fields), the flight's own flags and
+what the law saw (``sensed_``)."""
 SAMPLE_TO_SI = np.concatenate([RECORD_TO_SI, np.ones(len(SAMPLE_FIELDS) - len(RECORD_FIELDS))])
 _COL = {name: i for i, name in enumerate(SAMPLE_FIELDS)}
 assert len(_COL) == len(SAMPLE_FIELDS)  # the names are unique
 _LAW = slice(len(RECORD_FIELDS), len(RECORD_FIELDS) + len(Command._fields))
 _REF = slice(_LAW.stop, _LAW.stop + len(Reference._fields))
-_SENSED = slice(_REF.stop, _REF.stop + len(SENSED_FIELDS))
-_LOOP_FLAGS = slice(_SENSED.stop, len(SAMPLE_FIELDS))
+_FLAGS = slice(_REF.start + 5, _REF.stop + len(LOOP_FLAGS))  # the adapter's, then the loop's
+_SENSED = slice(_FLAGS.stop, len(SAMPLE_FIELDS))
 P_NED = slice(_COL["north_m"], _COL["down_m"] + 1)  # the NED position's columns of a sample
+EXACT_FIELDS = ("t_s", "lat_rad", "lon_rad", "h_msl_m", "north_m", "east_m", "down_m")
+"""The columns a flight keeps in float64 (time and position); every other one is kept (and
+handed to observers) rounded to float32: seven significant digits, half the memory."""
+_EXACT = [_COL[f] for f in EXACT_FIELDS]
+_BULK = [i for i in range(len(SAMPLE_FIELDS)) if i not in _EXACT]
 # margins on the clearance left after a chord check (the rounding of the travel sum and of
 # the clearance itself): relative, and absolute in units
 _SAFETY, _SAFETY_UNITS = 1.0 - 1e-9, 1e-9
@@ -218,7 +223,7 @@ def fly(
         law = make_law(scenario.law, scenario, vehicle_limits(profile, mpu))
     own = aircraft is None
     ac = Aircraft(profile, autopilot=scenario.flight.autopilot) if own else aircraft
-    blocks: list[np.ndarray] = []
+    store = SampleStore()
     try:
         ac.start(initial_condition(scenario, profile))
         start_note, autopilot = ac.start_note, ac.autopilot
@@ -226,18 +231,17 @@ def fly(
         if env.has_turbulence:
             seed = env.turbulence_seed or derive_seed(scenario.seed, "turbulence")
             ac.start_turbulence(env.turbulence_severity, env.turbulence_wind_20ft_mps, seed)
-        status, detail = _loop(scenario, profile, ac, law, mpu, blocks, observer,
+        status, detail = _loop(scenario, profile, ac, law, mpu, store, observer,
                                observer_period_s)  # fmt: skip
     finally:
         if own:
             ac.close()
-    samples = np.concatenate(blocks) if blocks else np.empty((0, len(SAMPLE_FIELDS)))
-    result = _to_result(scenario, profile, mpu, status, detail, samples, start_note, autopilot)
+    result = _to_result(scenario, profile, mpu, status, detail, store, start_note, autopilot)
     return dataclasses.replace(result, law_name=law_name(law, scenario.law))
 
 
-def _loop(scenario, profile, ac, law, mpu, blocks, observer, observer_period_s):
-    """The guidance loop; appends the samples to ``blocks`` (and hands each block to
+def _loop(scenario, profile, ac, law, mpu, store, observer, observer_period_s):
+    """The guidance loop; keeps the samples in ``store`` (and hands each block to
     ``observer``), returns (status, detail)."""
     fl, env = scenario.flight, profile.envelope
     steps = guidance_steps(scenario, ac.dt_s)
@@ -246,6 +250,8 @@ def _loop(scenario, profile, ac, law, mpu, blocks, observer, observer_period_s):
     sensors = sensors_of(scenario, period, mpu)
     duration = fl.duration or DEFAULT_FLIGHT_DURATION_S
     n_max = math.ceil(duration / period - 1e-9)
+    store.reserve(n_max + 1)
+    unobserved: list[np.ndarray] = []  # blocks kept, not yet handed to the observer
     block = max(1, round(observer_period_s / period))  # samples per observer call
     centers, radii_sum, r_bound = scenario.workspace.chord_geometry()
     tx, ty, tz = scenario.target_ned
@@ -269,18 +275,17 @@ def _loop(scenario, profile, ac, law, mpu, blocks, observer, observer_period_s):
     pending: list = []  # flat samples of the current block (a list extends fastest)
     width = len(SAMPLE_FIELDS)
     block_len = block * width
-    observed = 0  # blocks handed to the observer
 
     def emit() -> None:
-        nonlocal observed
         n = len(pending) - len(pending) % width  # a sample cut short by Ctrl-C is dropped
         if n:
             flat = np.fromiter(pending, dtype=float, count=n)
-            blocks.append(flat.reshape(-1, width) * SAMPLE_TO_SI)
+            block = store.append(flat.reshape(-1, width) * SAMPLE_TO_SI)
+            if observer is not None:
+                unobserved.append(block)
         del pending[:]
-        while observer is not None and observed < len(blocks):
-            observed += 1
-            observer(blocks[observed - 1])
+        while unobserved:  # one at a time: a Ctrl-C inside the observer loses no other block
+            observer(unobserved.pop(0))
 
     inv_mpu, isfinite, sqrt = 1.0 / mpu, math.isfinite, math.sqrt
     sim_hz = 1.0 / ac.dt_s
@@ -323,9 +328,9 @@ def _loop(scenario, profile, ac, law, mpu, blocks, observer, observer_period_s):
             pending += rec
             pending += cmd
             pending += r
-            pending += seen
             pending.append(throttle >= max_throttle - _SATURATED or throttle <= _SATURATED)
             pending.append(max(map(abs, rec[i_ail : i_ail + 3])) >= 1.0 - _SATURATED)
+            pending += seen
             if len(pending) >= block_len:
                 emit()
             if prev is not None:
@@ -425,11 +430,10 @@ def flight_row(sample, clear_obs, clear_bound) -> dict:
     """One guidance sample (a row of an observer's block, and its :func:`clearances`) as
     ``{FlightResult attribute: value}``, the row a log streams."""
     row = {attr: get(sample) for attr, get in _ROW_GETTERS}
-    refs = sample[_REF]
     row |= {
         "law": sample[_LAW],
-        "references": refs[:5],
-        "flags": refs[5:] + sample[_LOOP_FLAGS],
+        "references": sample[_REF][:5],
+        "flags": sample[_FLAGS],
         "sensed": sample[_SENSED],
         "clearance_obstacles": clear_obs,
         "clearance_boundary": clear_bound,
@@ -437,22 +441,59 @@ def flight_row(sample, clear_obs, clear_bound) -> dict:
     return row
 
 
+class SampleStore:
+    """The samples of one flight, packed: :data:`EXACT_FIELDS` in float64, the rest in
+    float32, in arrays reserved for the whole flight at its start (only the rows written
+    become resident memory); the result's arrays are views of them."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.reserve(0)
+
+    def reserve(self, rows: int) -> None:
+        self._exact = np.empty((rows, len(_EXACT)))
+        self._bulk = np.empty((rows, len(_BULK)), dtype=np.float32)
+        self.n = 0
+
+    def append(self, block: np.ndarray) -> np.ndarray:
+        """Keep an SI block of samples; returns it with the float32 columns rounded as they
+        are kept (what observers see is what the result holds)."""
+        k = len(block)
+        self._exact[self.n : self.n + k] = block[:, _EXACT]
+        self._bulk[self.n : self.n + k] = block[:, _BULK]
+        block[:, _BULK] = self._bulk[self.n : self.n + k]
+        self.n += k
+        return block
+
+    def column(self, columns: int | list[int] | slice) -> np.ndarray:
+        """A view of one sample column, or of consecutive ones (never a copy)."""
+        if isinstance(columns, slice):
+            columns = list(range(len(SAMPLE_FIELDS)))[columns]
+        first = columns if isinstance(columns, int) else columns[0]
+        buffer, where = (self._exact, _EXACT) if first in _EXACT else (self._bulk, _BULK)
+        i = where.index(first)
+        if isinstance(columns, int):
+            return buffer[: self.n, i]
+        assert [where.index(c) for c in columns] == list(range(i, i + len(columns)))
+        return buffer[: self.n, i : i + len(columns)]
+
+
 def _to_result(
-    scenario, profile, mpu, status, detail, samples: np.ndarray, start_note, autopilot
+    scenario, profile, mpu, status, detail, store: SampleStore, start_note, autopilot
 ) -> FlightResult:
-    clear_obs, clear_bound = clearances(scenario, mpu, samples[:, P_NED])
-    refs = samples[:, _REF]
+    p_ned_m = store.column(P_NED)
+    clear_obs, clear_bound = clearances(scenario, mpu, p_ned_m)
     return FlightResult(
         scenario=scenario,
         profile=profile,
         metres_per_unit=mpu,
         status=status,
         detail=detail,
-        **{attr: samples[:, i] for attr, i in _FROM_SAMPLE.items()},
-        law=samples[:, _LAW],
-        references=refs[:, :5],
-        flags=np.concatenate([refs[:, 5:], samples[:, _LOOP_FLAGS]], axis=1).astype(bool),
-        sensed=samples[:, _SENSED],
+        **{attr: store.column(i) for attr, i in _FROM_SAMPLE.items()},
+        law=store.column(_LAW),
+        references=store.column(_REF)[:, :5],
+        flags=store.column(_FLAGS).astype(bool),
+        sensed=store.column(_SENSED),
         clearance_obstacles=clear_obs,
         clearance_boundary=clear_bound,
         start_note=start_note,

@@ -27,6 +27,22 @@ LOOP_FLAGS = ("throttle_saturated", "surface_saturated")
 FLIGHT_FLAGS = FLAGS + LOOP_FLAGS
 """Every flag of :attr:`FlightResult.flags`, in column order."""
 TRACKING_MAX_LAG_S = 3.0  # the lag searched for the lag-free tracking figure
+FLOAT64_ARRAYS = ("t", "p_ned_m", "geodetic", "clearance_obstacles", "clearance_boundary")
+"""The arrays a flight keeps in float64; ``flags`` is bool, every other array float32
+(:class:`fdm_bridge.flight.SampleStore`)."""
+
+
+def as_stored(arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """``arrays`` (FlightResult attributes) in the dtypes a flight keeps them in."""
+    out = {}
+    for name, value in arrays.items():
+        if name == "flags":
+            out[name] = np.asarray(value).astype(bool)
+        elif name in FLOAT64_ARRAYS:
+            out[name] = np.asarray(value, dtype=np.float64)
+        else:
+            out[name] = np.asarray(value, dtype=np.float32)
+    return out
 
 
 @dataclass(frozen=True)
@@ -50,6 +66,9 @@ class FlightResult:
     pqr_rps : (N, 3) body rates, rad/s.
     load_factor : (N,) normal load factor n_z, g.
     surfaces : (N, 4) normalised [aileron, elevator, rudder, throttle] commands.
+    Time, positions and clearances are float64, flags bool, every other array float32
+    (:data:`FLOAT64_ARRAYS`).
+
     law : (N, 14) the law's command on what the aircraft's sensors told it,
         :class:`nav.Command` order (u in units/s, omega, phi_d, V, grad V, x_along, u_raw,
         backwards).

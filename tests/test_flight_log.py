@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 import nav
-from dnfsim import plots
 from dnfsim.compare import closed_loop_summary
 from dnfsim.log.channels import regenerated_summary
 from dnfsim.log.proc import open_log
 from dnfsim.log.reader import load_run
+from dnfsim.plots.flight import flight_figures
 from dnfsim.runner import _Plan
 from fdm_bridge import load_profile
 from fdm_bridge.flight import aircraft_finish_line, fly
@@ -67,8 +67,8 @@ def test_flight_messages_validate_and_events_are_logged(flight_log):
 def test_figures_from_the_log_equal_the_live_ones(flight_log, tmp_path):
     path, kin, flight = flight_log
     run = load_run(path)
-    live = plots.flight_figures(kin, flight, tmp_path / "live")
-    again = plots.flight_figures(run.results["kinematic"], run.results["jsbsim"], tmp_path / "log")
+    live = flight_figures(kin, flight, tmp_path / "live")
+    again = flight_figures(run.results["kinematic"], run.results["jsbsim"], tmp_path / "log")
     assert [p.name for p in live] == [p.name for p in again]
     for a, b in zip(live, again, strict=True):
         assert a.read_bytes() == b.read_bytes(), a.name

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from dnfsim.compare.feasibility import reference_feasibility
-from dnfsim.compare.paths import arc_length, distance_to_path, path_metrics
+from dnfsim.compare.paths import aligned_time, arc_length, distance_to_path, path_metrics
 from fdm_bridge.flight_result import FlightResult
 from nav import KinematicResult
 from nav.result import wrap
@@ -44,6 +44,15 @@ def cross_track(reference: Result, flown: Result, mpu: float | None) -> dict:
 
 
 FRECHET_SAMPLES = 2000  # arc-length resampling of the longer path for the Frechet distance
+CURVE_POINTS = 20_000  # longer paths are compared as curves at this many points
+
+
+def along(path: np.ndarray, points: int) -> np.ndarray:
+    """``path`` interpolated at ``points`` equally spaced arc lengths (the same curve within
+    the sagitta of the new spacing)."""
+    s = arc_length(path)
+    at = np.linspace(0.0, s[-1], points)
+    return np.column_stack([np.interp(at, s, path[:, k]) for k in range(path.shape[1])])
 
 
 def path_comparison(reference: Result, flown: Result, mpu: float | None) -> dict:
@@ -51,11 +60,30 @@ def path_comparison(reference: Result, flown: Result, mpu: float | None) -> dict
     (and metres): :func:`dnfsim.compare.paths.path_metrics` (the one-sided cross-track,
     the symmetric Hausdorff distance, the discrete Frechet distance on paths resampled to
     ``length / FRECHET_SAMPLES``, arc-length and time aligned deviations) and the height
-    flown below the reference."""
+    flown below the reference. A path of more than :data:`CURVE_POINTS` samples (a long
+    flight) is compared as a curve (Hausdorff, Frechet, arc-length aligned) at that many
+    points along its length, ``curve_resolution`` apart; the cross-track and the
+    time-aligned deviation always use every sample."""
     p_ref, p_flown = reference.n[:, :3], flown.n[:, :3]
     length = max(float(arc_length(p_ref)[-1]), float(arc_length(p_flown)[-1]), 1e-9)
-    out = path_metrics(reference.t, p_ref, flown.t, p_flown,
-                       max_spacing=length / FRECHET_SAMPLES)  # fmt: skip
+    if max(len(p_ref), len(p_flown)) <= CURVE_POINTS:
+        out = path_metrics(reference.t, p_ref, flown.t, p_flown,
+                           max_spacing=length / FRECHET_SAMPLES)  # fmt: skip
+        out["curve_resolution"] = 0.0
+    else:
+        a = along(p_ref, min(len(p_ref), CURVE_POINTS))
+        b = along(p_flown, min(len(p_flown), CURVE_POINTS))
+        out = path_metrics(np.linspace(0, 1, len(a)), a, np.linspace(0, 1, len(b)), b,
+                           max_spacing=length / FRECHET_SAMPLES)  # fmt: skip
+        cross, _ = distance_to_path(p_flown, p_ref)
+        timed = aligned_time(reference.t, p_ref, flown.t, p_flown)
+        out |= {
+            "cross_track_max": float(cross.max()),
+            "cross_track_rms": float(np.sqrt(np.mean(cross**2))),
+            "aligned_time_max": timed.max,
+            "aligned_time_rms": timed.rms,
+            "curve_resolution": length / CURVE_POINTS,
+        }
     _, below = deviation(reference, flown)
     out["max_below_reference"] = float(max(below.max(), 0.0))
     if mpu:

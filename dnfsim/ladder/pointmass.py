@@ -28,7 +28,7 @@ from fdm_bridge.flight import (
     metres_per_unit,
     sensors_of,
 )
-from fdm_bridge.flight_result import FlightResult
+from fdm_bridge.flight_result import FlightResult, as_stored
 from fdm_bridge.frames import ned_to_geodetic
 from fdm_bridge.guidance import AirState, Guidance, Reference
 from fdm_bridge.profile import AircraftProfile
@@ -212,12 +212,7 @@ def _to_result(scenario, profile, kind, mpu, ref, wind, status, detail, rows, fi
     nan = np.full(m, NAN)
     clear_obs, clear_bound = clearances(scenario, mpu, p)
     flags = np.column_stack([refs[:, 5:].astype(bool), saturated, np.zeros(m, dtype=bool)])
-    return FlightResult(
-        scenario=scenario,
-        profile=profile,
-        metres_per_unit=mpu,
-        status=status,
-        detail=detail,
+    arrays = dict(
         t=a[:, 0],
         p_ned_m=p,
         geodetic=np.column_stack([lat, lon, h]),
@@ -240,6 +235,14 @@ def _to_result(scenario, profile, kind, mpu, ref, wind, status, detail, rows, fi
         wind_ned_mps=np.tile(np.asarray(wind, dtype=float), (m, 1)),
         turbulence_ned_mps=np.zeros((m, 3)),
         sensed=seen,
+    )
+    return FlightResult(
+        scenario=scenario,
+        profile=profile,
+        metres_per_unit=mpu,
+        status=status,
+        detail=detail,
+        **as_stored(arrays),
         autopilot="none",
         finish=finish,
         kind=kind,

@@ -234,13 +234,13 @@ def _flight_builder(kind: str) -> Callable[..., Any]:
 
     def build(scenario, status, detail, metadata, **arrays):
         from fdm_bridge.flight import aircraft_finish_line
-        from fdm_bridge.flight_result import FlightResult
+        from fdm_bridge.flight_result import FlightResult, as_stored
         from fdm_bridge.profile import profile_from_text
 
         params = {k: orjson.loads(v) for k, v in metadata.get("dnfsim.parameters", {}).items()}
         name = params.get("aircraft", "aircraft")
         profile = profile_from_text(metadata["dnfsim.aircraft"]["text"], Path(f"{name}.toml"))
-        arrays["flags"] = arrays["flags"].astype(bool)
+        arrays = as_stored(arrays)
         end = metadata.get(f"dnfsim.end.{kind}", {})
         return FlightResult(scenario=scenario, profile=profile,
                             metres_per_unit=float(params["metres_per_unit"]), status=status,

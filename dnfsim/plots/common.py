@@ -6,19 +6,16 @@ NED positions are drawn as North, East, altitude (= -z).
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-import nav  # noqa: E402
+import nav
+from dnfsim.plots.data import DEFAULT_STYLE, Style, release_memory
 
 # the three trajectory views standing for the paper's Figs. 3-5
 VIEW_NAMES = ("Fig. 3: perspective", "Fig. 4: top view (North up)", "Fig. 5: side view")
@@ -37,7 +34,7 @@ def trajectory_views(
     target_ned: Sequence[float],
     paths: Sequence[tuple[str, np.ndarray, np.ndarray | None]],
     title: str,
-) -> plt.Figure:
+) -> Figure:
     """Three 3-D views of paths among the obstacles.
 
     Parameters
@@ -45,7 +42,7 @@ def trajectory_views(
     paths : ``(label, p_ned (N, 3) units, axis_ned (N, 3) or None)``; the body axis is drawn
         as short arrows along the path when given.
     """
-    fig = plt.figure(figsize=(17, 5.6))
+    fig = Figure(figsize=(17, 5.6))
     ax3 = fig.add_subplot(1, 3, 1, projection="3d")
     for ob in workspace.obstacles:
         _sphere(ax3, ob.center_ned, ob.radius, "tab:red", 0.35)
@@ -82,7 +79,7 @@ def trajectory_views(
         ax = fig.add_subplot(1, 3, k + 1)
         for ob in workspace.obstacles:
             c = np.asarray(ob.center_ned)
-            ax.add_patch(plt.Circle((sh * c[ch], sv * c[cv]), ob.radius, color="tab:red",
+            ax.add_patch(Circle((sh * c[ch], sv * c[cv]), ob.radius, color="tab:red",
                                     alpha=0.35))  # fmt: skip
         for i, (label, p, axis) in enumerate(paths):
             ax.plot(sh * p[:, ch], sv * p[:, cv], color=f"C{i}", lw=1.6, label=label)
@@ -107,49 +104,6 @@ def body_axes(state: np.ndarray) -> np.ndarray:
     return nav.body_axes(state[:, 4], state[:, 5])
 
 
-@dataclass(frozen=True)
-class Style:
-    """How figures are written: file format, resolution, the time window shown, and the
-    most points a series is drawn with (longer runs are drawn decimated: the metrics use
-    every sample, a line of 10^5 points only costs memory)."""
-
-    fmt: str = "png"
-    dpi: int = 110
-    t0: float | None = None
-    t1: float | None = None
-    max_points: int = 20_000
-
-
-DEFAULT_STYLE = Style()
-R = TypeVar("R")
-
-
-def prepared(result: R, style: Style, required: bool = True) -> R:
-    """``result`` cut to the style's time window and decimated to at most
-    ``style.max_points`` samples (views of its arrays, every n-th sample and the last).
-    A run with no sample in the window is an error when ``required``, else it keeps the
-    sample nearest to the window (a twin that ended before it)."""
-    t = result.t  # type: ignore[attr-defined]
-    lo = 0 if style.t0 is None else int(np.searchsorted(t, style.t0, side="left"))
-    hi = len(t) if style.t1 is None else int(np.searchsorted(t, style.t1, side="right"))
-    if hi - lo < 1:
-        if required:
-            raise nav.InputError(
-                f"--t0 {style.t0} --t1 {style.t1}: no sample in that window "
-                f"(the run spans {t[0]:g} .. {t[-1]:g} s)"
-            )
-        lo = min(lo, len(t) - 1)
-        hi = lo + 1
-    step = max(1, -(-(hi - lo) // style.max_points))
-    index = np.r_[np.arange(lo, hi, step), hi - 1] if (hi - 1 - lo) % step else slice(lo, hi, step)
-    changes: dict[str, Any] = {}
-    for f in dataclasses.fields(result):  # type: ignore[arg-type]
-        value = getattr(result, f.name)
-        if isinstance(value, np.ndarray) and value.ndim and len(value) == len(t):
-            changes[f.name] = value[index]
-    return dataclasses.replace(result, **changes)  # type: ignore[type-var]
-
-
 def unwrapped(angle: np.ndarray, around: np.ndarray | None = None) -> np.ndarray:
     """Degrees without 360-degree jumps: ``angle`` unwrapped, or (with ``around``, itself
     unwrapped in rad) the branch of ``angle`` nearest to ``around`` at each sample."""
@@ -158,9 +112,19 @@ def unwrapped(angle: np.ndarray, around: np.ndarray | None = None) -> np.ndarray
     return np.degrees(around + nav.result.wrap(angle - around))
 
 
-def save(fig: plt.Figure, path: Path, style: Style = DEFAULT_STYLE) -> Path:
-    """Write a figure (the style's format and resolution) and release it."""
+def subplots(*args, figsize: tuple[float, float], **kwargs) -> tuple[Figure, Any]:
+    """A figure and its axes (matplotlib's object interface: no pyplot state, so that a
+    figure's memory goes with it)."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kwargs)
+
+
+def save(fig: Figure, path: Path, style: Style = DEFAULT_STYLE) -> Path:
+    """Write a figure (the style's format and resolution) and release its memory (the
+    renderer's buffers wait for the garbage collector otherwise: a long run's figures
+    would pile up)."""
     path = path.with_suffix(f".{style.fmt}")
     fig.savefig(path, dpi=style.dpi)
-    plt.close(fig)
+    fig.clear()
+    release_memory()
     return path

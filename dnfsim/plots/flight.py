@@ -9,15 +9,15 @@ import numpy as np
 
 import nav
 from dnfsim.plots.common import (
-    DEFAULT_STYLE,
-    Style,
+    Circle,
+    Figure,
     body_axes,
-    plt,
-    prepared,
     save,
+    subplots,
     trajectory_views,
     unwrapped,
 )
+from dnfsim.plots.data import DEFAULT_STYLE, FlightFigureData, Style
 from dnfsim.plots.kinematic import kinematic_figures
 
 FLAG_COLORS = {
@@ -38,12 +38,12 @@ def _flag_spans(t: np.ndarray, on: np.ndarray) -> list[tuple[float, float]]:
                                                                strict=True)]  # fmt: skip
 
 
-def flight_tracking(flight) -> plt.Figure:
+def flight_tracking(flight) -> Figure:
     """References vs flown: bank, flight-path angle, course, airspeed; below them one band
     per translation showing when it was active."""
     from fdm_bridge.flight_result import FLIGHT_FLAGS as FLAGS
 
-    fig, axs = plt.subplots(5, 1, figsize=(12, 12), sharex=True,
+    fig, axs = subplots(5, 1, figsize=(12, 12), sharex=True,
                             gridspec_kw={"height_ratios": [3, 3, 3, 3, 1.6]})  # fmt: skip
     t, ref = flight.t, flight.references
     course = np.unwrap(flight.course_rad)
@@ -75,10 +75,10 @@ def flight_tracking(flight) -> plt.Figure:
     return fig
 
 
-def flight_rates(flight) -> plt.Figure:
+def flight_rates(flight) -> Figure:
     """Fig. 6 for the aircraft: rates of bank, flight-path angle and course (the law's
     omega1..3 as flown) and the body yaw rate r."""
-    fig, ax = plt.subplots(figsize=(10, 4.5))
+    fig, ax = subplots(figsize=(10, 4.5))
     t = flight.t
     dt = np.diff(t)
     angles = (flight.euler_rad[:, 0], flight.gamma_rad, flight.course_rad)
@@ -95,9 +95,9 @@ def flight_rates(flight) -> plt.Figure:
     return fig
 
 
-def flight_surfaces(flight) -> plt.Figure:
+def flight_surfaces(flight) -> Figure:
     """Normalised surface and throttle commands, and the load factor."""
-    fig, axs = plt.subplots(2, 1, figsize=(12, 6.5), sharex=True)
+    fig, axs = subplots(2, 1, figsize=(12, 6.5), sharex=True)
     for j, name in enumerate(("aileron", "elevator", "rudder", "throttle")):
         axs[0].plot(flight.t, flight.surfaces[:, j], label=name)
     axs[0].set_ylabel("command [-1..1]")
@@ -114,13 +114,13 @@ def flight_surfaces(flight) -> plt.Figure:
     return fig
 
 
-def comparison(kin: nav.KinematicResult, flight, deviation: tuple | None = None) -> plt.Figure:
+def comparison(kin: nav.KinematicResult, flight, deviation: tuple | None = None) -> Figure:
     """V over time and along the path for both, clearances of both, and the deviation of the
     flown path over time (``deviation``: :func:`dnfsim.compare.deviation` of the full runs)."""
     from dnfsim.compare import deviation as deviation_of
 
     name = flight.model
-    fig, axs = plt.subplots(4, 1, figsize=(12, 13))
+    fig, axs = subplots(4, 1, figsize=(12, 13))
     axs[0].semilogy(kin.t, np.maximum(kin.v, 1e-300), label="kinematic")
     axs[0].semilogy(flight.t, np.maximum(flight.law[:, 7], 1e-300), label=name)
     axs[0].set_ylabel("V [-]")
@@ -158,10 +158,10 @@ def comparison(kin: nav.KinematicResult, flight, deviation: tuple | None = None)
     return fig
 
 
-def flight_environment(flight) -> plt.Figure:
+def flight_environment(flight) -> Figure:
     """The air flown in: the total wind and its turbulence part over time, and the ground
     track with wind arrows (top view, north up)."""
-    fig = plt.figure(figsize=(13, 8))
+    fig = Figure(figsize=(13, 8))
     grid = fig.add_gridspec(2, 2, width_ratios=[1.4, 1])
     t, w, turb = flight.t, flight.wind_ned_mps, flight.turbulence_ned_mps
     ax = fig.add_subplot(grid[0, 0])
@@ -182,7 +182,7 @@ def flight_environment(flight) -> plt.Figure:
     ax.quiver(p[idx, 1], p[idx, 0], w[idx, 1], w[idx, 0], color="tab:blue", width=0.004,
               label="wind (blows to)")  # fmt: skip
     for ob in flight.scenario.workspace.obstacles:
-        ax.add_patch(plt.Circle((ob.center_ned[1], ob.center_ned[0]), ob.radius,
+        ax.add_patch(Circle((ob.center_ned[1], ob.center_ned[0]), ob.radius,
                                 color="tab:red", alpha=0.3))  # fmt: skip
     target = flight.scenario.target_ned
     ax.plot(target[1], target[0], "k*", ms=12)
@@ -200,9 +200,9 @@ def flight_environment(flight) -> plt.Figure:
     return fig
 
 
-def flight_sensed(flight) -> plt.Figure:
+def flight_sensed(flight) -> Figure:
     """What the law saw against the truth: position error, bank, gamma, course, airspeed."""
-    fig, axs = plt.subplots(5, 1, figsize=(12, 12), sharex=True)
+    fig, axs = subplots(5, 1, figsize=(12, 12), sharex=True)
     t, seen = flight.t, flight.sensed
     err_m = np.linalg.norm(seen[:, :3] - flight.p_units, axis=1) * flight.metres_per_unit
     axs[0].plot(t, err_m, lw=1.0)
@@ -231,18 +231,10 @@ def flight_sensed(flight) -> plt.Figure:
     return fig
 
 
-def flight_figures(
-    kin: nav.KinematicResult, flight, out_dir: str | Path, style: Style = DEFAULT_STYLE
-) -> list[Path]:
-    """All figures of a closed-loop run (the kinematic twin's too); returns the paths."""
-    from dnfsim.compare import deviation
-
-    out = Path(out_dir)
-    full_t = flight.t
-    dist, below = deviation(kin, flight)
-    flight = prepared(flight, style)
-    kin = prepared(kin, style, required=False)
-    keep = np.isin(full_t, flight.t)
+def draw_flight_figures(data: FlightFigureData, out_dir: str | Path) -> list[Path]:
+    """Write every figure of a closed-loop run (the kinematic twin's too); returns the paths."""
+    out, style = Path(out_dir), data.style
+    kin, flight = data.kin, data.flight
     s = flight.scenario
     v = flight.v_ned_mps
     axis = v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-9)
@@ -251,17 +243,24 @@ def flight_figures(
         (flight.model, flight.p_units, axis),
     ]
     title = f"{s.name}: kinematic ({kin.status}) vs {flight.model} ({flight.status})"
-    written = kinematic_figures(kin, out, dataclasses.replace(style, t0=None, t1=None)) + [
+    whole = dataclasses.replace(style, t0=None, t1=None)  # kin is cut already
+    written = kinematic_figures(kin, out, whole) + [
         save(trajectory_views(s.workspace, s.target_ned, paths, title),
              out / "compare_trajectory.png", style),
         save(flight_rates(flight), out / "fig6_rates_jsbsim.png", style),
         save(flight_tracking(flight), out / "flight_tracking.png", style),
         save(flight_surfaces(flight), out / "flight_surfaces.png", style),
-        save(comparison(kin, flight, (full_t[keep], dist[keep], below[keep])),
-             out / "compare_timeseries.png", style),
+        save(comparison(kin, flight, data.deviation), out / "compare_timeseries.png", style),
     ]  # fmt: skip
     if not s.environment.still_air:
         written.append(save(flight_environment(flight), out / "flight_environment.png", style))
     if s.sensors.enabled:
         written.append(save(flight_sensed(flight), out / "flight_sensed.png", style))
     return written
+
+
+def flight_figures(
+    kin: nav.KinematicResult, flight, out_dir: str | Path, style: Style = DEFAULT_STYLE
+) -> list[Path]:
+    """All figures of a closed-loop run (the kinematic twin's too); returns the paths."""
+    return draw_flight_figures(FlightFigureData.of(kin, flight, style), out_dir)

@@ -8,19 +8,18 @@ import numpy as np
 
 import nav
 from dnfsim.plots.common import (
-    DEFAULT_STYLE,
-    Style,
+    Figure,
     body_axes,
-    plt,
-    prepared,
     save,
+    subplots,
     trajectory_views,
 )
+from dnfsim.plots.data import DEFAULT_STYLE, Style, prepared
 
 
-def kinematic_rates(result: nav.KinematicResult) -> plt.Figure:
+def kinematic_rates(result: nav.KinematicResult) -> Figure:
     """Fig. 6: earth-fixed rotation rates omega1..3 and the body yaw rate r."""
-    fig, ax = plt.subplots(figsize=(10, 4.5))
+    fig, ax = subplots(figsize=(10, 4.5))
     labels = (r"$\omega_1$ (bank)", r"$\omega_2$ (elevation)", r"$\omega_3$ (azimuth)")
     for i, label in enumerate(labels):
         ax.step(result.t, result.inputs[:, i + 1], where="post", lw=1.0, label=label)
@@ -35,9 +34,9 @@ def kinematic_rates(result: nav.KinematicResult) -> plt.Figure:
     return fig
 
 
-def kinematic_diagnostics(result: nav.KinematicResult) -> plt.Figure:
+def kinematic_diagnostics(result: nav.KinematicResult) -> Figure:
     """V(t), speed u, attitude vs demand, and clearances of a kinematic run."""
-    fig, axs = plt.subplots(2, 2, figsize=(13, 8), sharex=True)
+    fig, axs = subplots(2, 2, figsize=(13, 8), sharex=True)
     t = result.t
     ax = axs[0, 0]
     ax.semilogy(t, np.maximum(result.v, 1e-300))

@@ -7,21 +7,27 @@ from pathlib import Path
 
 import numpy as np
 
-from dnfsim.plots.common import DEFAULT_STYLE, Style, plt, save, trajectory_views
+from dnfsim.plots.common import (
+    Figure,
+    save,
+    subplots,
+    trajectory_views,
+)
+from dnfsim.plots.data import DEFAULT_STYLE, Style, prepared
 
 
-def ladder_paths(results: list, title: str) -> plt.Figure:
+def ladder_paths(results: list, title: str) -> Figure:
     """The rungs' paths in the paper's three views (rung order)."""
     s = results[0].scenario
     paths = [(r.model, r.n[:, :3], None) for r in results]
     return trajectory_views(s.workspace, s.target_ned, paths, title)
 
 
-def ladder_waterfall(ladder: list[dict], aircraft: str) -> plt.Figure:
+def ladder_waterfall(ladder: list[dict], aircraft: str) -> Figure:
     """How much of the kinematic-to-JSBSim deviation each rung adds: the cross-track RMS of
     each rung's path from the previous rung's (bars stacked into a waterfall), beside each
     rung's distance from the JSBSim flight; the status of each rung on top."""
-    fig, axs = plt.subplots(1, 2, figsize=(13, 4.8))
+    fig, axs = subplots(1, 2, figsize=(13, 4.8))
     names = [row["model"] for row in ladder]
     steps = [0.0] + [row["vs_previous"]["cross_track_rms"] for row in ladder[1:]]
     bottom = np.r_[0.0, np.cumsum(steps)[:-1]]
@@ -45,7 +51,7 @@ def ladder_waterfall(ladder: list[dict], aircraft: str) -> plt.Figure:
     return fig
 
 
-def identification(responses: dict, model: dict, aircraft: str, residuals: dict) -> plt.Figure:
+def identification(responses: dict, model: dict, aircraft: str, residuals: dict) -> Figure:
     """The reduced model (dashed) against JSBSim (solid) on each identification manoeuvre:
     ``model[name]`` is the model's (N, 3) [bank, gamma, airspeed]."""
     rows = (
@@ -53,7 +59,7 @@ def identification(responses: dict, model: dict, aircraft: str, residuals: dict)
         ("gamma", 1, "gamma [deg]", np.degrees),
         ("airspeed", 2, "true airspeed [m/s]", None),
     )
-    fig, axs = plt.subplots(2, 2, figsize=(13, 8))
+    fig, axs = subplots(2, 2, figsize=(13, 8))
     for ax, (name, column, label, unit) in zip(axs.flat, rows, strict=False):
         r = responses[name]
         flown = (r.bank, r.gamma, r.airspeed)[column]
@@ -95,6 +101,7 @@ def ladder_figures(
 ) -> list[Path]:
     """``ladder.png`` and ``ladder_waterfall.png`` of a ladder run."""
     out = Path(out_dir)
+    results = [prepared(r, style, required=False) for r in results]
     aircraft = results[-1].profile.name
     title = f"{results[0].scenario.name}: the ladder on the {aircraft}"
     return [
