@@ -1,8 +1,12 @@
-"""The MCAP log: exact round trip, schemas, crash safety (SIGKILL, Ctrl-C), bad files."""
+"""The MCAP log (foxglove-sdk writer, mcap reader): byte-level and exact round trips, schemas,
+crash safety (SIGKILL, Ctrl-C), bad files."""
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import math
+import re
 import signal
 import subprocess
 import sys
@@ -20,13 +24,15 @@ import nav
 from dnfsim.log import channels as ch
 from dnfsim.log import foxglove as fx
 from dnfsim.log.export import export_acmi, export_csv
+from dnfsim.log.proc import open_log
 from dnfsim.log.reader import LogError, load_channels, load_run
 from dnfsim.log.writer import RunLog
+from fdm_bridge import load_profile
+from fdm_bridge.flight import fly
 from tests.conftest import wait_for_logged_time
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper.toml"
-FOXGLOVE_SCHEMAS = Path(__file__).resolve().parents[2] / "shared" / "foxglove-schemas"
 ARRAYS = [f.name for f in dataclasses.fields(nav.KinematicResult) if f.type == "np.ndarray"]
 # A long run that does not arrive: slow k_u, long duration.
 SLOW = {"control": {"k_u_speed_one_unit_behind": 1e-6}, "simulation": {"duration": 10000.0}}
@@ -86,9 +92,8 @@ def test_messages_validate_against_schemas(paper_log):
 
 
 def validate_log(path: Path) -> set[str]:
-    """Validate every message of a log against its schema; returns the topics seen."""
-    if not FOXGLOVE_SCHEMAS.is_dir():
-        pytest.skip(f"Foxglove schemas not found at {FOXGLOVE_SCHEMAS}")
+    """Validate every message of a log against its schema (Foxglove's published ones for
+    the well-known types: the repository's copies); returns the topics seen."""
     own = {c.schema_name: c.schema() for m in ch.MODELS.values() for c in m.channels}
     validators: dict[str, jsonschema.Validator] = {}
     seen: set[str] = set()
@@ -97,7 +102,7 @@ def validate_log(path: Path) -> set[str]:
             assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
             if schema.name not in validators:
                 if schema.name.startswith("foxglove."):
-                    reference = (FOXGLOVE_SCHEMAS / f"{schema.name[9:]}.json").read_bytes()
+                    reference = (fx.SCHEMA_DIR / f"{schema.name[9:]}.json").read_bytes()
                     assert schema.data == reference, schema.name
                     schema_dict = orjson.loads(reference)
                 else:
@@ -108,6 +113,136 @@ def validate_log(path: Path) -> set[str]:
             validators[schema.name].validate(orjson.loads(message.data))
             seen.add(channel.topic)
     return seen
+
+
+def test_schema_copies_are_foxglove_published_ones():
+    """The repository's Foxglove schemas are the unmodified files its README lists."""
+    readme = (fx.SCHEMA_DIR / "README.md").read_text()
+    listed = dict(
+        (name, digest)
+        for digest, name in re.findall(r"^([0-9a-f]{64})  (\S+\.json)$", readme, re.M)
+    )
+    files = {p.name for p in fx.SCHEMA_DIR.glob("*.json")}
+    assert files == set(listed) == {f"{n[9:]}.json" for n in (fx.SCENE_UPDATE, fx.FRAME_TRANSFORM,
+                                                              fx.LOCATION_FIX, fx.LOG)}  # fmt: skip
+    for name, digest in listed.items():
+        assert hashlib.sha256((fx.SCHEMA_DIR / name).read_bytes()).hexdigest() == digest, name
+
+
+# --- byte-level round trip: the JSON read back is the JSON the run's data encodes to --------
+
+
+def file_messages(path: Path) -> dict[str, list[tuple[int, bytes]]]:
+    """``{topic: [(log time, data), ...]}`` in file order, read with the mcap library."""
+    out: dict[str, list[tuple[int, bytes]]] = {}
+    with path.open("rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(log_time_order=False):
+            assert message.publish_time == message.log_time
+            out.setdefault(channel.topic, []).append((message.log_time, message.data))
+    return out
+
+
+def row_of(result, spec: ch.ModelSpec, i: int) -> dict:
+    """Sample ``i`` of a result as the sample row the writer got (plain floats)."""
+    attrs = {f.attr for c in spec.channels for f in c.fields}
+    attrs |= {spec.pose.position[0], spec.pose.attitude[0]}
+    if spec.pose.geodetic:
+        attrs.add(spec.pose.geodetic[0])
+    return {a: np.asarray(getattr(result, a), dtype=float)[i].tolist() for a in attrs}
+
+
+def expected_model_messages(result, spec: ch.ModelSpec, start_ns: int, scale: float):
+    """What the writer must have logged for every sample of ``result``: the bytes of each
+    model channel, of the body frame on /tf and of /<model>/location."""
+    out: dict[str, list[tuple[int, bytes]]] = {}
+    dumps = orjson.dumps
+    for i, t in enumerate(result.t.tolist()):
+        ns = start_ns + round(t * 1e9)
+        row = row_of(result, spec, i)
+        for topic, data in ch.messages_for_sample(spec, t, row):
+            out.setdefault(topic, []).append((ns, data))
+        (pa, pc), (aa, ac) = spec.pose.position, spec.pose.attitude
+        pos, att = row[pa], row[aa]
+        point = (pos[pc] * scale, pos[pc + 1] * scale, pos[pc + 2] * scale)
+        q = fx.quaternion_from_euler(att[ac], att[ac + 1], att[ac + 2])
+        tf = fx.frame_transform(ns, fx.NED_FRAME, spec.body_frame, point, q)
+        out.setdefault("tf", []).append((ns, dumps(tf)))
+        if spec.pose.geodetic:
+            ga, gc = spec.pose.geodetic
+            g = row[ga]
+            fix = fx.location_fix(ns, spec.body_frame, math.degrees(g[gc]), math.degrees(g[gc + 1]),
+                                  g[gc + 2])  # fmt: skip
+            out.setdefault(f"/{spec.name}/location", []).append((ns, dumps(fix)))
+    return out
+
+
+def assert_model_bytes(got: dict, result, spec: ch.ModelSpec, start_ns: int, scale: float) -> None:
+    expected = expected_model_messages(result, spec, start_ns, scale)
+    body = [(ns, d) for ns, d in got["/tf"] if orjson.loads(d)["child_frame_id"] == spec.body_frame]
+    assert body == expected.pop("tf")
+    for topic, messages in expected.items():
+        assert got[topic] == messages, topic
+
+
+def test_every_channel_round_trips_byte_for_byte_in_process(paper_log):
+    path, live = paper_log
+    got = file_messages(path)
+    start_ns = load_run(path).start_time_ns
+    assert_model_bytes(got, live, ch.KINEMATIC, start_ns, 1.0)
+    scene = got["/scene"]
+    workspace = orjson.dumps(fx.scene_update(fx.workspace_entities(start_ns, live.scenario)))
+    assert scene[0] == (start_ns, workspace)
+    # the path segments of the scene join up to the logged positions
+    points = []
+    for _, data in scene:
+        for entity in orjson.loads(data)["entities"]:
+            if entity["id"].startswith("kinematic/path/"):
+                segment = [(p["x"], p["y"], p["z"]) for p in entity["lines"][0]["points"]]
+                points += segment if not points else segment[1:]
+    assert points == [tuple(p) for p in live.state[:, :3].tolist()]
+    world = [d for _, d in got["/tf"] if orjson.loads(d)["child_frame_id"] == fx.NED_FRAME]
+    assert world[0] == orjson.dumps(fx.world_from_ned(start_ns))
+    ((ns, event),) = got["/events"]
+    assert orjson.loads(event)["message"] == f"kinematic: {live.status} ({live.detail})"
+
+
+@pytest.fixture(scope="module")
+def short_flight(tmp_path_factory):
+    """A 20 s c172p flight with its twin, logged as ``dnfsim run`` logs (writer process)."""
+    path = tmp_path_factory.mktemp("flight") / "run.mcap"
+    scenario = nav.load_scenario(PAPER).with_overrides(flight={"duration": 20.0})
+    profile = load_profile("c172p")
+    mpu = profile.metres_per_unit
+    params = {"aircraft": "c172p", "metres_per_unit": mpu}
+    with open_log(path, scenario, parameters=params,
+                  aircraft_profile=profile.source.read_text()) as log:  # fmt: skip
+        kin = nav.simulate(scenario, observer=log.kinematic_observer())
+        log.end("kinematic", kin.status, kin.detail)
+        flight = fly(scenario, profile, observer=log.flight_observer(mpu))
+        log.end("jsbsim", flight.status, flight.detail)
+        log.finish({"status": flight.status, "detail": flight.detail})
+    return path, kin, flight
+
+
+def test_every_channel_round_trips_byte_for_byte_from_the_writer_process(short_flight):
+    path, kin, flight = short_flight
+    got = file_messages(path)
+    start_ns = load_run(path).start_time_ns
+    assert_model_bytes(got, kin, ch.KINEMATIC, start_ns, 1.0)
+    assert_model_bytes(got, flight, ch.JSBSIM, start_ns, 1.0 / flight.metres_per_unit)
+    assert {"/scene", "/tf", "/events", *ch.KINEMATIC.topics, *ch.JSBSIM.topics,
+            "/jsbsim/location"} == set(got)  # fmt: skip
+    validate_log(path)
+
+
+def test_the_twin_of_a_flight_is_a_ghost(short_flight):
+    path, _, _ = short_flight
+    vehicles = {}
+    for _, data in file_messages(path)["/scene"]:
+        for entity in orjson.loads(data)["entities"]:
+            if entity["id"].endswith("/vehicle"):
+                vehicles[entity["id"]] = entity["spheres"][0]["color"]["a"]
+    assert vehicles == {"kinematic_body/vehicle": 0.35, "aircraft_body/vehicle": 1.0}
 
 
 def test_frames_and_quaternions():
@@ -264,27 +399,3 @@ def test_foxglove_layout_paths_exist():
     for path in paths:
         topic, key = path.split(".", 1)
         assert key in fields[topic], path
-
-
-def test_fast_writer_writes_the_bytes_of_the_stock_writer():
-    """dnfsim.log.writer.FastWriter only speeds up add_message: same file, byte for byte."""
-    import io
-
-    from dnfsim.log.writer import FastWriter
-
-    def write(cls) -> bytes:
-        out = io.BytesIO()
-        w = cls(out, chunk_size=4096)
-        w.start(profile="", library="test")
-        sid = w.register_schema("s", "jsonschema", b"{}")
-        channels = [w.register_channel(f"/c{i}", "json", sid) for i in range(3)]
-        for k in range(2000):  # several chunks, interleaved channels, out-of-order times
-            t = 1_000_000_000 + (k * 7919) % 5000 * 1000
-            w.add_message(channels[k % 3], t, orjson.dumps({"k": k}), t + 1, sequence=k)
-            if k % 500 == 0:
-                w.flush()
-        w.add_metadata("m", {"a": "b"})
-        w.finish()
-        return out.getvalue()
-
-    assert write(FastWriter) == write(Writer)

@@ -1,4 +1,5 @@
-"""A :class:`~dnfsim.log.writer.RunLog` in a child process, so that logging does not slow the run.
+"""A :class:`~dnfsim.log.writer.RunLog` in a child process, so that logging does not slow the
+run; and the pacing of a live view.
 
 Encoding JSON and writing MCAP costs more per sample than a JSBSim guidance step. With
 :class:`BackgroundRunLog` the run's loop only packs its numbers into float64 buffers (the
@@ -8,23 +9,41 @@ buffer goes down a pipe to a child process that unpacks it (bit for bit), builds
 writes them with a plain :class:`RunLog` and flushes, on the other core. Same interface
 and the same file as :class:`RunLog`.
 
-The child comes from multiprocessing's ``forkserver`` (a small server process started on
-first use), not from a fork of the run itself: a forked copy of a big process makes the
-run pay a copy-on-write fault for every page it touches afterwards. Crash safety is kept:
-the child writes each batch as it arrives, so a run killed with SIGKILL leaves a file
-readable up to the last batch; the child ignores Ctrl-C (the parent handles it and asks the
-child to close the file properly).
+The child is a fork of the run on Linux (:func:`start_method`): it starts in about 3 ms,
+where a ``forkserver`` child first costs its server's start (a fresh interpreter importing
+numpy, the SDK, ...: about 250 ms, more than a whole 120 s flight), measured by
+``benchmarks/bench_closed_loop.py``; the price of the fork is a copy-on-write fault for each
+page of the run's memory touched while the child lives (about 2000 faults, 2-3 ms, per
+flight). The child touches nothing the run uses: it closes the parent's end of the pipe,
+builds its own ``foxglove.Context`` and never returns into the run's code (it ends with
+``os._exit``). Other POSIX systems use ``forkserver`` (fork without exec is unsafe with
+macOS system libraries).
+
+Crash safety is kept: the child writes each batch as it arrives, so a run killed with SIGKILL
+leaves a file readable up to the last batch; the child ignores Ctrl-C (the parent handles it
+and asks the child to close the file properly).
+
+Live view (``live=LiveOptions(...)``, :mod:`dnfsim.log.live`): the child also serves the
+messages over WebSocket. Paced (``speed > 0``), the parent waits before handing over a block
+of the run's own model until the block's first sample is due, and the child queues
+everything on a :class:`~dnfsim.log.live.Timeline` that writes each sample when it is due
+(a twin's samples wait for the run's clock); at :meth:`BackgroundRunLog.finish` the child
+writes what is left on time, finishes the file and keeps serving until
+:func:`dnfsim.log.live.serve_until_interrupted` (or the end of the process) stops it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import pickle
 import signal
+import sys
 import time
+import traceback
 from array import array
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -32,89 +51,274 @@ import numpy as np
 
 import nav
 from dnfsim.log import channels as ch
+from dnfsim.log import live as lv
 from dnfsim.log.reader import LogError
-from dnfsim.log.writer import LogBase, RunLog
+from dnfsim.log.writer import LogBase, RunLog, default_twins
 from fdm_bridge.flight import SAMPLE_FIELDS
 
 N_COMMAND = len(nav.Command._fields)  # width of the law's part of a packed kinematic sample
+_T = SAMPLE_FIELDS.index("t_s")  # the time's column in a flight block
+SERVER_START_TIMEOUT_S = 30.0
 
 
-def _serve(conn, path: Path, scenario: nav.Scenario, kwargs: dict) -> None:
-    """The child: a RunLog fed by the pipe; exits with os._exit (no parent finalizers)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-    log = RunLog(path, scenario, **kwargs)
-    m = len(scenario.workspace.obstacles)
-    streams: dict[str, Any] = {}
-    try:
-        while True:
-            try:
-                msg = conn.recv()
-            except (EOFError, OSError, pickle.UnpicklingError):  # the parent died: keep what
-                # was written, no footer (the reader recovers it as an incomplete run)
-                log.writer.flush()
-                log._file.flush()
-                break
-            kind = msg[0]
-            if kind == "kinematic":
-                sample = streams.setdefault(kind, log.stream("kinematic")).sample
-                for v in _rows(msg[1], 1 + 6 + N_COMMAND + m + 1):
-                    cmd = nav.Command(*v[7 : 7 + N_COMMAND])
-                    sample(v[0], ch.kinematic_row(v[1:7], cmd, v[7 + N_COMMAND : -1], v[-1]))
-            elif kind == "jsbsim":
-                observe = streams.get(kind) or log.flight_observer(msg[1])
-                streams[kind] = observe
-                observe(np.frombuffer(msg[2]).reshape(-1, len(SAMPLE_FIELDS)))
-            elif kind == "end":
-                log.end(*msg[1:])
-            elif kind == "event":
-                log.event(*msg[1:])
-            elif kind == "finish":
-                log.finish(msg[1])
-                conn.send(None)
-                break
-            elif kind == "close":
-                conn.send(log.close(msg[1]))
-                break
-    finally:
-        os._exit(0)
-
-
-def _rows(packed: bytes, width: int) -> list[list[float]]:
-    """Unpack a batch of fixed-width float64 sample records (exact: no rounding)."""
-    return np.frombuffer(packed, dtype=np.float64).reshape(-1, width).tolist()
+def start_method() -> str | None:
+    """How the writer child is started: ``fork`` on Linux, ``forkserver`` on other POSIX
+    systems, ``None`` where neither exists (Windows: the log is written in process)."""
+    methods = multiprocessing.get_all_start_methods()
+    if sys.platform.startswith("linux") and "fork" in methods:
+        return "fork"
+    return "forkserver" if "forkserver" in methods else None
 
 
 def background_possible() -> bool:
-    """The platform has the ``forkserver`` start method (Linux, macOS) and this process may
+    """The platform can start the writer child (:func:`start_method`) and this process may
     have children (a daemonic process, e.g. a Dask worker, may not)."""
-    return (
-        "forkserver" in multiprocessing.get_all_start_methods()
-        and not multiprocessing.current_process().daemon
-    )
+    return start_method() is not None and not multiprocessing.current_process().daemon
+
+
+@contextlib.contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """SIGINT held back while the child is forked (it unblocks it once it ignores it)."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+# --- the child ----------------------------------------------------------------------------
+
+
+def _serve(conn, parent_end, path: Path, scenario: nav.Scenario, kwargs: dict, live) -> None:
+    """The child: a RunLog fed by the pipe; exits with os._exit (no parent finalizers)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    parent_end.close()  # else the child would never see the parent's end close (SIGKILL)
+    code = 0
+    try:
+        try:
+            log = RunLog(path, scenario, live=live, **kwargs)
+        except lv.LiveError as err:
+            conn.send(("error", str(err)))
+            return
+        if log.server is not None:
+            conn.send(("live", log.server.port, log.server.app_url()))
+        _Writer(conn, log, live).run()
+    except BaseException:
+        traceback.print_exc()
+        code = 1
+    finally:
+        os._exit(code)
+
+
+def _kinematic_rows(packed: bytes, m: int) -> Iterator[tuple[float, dict[str, Any]]]:
+    """The ``(t, row)`` of a batch of packed kinematic samples (exact: no rounding)."""
+    width = 1 + 6 + N_COMMAND + m + 1
+    for v in np.frombuffer(packed, dtype=np.float64).reshape(-1, width).tolist():
+        cmd = nav.Command(*v[7 : 7 + N_COMMAND])
+        yield v[0], ch.kinematic_row(v[1:7], cmd, v[7 + N_COMMAND : -1], v[-1])
+
+
+class _Writer:
+    """The child's loop: the parent's messages applied to the RunLog, at once or (paced live
+    view) through a :class:`~dnfsim.log.live.Timeline`."""
+
+    def __init__(self, conn, log: RunLog, live: lv.LiveOptions | None):
+        self.conn, self.log = conn, log
+        self.timeline = (
+            lv.Timeline(lv.Clock(live.speed), log.twins)
+            if live is not None and live.paced
+            else None
+        )
+        self.obstacles = len(log.scenario.workspace.obstacles)
+        self.flight_rows: dict[str, Any] = {}
+        self.finishing: dict[str, Any] | None = None  # the summary, once asked to finish
+
+    def run(self) -> None:
+        log = self.log
+        while True:
+            try:
+                msg = self._receive()
+            except (EOFError, OSError, pickle.UnpicklingError):  # the parent died: keep what
+                # was written, no footer (the reader recovers it as an incomplete run)
+                if not log.closed:
+                    log.writer.flush()
+                return
+            if msg is not None and self._apply(msg):
+                break
+            if self.finishing is not None and not (self.timeline and self.timeline.pending):
+                log.finish(self.finishing)
+                self.conn.send(None)
+                break
+        if log.server is not None and log.closed and self.finishing is not None:
+            self._linger()
+
+    def _receive(self) -> tuple | None:
+        """The next message; with a live view, ``None`` when it is time to write or to
+        publish something again instead."""
+        if self.log.server is None:
+            return self.conn.recv()
+        timeout = 0.25
+        if self.timeline is not None:
+            due = self.timeline.pump()
+            if due is not None:
+                timeout = min(timeout, max(0.0, due - time.monotonic()))
+        topics = self.log.subscriptions.take() & {"/scene"}
+        if topics:
+            self.log.republish(topics)
+        return self.conn.recv() if self.conn.poll(timeout) else None
+
+    def _apply(self, msg: tuple) -> bool:
+        """Apply one message; True when the child is done (the file is closed)."""
+        log, timeline, kind = self.log, self.timeline, msg[0]
+        if kind in ("kinematic", "jsbsim"):
+            if kind == "kinematic":
+                stream = log.stream(kind)
+                rows = _kinematic_rows(msg[1], self.obstacles)
+            else:
+                mpu, packed = msg[1], msg[2]
+                stream = log.stream(kind, metres_per_unit=mpu)
+                if kind not in self.flight_rows:
+                    self.flight_rows[kind] = log.flight_rows(mpu)
+                rows_of = self.flight_rows[kind]
+                rows = rows_of(np.frombuffer(packed).reshape(-1, len(SAMPLE_FIELDS)))
+            if timeline is None:
+                stream.samples(rows)
+            else:
+                timeline.rows(kind, rows, stream.samples)
+        elif kind == "end":
+            _, model, status, detail = msg
+            if timeline is None:
+                log.end(model, status, detail)
+            else:
+                timeline.call(model, lambda: log.end(model, status, detail))
+        elif kind == "event":
+            _, t, level, message = msg
+            if timeline is None:
+                log.event(t, level, message)
+            else:
+                timeline.at(t, lambda: log.event(t, level, message))
+        elif kind == "finish":
+            self.finishing = msg[1]
+            if timeline is not None:
+                timeline.start_if_idle()
+        elif kind == "hurry" and timeline is not None:
+            timeline.hurry()
+        elif kind == "close":
+            if timeline is not None:
+                timeline.hurry()
+                timeline.pump()
+            self.conn.send(log.close(msg[1]))
+            return True
+        return False
+
+    def _linger(self) -> None:
+        """After the file is finished: serve on, publishing the scene again now and then
+        and whenever a client subscribes, until the parent ends (stop message or EOF)."""
+        log, next_time = self.log, 0.0
+        try:
+            while True:
+                topics = log.subscriptions.take()
+                if topics or time.monotonic() >= next_time:
+                    log.republish()
+                    if "/events" in topics:
+                        log.republish({"/events"})
+                    next_time = time.monotonic() + lv.REPUBLISH_PERIOD_S
+                if self.conn.poll(0.25) and self.conn.recv()[0] == "stop":
+                    return
+        except (EOFError, OSError, pickle.UnpicklingError):
+            return
+        finally:
+            log.stop_server()
+
+
+# --- the parent ---------------------------------------------------------------------------
 
 
 class BackgroundRunLog(LogBase):
     """:class:`RunLog`'s interface, written by a child process.
 
-    Parameters are those of :class:`RunLog`.
+    Parameters are those of :class:`RunLog`; with ``live`` the child serves the run live and
+    this prints where (``ws://HOST:PORT``) once the server listens. Raises
+    :class:`~dnfsim.log.live.LiveError` when it cannot.
     """
 
-    def __init__(self, path: str | Path, scenario: nav.Scenario, **kwargs: Any):
+    def __init__(
+        self,
+        path: str | Path,
+        scenario: nav.Scenario,
+        *,
+        live: lv.LiveOptions | None = None,
+        **kwargs: Any,
+    ):
         kwargs.setdefault("start_time_ns", time.time_ns())
+        twins = kwargs.get("twins")
+        kwargs["twins"] = tuple(
+            default_twins(kwargs.get("aircraft_profile")) if twins is None else twins
+        )
         self.path = Path(path)
         self.flush_period_s = kwargs.get("flush_period_s", 1.0)
-        ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["dnfsim.log.proc"])  # imported once, in the server
+        self.twins: tuple[str, ...] = kwargs["twins"]
+        self.live = live
+        self._clock = lv.Clock(live.speed) if live is not None and live.paced else None
+        self._interrupted = False  # a Ctrl-C went through a pacing wait: stop waiting
+        method = start_method()
+        ctx = multiprocessing.get_context(method)
+        if method == "forkserver":
+            ctx.set_forkserver_preload(["dnfsim.log.proc"])  # imported once, in the server
         self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_serve, args=(child, self.path, scenario, kwargs))
-        self._proc.start()
+        self._proc = ctx.Process(
+            target=_serve,
+            args=(child, self._conn, self.path, scenario, kwargs, live),
+            name="dnfsim-log-writer",
+        )
+        for stream in (sys.stdout, sys.stderr):  # a forked child must not repeat their buffers
+            stream.flush()
+        with _sigint_blocked():
+            self._proc.start()
         child.close()
         self._drains: list = []  # one per observer: sends its pending batch
         self.closed = False
+        self.url: str | None = None
+        if live is not None:
+            self._await_server(live)
         self._defer_ctrl_c()  # a Ctrl-C inside send() would leave half a message on the pipe
 
-    def _batcher(self, header: tuple):
+    def _await_server(self, live: lv.LiveOptions) -> None:
+        """Wait for the child's server to listen; print where to connect."""
+        answer: tuple = ("error", "the log writer process did not start its server")
+        try:
+            if self._conn.poll(SERVER_START_TIMEOUT_S):
+                answer = self._conn.recv()
+        except (EOFError, OSError):
+            answer = ("error", "the log writer process died")
+        if answer[0] != "live":
+            self._end_child()
+            self.closed = True
+            raise lv.LiveError(answer[1])
+        _, port, app_url = answer
+        self.url = lv.url(live.host, port)
+        pace = f"{live.speed:g}x real time" if live.paced else "as fast as possible"
+        print(f"live view on {self.url}: in Foxglove, Open connection > Foxglove WebSocket > "
+              f"{self.url} (or open {app_url}); layout: docs/foxglove-layout.json; "
+              f"pacing {pace}", flush=True)  # fmt: skip
+
+    def _pace(self, model: str, t: float) -> None:
+        """Paced live view: wait until ``t`` (a block's first sample) is due, for the run's
+        own models (not twins); outside :meth:`atomic`, so Ctrl-C stops the wait."""
+        if self._clock is None or model in self.twins or self._interrupted:
+            return
+        try:
+            self._clock.wait(t)
+        except KeyboardInterrupt:
+            self._interrupted = True
+            raise
+
+    def _batcher(self, model: str):
         """A float64 buffer for one model's samples; sent (as bytes) once per flush period."""
         buf = array("d")
         state = {"next": 0.0}
@@ -127,8 +331,9 @@ class BackgroundRunLog(LogBase):
 
         def drain() -> None:
             if buf:
+                self._pace(model, buf[0])
                 with self.atomic():
-                    send((*header, buf.tobytes()))
+                    send((model, buf.tobytes()))
                     del buf[:]
 
         self._drains.append(drain)
@@ -136,7 +341,7 @@ class BackgroundRunLog(LogBase):
 
     def kinematic_observer(self):
         """Observer for ``nav.simulate``: packs the raw sample; sends once per flush period."""
-        buf, sent = self._batcher(("kinematic",))
+        buf, sent = self._batcher("kinematic")
         append, extend = buf.append, buf.extend
 
         def observe(t, n, cmd, clear_obs, clear_bound) -> None:
@@ -154,6 +359,7 @@ class BackgroundRunLog(LogBase):
         second) goes down the pipe as it is."""
 
         def observe(block: np.ndarray) -> None:
+            self._pace("jsbsim", float(block[0, _T]))
             with self.atomic():
                 self._conn.send(("jsbsim", metres_per_unit, block.tobytes()))
 
@@ -174,33 +380,84 @@ class BackgroundRunLog(LogBase):
         with self.atomic():
             self._conn.send(("event", t, level, message))
 
-    def _stop(self, msg: tuple) -> Any:
+    def _stop(self, msg: tuple, *, paced: bool) -> Any:
+        """Send ``finish`` or ``close`` and wait for the child's answer. ``paced``: the child
+        may take the rest of the run's wall time to answer; Ctrl-C then makes it hurry
+        (writes the rest at once and finishes the file) and is raised after that."""
         self._drain()
-        with self.atomic():
-            try:
+        interrupted = False
+        try:
+            with self.atomic():
                 self._conn.send(msg)
-                answer = self._conn.recv()
-            except (EOFError, OSError) as err:
-                raise LogError(f"{self.path}: the log writer process died ({err})") from None
-            finally:
-                self._proc.join()
-                self._conn.close()
-                self.closed = True
-                self._restore_ctrl_c()
+            if not paced:
+                with self.atomic():
+                    return self._conn.recv()
+            while True:
+                try:
+                    while not self._conn.poll(0.25):
+                        if not self._proc.is_alive():
+                            raise EOFError("exited")
+                    answer = self._conn.recv()
+                    break
+                except KeyboardInterrupt:
+                    interrupted = True
+                    with self.atomic():
+                        self._conn.send(("hurry",))
+        except (EOFError, OSError) as err:
+            self._end_child()
+            raise LogError(f"{self.path}: the log writer process died ({err})") from None
+        finally:
+            self.closed = True
+            self._restore_ctrl_c()
+        if interrupted:
+            self._end_child()
+            raise KeyboardInterrupt
         return answer
 
+    def _end_child(self) -> None:
+        """Close the pipe (the child ends on it) and reap the child."""
+        self._conn.close()
+        self._proc.join(10.0)
+        if self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join()
+
     def finish(self, summary: Mapping[str, Any]) -> None:
-        """Write the summary record and finish the file; waits for the child."""
-        if not self.closed:
-            self._stop(("finish", dict(summary)))
+        """Write the summary record and finish the file; waits for the child. With a live
+        view, the child keeps serving (:func:`dnfsim.log.live.serve_until_interrupted`)."""
+        if self.closed:
+            return
+        self._stop(("finish", dict(summary)), paced=self._clock is not None)
+        if self.url is not None:
+            lv.linger(self.url, self._end_child)
+        else:
+            self._end_child()
 
     def close(self, status: str = "interrupted") -> dict[str, Any] | None:
         """Finish a run that did not reach :meth:`finish`; returns the regenerated summary."""
-        return None if self.closed else self._stop(("close", status))
+        if self.closed:
+            return None
+        self._interrupted = True  # no more pacing waits
+        answer = self._stop(("close", status), paced=False)
+        self._end_child()
+        return answer
 
 
-def open_log(path: str | Path, scenario: nav.Scenario, **kwargs: Any) -> RunLog | BackgroundRunLog:
-    """A :class:`BackgroundRunLog` where the platform allows it, else a :class:`RunLog`."""
+def open_log(
+    path: str | Path,
+    scenario: nav.Scenario,
+    *,
+    live: lv.LiveOptions | None = None,
+    **kwargs: Any,
+) -> RunLog | BackgroundRunLog:
+    """A :class:`BackgroundRunLog` where the platform allows it, else a :class:`RunLog`.
+
+    ``live``: serve the run to Foxglove as it goes (:mod:`dnfsim.log.live`); needs the
+    writer process (raises :class:`~dnfsim.log.live.LiveError` where there is none, e.g. in a
+    daemonic process or on Windows).
+    """
     if background_possible():
-        return BackgroundRunLog(path, scenario, **kwargs)
+        return BackgroundRunLog(path, scenario, live=live, **kwargs)
+    if live is not None:
+        raise lv.LiveError("--live: needs the log writer process, which cannot start here")
     return RunLog(path, scenario, **kwargs)

@@ -1,4 +1,5 @@
-"""Write one run as an MCAP file (``run.mcap``): channels, Foxglove scene, metadata, summary.
+"""Write one run as an MCAP file (``run.mcap``) with the Foxglove SDK: channels, scene,
+metadata, summary.
 
 Usage (kinematic)::
 
@@ -13,17 +14,23 @@ a sample row (see :mod:`dnfsim.log.channels`).
 
 File layout
 -----------
-* zstd chunks; message log times are ``start_time_ns + round(t * 1e9)`` with ``start_time_ns``
-  the wall-clock start of the run (ns since the Unix epoch), ``t`` the simulation time.
+* Written by foxglove-sdk (``foxglove.open_mcap`` on a ``foxglove.Context`` of its own):
+  every channel has message encoding ``json`` and a JSON Schema (schema encoding
+  ``jsonschema``), Foxglove's well-known types included; the JSON bytes go into the file as
+  they were encoded (orjson). Chunks: :data:`COMPRESSION` (zstd level 1, chosen by
+  ``benchmarks/bench_mcap.py``). Message log times (= publish times) are
+  ``start_time_ns + round(t * 1e9)`` with ``start_time_ns`` the wall-clock start of the run
+  (ns since the Unix epoch), ``t`` the simulation time.
 * Metadata records: ``dnfsim.run`` (format, start time, decimation, seed, ...),
   ``dnfsim.scenario`` (the scenario file's text and source), ``dnfsim.aircraft`` (the aircraft
   profile's text, when given), ``dnfsim.parameters`` (every parameter, JSON values),
   ``dnfsim.versions``; per model ``dnfsim.end.<model>`` (status, detail); last
   ``dnfsim.summary`` (``{"json": <summary>}``).
 * Foxglove topics: ``/scene`` (``foxglove.SceneUpdate``: workspace, obstacles, start, target,
-  vehicles, paths in one segment per flush), ``/tf`` (``foxglove.FrameTransform``),
-  ``/events`` (``foxglove.Log``) and ``/<model>/location`` (``foxglove.LocationFix``) for a
-  model with geodetic position.
+  vehicles, paths in one segment per flush; a *twin*, the kinematic model beside a flight,
+  is a translucent ghost), ``/tf`` (``foxglove.FrameTransform``), ``/events``
+  (``foxglove.Log``) and ``/<model>/location`` (``foxglove.LocationFix``) for a model with
+  geodetic position.
 
 Crash safety: the open chunk is closed and the file flushed at the first sample and then
 every ``flush_period_s`` of simulated time, so a SIGKILL loses at most that much (a flight
@@ -33,6 +40,10 @@ recovers everything before the cut (:func:`dnfsim.log.reader.load_run`). On Ctrl
 does that too): the summary is regenerated from the logged samples and the file is finished.
 While a log is open in the main thread (and SIGINT has Python's default handler), Ctrl-C is
 deferred until the record being written is complete, so it never leaves a half record.
+
+Live view: with ``live=LiveOptions(...)`` a Foxglove WebSocket server on the same context
+receives every message too (:mod:`dnfsim.log.live`; the pacing is the writer process's,
+:mod:`dnfsim.log.proc`).
 """
 
 from __future__ import annotations
@@ -42,98 +53,93 @@ import datetime as _dt
 import math
 import platform
 import signal
-import struct
 import subprocess
 import threading
 import time
+from array import array
 from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
 from importlib import metadata as _importlib_metadata
-from itertools import chain
 from pathlib import Path
 from types import TracebackType
 from typing import Any
 
+import foxglove
 import numpy as np
 import orjson
 import tomli_w
-from mcap.opcode import Opcode
-from mcap.records import MessageIndex
-from mcap.writer import CompressionType, Writer
+from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 
 import dnfsim
 import nav
 from dnfsim.log import channels as ch
 from dnfsim.log import foxglove as fx
+from dnfsim.log import live as lv
 from nav.simulate import Observer
 
 FORMAT_VERSION = "1"
-# Chunks are closed by the flush timer, not by size (a sample never straddles two chunks
-# unless one flush period holds more than this).
-_CHUNK_BYTES = 64 * 1024 * 1024
 _JSON_OPTS = orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS
+_CODECS = {"zstd": MCAPCompression.Zstd, "lz4": MCAPCompression.Lz4, "none": None}
+GHOST_ALPHA = 0.35
+"""Opacity of a twin's vehicle in the scene (its path: twice that)."""
+FULL_PATH_POINTS = 20_000
+"""At most this many points in the whole-path entity a live view republishes."""
 
 
-_MESSAGE_HEADER = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, times
-_MESSAGE_OPCODE = 0x05
+@dataclass(frozen=True)
+class Compression:
+    """How a log's chunks are compressed.
 
-
-class _MessageIndex(MessageIndex):
-    """:class:`mcap.records.MessageIndex` written with one ``struct.pack`` (the stock one
-    writes every (time, offset) entry field by field); same bytes."""
-
-    def write(self, stream) -> None:
-        stream.start_record(Opcode.MESSAGE_INDEX)
-        stream.write2(self.channel_id)
-        stream.write4(len(self.records) * 16)
-        stream.write(struct.pack(f"<{2 * len(self.records)}Q", *chain.from_iterable(self.records)))
-        stream.finish_record()
-
-
-class FastWriter(Writer):
-    """:class:`mcap.writer.Writer` with a lean :meth:`add_message` and message indexes packed
-    at once (a sample writes several messages, and the stock path costs about 3 us each).
-    The bytes written are identical to the stock writer's (tested); it relies on the
-    writer's private chunk builder and statistics.
+    Attributes
+    ----------
+    codec : ``"zstd"``, ``"lz4"`` or ``"none"`` (:func:`dnfsim.log.reader.load_run` reads
+        zstd and uncompressed chunks).
+    level : the zstd level (0: the library's default, 3).
+    chunk_bytes : the uncompressed size at which a chunk is closed; the flush timer closes
+        chunks earlier (a simulated second of a flight is about 40 kB).
     """
 
-    def add_message(
-        self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
-    ) -> None:
-        stats = self._Writer__statistics
-        if stats.message_count == 0 or log_time < stats.message_start_time:
-            stats.message_start_time = log_time
-        if log_time > stats.message_end_time:
-            stats.message_end_time = log_time
-        stats.channel_message_counts[channel_id] += 1
-        stats.message_count += 1
-        chunk = self._Writer__chunk_builder
-        if chunk.num_messages == 0 or log_time < chunk.message_start_time:
-            chunk.message_start_time = log_time
-        if log_time > chunk.message_end_time:
-            chunk.message_end_time = log_time
-        index = chunk.message_indices.get(channel_id)
-        if index is None:
-            index = chunk.message_indices[channel_id] = _MessageIndex(channel_id, [])
-        records = chunk.record_writer
-        index.records.append((log_time, records.count))
-        chunk.num_messages += 1
-        records.write(
-            _MESSAGE_HEADER.pack(
-                _MESSAGE_OPCODE, 22 + len(data), channel_id, sequence, log_time, publish_time
-            )
+    codec: str = "zstd"
+    level: int = 1
+    chunk_bytes: int = 1 << 20
+
+    def __post_init__(self) -> None:
+        if self.codec not in _CODECS:
+            raise ValueError(f"codec must be one of {sorted(_CODECS)}, got {self.codec!r}")
+
+    def writer_options(self) -> MCAPWriteOptions:
+        """The SDK's writer options (single-threaded compression, in the writer's thread)."""
+        return MCAPWriteOptions(
+            compression=_CODECS[self.codec],
+            compression_level=self.level,
+            compression_threads=0,
+            chunk_size=self.chunk_bytes,
+            profile="",
         )
-        records.write(data)
-        self._Writer__maybe_finalize_chunk()
+
+
+COMPRESSION = Compression()
+"""The compression of every log: zstd level 1, chunks closed by the flush timer. Measured by
+``benchmarks/bench_mcap.py`` (kinematic paper run, in process, best of 5): level 1 writes
+faster and smaller than the default level 3 on chunks of a simulated second (the higher
+levels cost 1.5-2x the time for under 1 % less), lz4 is faster but 1.7x the size, no
+compression 3.3x; a chunk limit below the flush period's data costs size for nothing."""
 
 
 def _json(obj: Any) -> bytes:
     return orjson.dumps(obj, option=_JSON_OPTS)
 
 
+def default_twins(aircraft_profile: str | None) -> tuple[str, ...]:
+    """The twins of a run: the kinematic model beside a flight (a run with an aircraft
+    profile), none in a kinematic run."""
+    return ("kinematic",) if aircraft_profile is not None else ()
+
+
 def versions() -> dict[str, str]:
     """Versions of dnfsim, Python and the libraries a run depends on (git revision if any)."""
     out = {"dnfsim": dnfsim.__version__, "python": platform.python_version()}
-    for package in ("numpy", "jsbsim", "mcap", "orjson"):
+    for package in ("numpy", "jsbsim", "foxglove-sdk", "mcap", "orjson"):
         try:
             out[package] = _importlib_metadata.version(package)
         except _importlib_metadata.PackageNotFoundError:
@@ -153,6 +159,15 @@ def versions() -> dict[str, str]:
     return out
 
 
+def _thinned(points: array, limit: int) -> list[tuple[float, float, float]]:
+    """The (x, y, z) points of a flat array, at most about ``limit`` of them (every k-th and
+    the last)."""
+    xyz = np.frombuffer(points, dtype=np.float64).reshape(-1, 3)
+    step = max(1, math.ceil(len(xyz) / limit))
+    keep = xyz[::step] if (len(xyz) - 1) % step == 0 else np.vstack([xyz[::step], xyz[-1:]])
+    return [tuple(p) for p in keep.tolist()]
+
+
 class ModelStream:
     """The samples of one model going into a :class:`RunLog` (made by :meth:`RunLog.stream`)."""
 
@@ -160,22 +175,43 @@ class ModelStream:
         self._log = log
         self.spec = spec
         self._scale = position_scale
-        self._ids = [log.channel(c.topic, c.schema_name, c.schema_bytes()) for c in spec.channels]
+        channels = [log.channel(c.topic, c.schema_name, c.schema_bytes()) for c in spec.channels]
+        # foxglove.Channel.base.log(bytes, log_time) is the SDK's native log call that
+        # foxglove.Channel.log wraps (type checks, keywords): 1.7 instead of 2.2 us a message
+        # (benchmarks/bench_mcap.py), and a sample writes five or six messages
+        self._logs = [c.base.log for c in channels]
         self._tf = log.channel("/tf", fx.FRAME_TRANSFORM, fx.schema_bytes(fx.FRAME_TRANSFORM))
         self._fix = (
             log.channel(f"/{spec.name}/location", fx.LOCATION_FIX, fx.schema_bytes(fx.LOCATION_FIX))
             if spec.pose.geodetic
             else None
         )
+        self._log_tf = self._tf.base.log
+        self._log_fix = None if self._fix is None else self._fix.base.log
+        self._channels = channels
+        ghost = spec.name in log.twins
+        r, g, b, a = spec.color
+        self.color = (r, g, b, GHOST_ALPHA) if ghost else (r, g, b, a)
+        self._path_color = (r, g, b, 2 * GHOST_ALPHA if ghost else 0.9)
         self._count = 0
         self._pending: tuple[float, Mapping[str, Any]] | None = None
         self._next_flush: float | None = None
         self._path: list[tuple[float, float, float]] = []
         self._segments = 0
+        # live view only: the whole path and the last sample's messages, to publish again
+        self._trail: array | None = array("d") if log.server is not None else None
+        self._last: tuple[list[tuple[str, bytes]], bytes, bytes | None] | None = None
         self.last_t: float | None = None
         self.ended = False
-        radius = log.scenario.workspace.vehicle_radius or 0.01 * log.scenario.workspace.radius
-        log.scene([fx.vehicle_entity(log.start_time_ns, spec.body_frame, radius, spec.color)])
+        log.scene([self.vehicle(log.start_time_ns)])
+
+    def vehicle(self, ns: int) -> dict[str, Any]:
+        """The vehicle's scene entity (locked to its body frame)."""
+        radius = (
+            self._log.scenario.workspace.vehicle_radius
+            or 0.01 * self._log.scenario.workspace.radius
+        )
+        return fx.vehicle_entity(ns, self.spec.body_frame, radius, self.color)
 
     def sample(self, t: float, row: Mapping[str, Any]) -> None:
         """Log one sample (every ``decimation``-th one; the last one is kept by :meth:`end`)."""
@@ -197,31 +233,33 @@ class ModelStream:
         self._pending = None
         self._write_records(t, row)
 
-    def _write(self, t: float, row: Mapping[str, Any]) -> None:
-        with self._log.atomic():
-            self._write_records(t, row)
-
     def _write_records(self, t: float, row: Mapping[str, Any]) -> None:
         log, spec = self._log, self.spec
         ns = log.start_time_ns + round(t * 1e9)
-        add = log.writer.add_message
-        for cid, (_, data) in zip(self._ids, ch.messages_for_sample(spec, t, row), strict=True):
-            add(cid, ns, data, ns)
+        messages = ch.messages_for_sample(spec, t, row)
+        for write, (_, data) in zip(self._logs, messages, strict=True):
+            write(data, ns)
         (p_attr, p_col), (a_attr, a_col) = spec.pose.position, spec.pose.attitude
         pos = row[p_attr]
         s = self._scale
         point = (pos[p_col] * s, pos[p_col + 1] * s, pos[p_col + 2] * s)
         att = row[a_attr]
         q = fx.quaternion_from_euler(att[a_col], att[a_col + 1], att[a_col + 2])
-        tf = fx.frame_transform(ns, fx.NED_FRAME, spec.body_frame, point, q)
-        add(self._tf, ns, _json(tf), ns)
-        if self._fix is not None and spec.pose.geodetic is not None:
+        tf = _json(fx.frame_transform(ns, fx.NED_FRAME, spec.body_frame, point, q))
+        self._log_tf(tf, ns)
+        fix = None
+        if self._log_fix is not None and spec.pose.geodetic is not None:
             g_attr, g_col = spec.pose.geodetic
             g = row[g_attr]
             lat, lon = math.degrees(g[g_col]), math.degrees(g[g_col + 1])
-            fix = fx.location_fix(ns, spec.body_frame, lat, lon, g[g_col + 2])
-            add(self._fix, ns, _json(fix), ns)
+            fix = _json(fx.location_fix(ns, spec.body_frame, lat, lon, g[g_col + 2]))
+            self._log_fix(fix, ns)
         self._path.append(point)
+        if self._trail is not None:
+            self._trail.extend(point)
+            self._last = (messages, tf, fix)
+        if ns > log.latest_ns:
+            log.latest_ns = ns
         self.last_t = t
         if self._next_flush is None or t >= self._next_flush:
             self._flush(t)
@@ -230,7 +268,7 @@ class ModelStream:
         log = self._log
         ns = log.start_time_ns + round(t * 1e9)
         if len(self._path) >= 2:
-            line = fx.line_strip(self._path, self.spec.color[:3] + (0.9,), 2.0)
+            line = fx.line_strip(self._path, self._path_color, 2.0)
             name = f"{self.spec.name}/path/{self._segments}"
             log.scene([fx.entity(ns, fx.NED_FRAME, name, lines=[line])], ns)
             self._segments += 1
@@ -238,6 +276,26 @@ class ModelStream:
         log.static_transform(ns)
         log.writer.flush()
         self._next_flush = t + log.flush_period_s - 1e-9
+
+    def whole_path(self, ns: int) -> dict[str, Any] | None:
+        """The path flown so far as one scene entity (live view only; thinned to at most
+        about :data:`FULL_PATH_POINTS` points), ``None`` before two samples."""
+        if self._trail is None or len(self._trail) < 6:
+            return None
+        points = _thinned(self._trail, FULL_PATH_POINTS)
+        line = fx.line_strip(points, self._path_color, 2.0)
+        return fx.entity(ns, fx.NED_FRAME, f"{self.spec.name}/path/all", lines=[line])
+
+    def republish_last(self, ns: int) -> None:
+        """Publish the last sample's messages again at log time ``ns`` (live view only)."""
+        if self._last is None:
+            return
+        messages, tf, fix = self._last
+        for channel, (_, data) in zip(self._channels, messages, strict=True):
+            channel.log(data, log_time=ns)
+        self._tf.log(tf, log_time=ns)
+        if fix is not None and self._fix is not None:
+            self._fix.log(fix, log_time=ns)
 
     def end(self, status: str, detail: str) -> None:
         """Write the held last sample, the path, an event and the ``dnfsim.end`` record."""
@@ -248,12 +306,12 @@ class ModelStream:
         if self.ended:
             return
         if self._pending is not None:
-            self._write(*self._pending)
+            self._write_records(*self._pending)
             self._pending = None
         t = self.last_t if self.last_t is not None else 0.0
         level = "info" if status in ("arrived", "captured") else "warning"
         self._log.event(t, level, f"{self.spec.name}: {status} ({detail})")
-        self._log.writer.add_metadata(
+        self._log.writer.write_metadata(
             f"dnfsim.end.{self.spec.name}",
             {"status": status, "detail": detail, "samples": str(self._count)},
         )
@@ -338,6 +396,12 @@ class RunLog(LogBase):
     start_time_ns : wall-clock start, ns since the Unix epoch (default: now). Must be > 0.
     decimation : log every N-th sample (and always the last one).
     flush_period_s : simulated seconds between two flushes (crash safety).
+    compression : the chunks' compression (default :data:`COMPRESSION`).
+    twins : models simulated ahead beside the run's own (drawn as ghosts; a live view
+        streams them on the run's clock); default :func:`default_twins`.
+    live : also serve every message to Foxglove over WebSocket
+        (:func:`dnfsim.log.live.start_server`; :attr:`server`). Raises
+        :class:`~dnfsim.log.live.LiveError` if the server cannot listen.
     """
 
     def __init__(
@@ -351,6 +415,9 @@ class RunLog(LogBase):
         start_time_ns: int | None = None,
         decimation: int = 1,
         flush_period_s: float = 1.0,
+        compression: Compression = COMPRESSION,
+        twins: Iterable[str] | None = None,
+        live: lv.LiveOptions | None = None,
     ):
         if decimation < 1:
             raise ValueError(f"decimation must be >= 1, got {decimation}")
@@ -363,14 +430,25 @@ class RunLog(LogBase):
             raise ValueError("start_time_ns must be > 0 (a zero start time trips MCAP readers)")
         self.decimation = decimation
         self.flush_period_s = flush_period_s
-        self._file = self.path.open("wb")
-        self.writer = FastWriter(
-            self._file, chunk_size=_CHUNK_BYTES, compression=CompressionType.ZSTD
+        self.twins = tuple(default_twins(aircraft_profile) if twins is None else twins)
+        self.latest_ns = self.start_time_ns  # the latest log time written
+        self._context = foxglove.Context()  # one per file: its channels go to this file only
+        self.server, self.subscriptions = (
+            lv.start_server(self._context, live) if live is not None else (None, None)
         )
-        self.writer.start(profile="", library=f"dnfsim/{dnfsim.__version__}")
-        self._schemas: dict[str, int] = {}
-        self._channels: dict[str, int] = {}
+        try:
+            self.writer = foxglove.open_mcap(
+                self.path,
+                allow_overwrite=True,
+                context=self._context,
+                writer_options=compression.writer_options(),
+            )
+        except BaseException:
+            self.stop_server()
+            raise
+        self._channels: dict[str, foxglove.Channel] = {}
         self._streams: dict[str, ModelStream] = {}
+        self._events: list[bytes] | None = [] if self.server is not None else None
         self.closed = False
         self._defer_ctrl_c()
         seed = scenario.seed if seed is None else seed
@@ -384,7 +462,7 @@ class RunLog(LogBase):
     def _write_metadata(self, parameters: Mapping[str, Any], aircraft: str | None, seed: Any):
         s = self.scenario
         start = _dt.datetime.fromtimestamp(self.start_time_ns / 1e9, _dt.UTC)
-        self.writer.add_metadata(
+        self.writer.write_metadata(
             "dnfsim.run",
             {
                 "format": FORMAT_VERSION,
@@ -396,31 +474,33 @@ class RunLog(LogBase):
             },
         )
         text = s.text or tomli_w.dumps(s.to_dict())
-        self.writer.add_metadata("dnfsim.scenario", {"text": text, "source": s.source})
+        self.writer.write_metadata("dnfsim.scenario", {"text": text, "source": s.source})
         if aircraft is not None:
-            self.writer.add_metadata("dnfsim.aircraft", {"text": aircraft})
+            self.writer.write_metadata("dnfsim.aircraft", {"text": aircraft})
         params = {f"scenario.{k}": _json(v).decode() for k, v in s.to_dict().items()}
         params["scenario.control.k_u_resolved"] = repr(s.control.k_u)
         params |= {str(k): _json(v).decode() for k, v in parameters.items()}
-        self.writer.add_metadata("dnfsim.parameters", params)
-        self.writer.add_metadata("dnfsim.versions", versions())
+        self.writer.write_metadata("dnfsim.parameters", params)
+        self.writer.write_metadata("dnfsim.versions", versions())
 
-    def channel(self, topic: str, schema_name: str, schema: bytes) -> int:
-        """The id of ``topic`` (JSON messages, ``jsonschema`` schema), registered on first use."""
-        cid = self._channels.get(topic)
-        if cid is None:
-            sid = self._schemas.get(schema_name)
-            if sid is None:
-                sid = self.writer.register_schema(schema_name, "jsonschema", schema)
-                self._schemas[schema_name] = sid
-            cid = self.writer.register_channel(topic, "json", sid)
-            self._channels[topic] = cid
-        return cid
+    def channel(self, topic: str, schema_name: str, schema: bytes) -> foxglove.Channel:
+        """The channel of ``topic`` (JSON messages, ``jsonschema`` schema), made on first use."""
+        channel = self._channels.get(topic)
+        if channel is None:
+            channel = foxglove.Channel(
+                topic,
+                message_encoding="json",
+                schema=foxglove.Schema(name=schema_name, encoding="jsonschema", data=schema),
+                context=self._context,
+            )
+            self._channels[topic] = channel
+        return channel
 
-    def _publish(self, topic: str, schema_name: str, ns: int, msg: dict[str, Any]) -> None:
+    def _publish(self, topic: str, schema_name: str, ns: int, msg: dict[str, Any]) -> bytes:
+        data = _json(msg)
         with self.atomic():
-            cid = self.channel(topic, schema_name, fx.schema_bytes(schema_name))
-            self.writer.add_message(cid, ns, _json(msg), ns)
+            self.channel(topic, schema_name, fx.schema_bytes(schema_name)).log(data, log_time=ns)
+        return data
 
     def scene(self, entities: list[dict[str, Any]], ns: int | None = None) -> None:
         """Publish a ``foxglove.SceneUpdate`` on ``/scene``."""
@@ -437,7 +517,47 @@ class RunLog(LogBase):
         ``level`` is ``debug``, ``info``, ``warning``, ``error`` or ``fatal``.
         """
         ns = self.start_time_ns + round(t * 1e9)
-        self._publish("/events", fx.LOG, ns, fx.log(ns, level, message))
+        data = self._publish("/events", fx.LOG, ns, fx.log(ns, level, message))
+        if self._events is not None:
+            self._events.append(data)
+
+    # --- live view -------------------------------------------------------------------
+
+    def republish(self, topics: Iterable[str] | None = None) -> None:
+        """Publish again, at the latest log time, what a client that connects late misses:
+        the scene with every vehicle and each whole path (``/scene``), the frames and the
+        last message of every model channel (``/tf`` and the rest), the events so far
+        (``/events``). ``topics``: only what those topics need (default: everything).
+
+        Meant for a live view: while the file is open, this goes into it too (the same
+        entities again, harmless); after :meth:`finish`, to the live clients only.
+        """
+        wanted = None if topics is None else set(topics)
+        ns = self.latest_ns
+        with self.atomic():
+            if wanted is None or "/scene" in wanted:
+                entities = fx.workspace_entities(ns, self.scenario)
+                for stream in self._streams.values():
+                    entities.append(stream.vehicle(ns))
+                    path = stream.whole_path(ns)
+                    if path is not None:
+                        entities.append(path)
+                self._publish("/scene", fx.SCENE_UPDATE, ns, fx.scene_update(entities))
+            if wanted is None or "/tf" in wanted:
+                self.static_transform(ns)
+            if wanted is None:
+                for stream in self._streams.values():
+                    stream.republish_last(ns)
+            if self._events and (wanted is not None and "/events" in wanted):
+                events = self.channel("/events", fx.LOG, fx.schema_bytes(fx.LOG))
+                for data in self._events:
+                    events.log(data, log_time=ns)
+
+    def stop_server(self) -> None:
+        """Stop the live server, if any (the file is not affected)."""
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
 
     # --- models ----------------------------------------------------------------------
 
@@ -468,24 +588,24 @@ class RunLog(LogBase):
 
         return observe
 
-    def flight_observer(self, metres_per_unit: float):
-        """An observer for ``fdm_bridge.flight.fly(..., observer=...)`` logging every sample
-        of each block it receives, with ``/events`` for the trimmed start and each
-        translation switching on or off. The clearances are computed here, against the
-        log's scenario: fly that one."""
+    def flight_rows(self, metres_per_unit: float):
+        """A function turning each block ``fdm_bridge.flight.fly`` hands its observer into
+        its ``(t, row)`` sample rows, in order, with ``/events`` for the trimmed start and
+        each translation switching on or off (written as the rows are consumed). The
+        clearances are computed here (at once for the block), against the log's scenario:
+        fly that one."""
         from fdm_bridge.flight import P_NED, clearances, flight_row
         from fdm_bridge.guidance import FLAGS
 
-        samples = self.stream("jsbsim", metres_per_unit=metres_per_unit).samples
         state: dict[str, Any] = {}  # the last position and flags of the previous block
 
-        def observe(block: np.ndarray) -> None:
+        def rows_of(block: np.ndarray) -> Iterator[tuple[float, dict[str, Any]]]:
             p_ned_m = block[:, P_NED]
             clear_obs, clear_bound = clearances(
                 self.scenario, metres_per_unit, p_ned_m, state.get("p_ned_m")
             )
             state["p_ned_m"] = p_ned_m[-1:]
-            samples(rows(block.tolist(), clear_obs.tolist(), clear_bound.tolist()))
+            return rows(block.tolist(), clear_obs.tolist(), clear_bound.tolist())
 
         def rows(block: list, clear_obs: list, clear_bound: list):
             for sample, obs, bound in zip(block, clear_obs, clear_bound, strict=True):
@@ -504,6 +624,17 @@ class RunLog(LogBase):
                 state["flags"] = row["flags"]
                 yield t, row
 
+        return rows_of
+
+    def flight_observer(self, metres_per_unit: float):
+        """An observer for ``fdm_bridge.flight.fly(..., observer=...)`` logging every sample
+        of each block it receives (see :meth:`flight_rows`)."""
+        samples = self.stream("jsbsim", metres_per_unit=metres_per_unit).samples
+        rows_of = self.flight_rows(metres_per_unit)
+
+        def observe(block: np.ndarray) -> None:
+            samples(rows_of(block))
+
         return observe
 
     def end(self, model: str, status: str, detail: str) -> None:
@@ -514,15 +645,14 @@ class RunLog(LogBase):
 
     def finish(self, summary: Mapping[str, Any]) -> None:
         """Write the summary record and finish the file (streams not ended end with the
-        summary's status)."""
+        summary's status). A live server keeps serving (:meth:`stop_server`)."""
         if self.closed:
             return
         with self.atomic():
             for stream in self._streams.values():
                 stream.end(str(summary.get("status", "unknown")), str(summary.get("detail", "")))
-            self.writer.add_metadata("dnfsim.summary", {"json": _json(summary).decode()})
-            self.writer.finish()
-            self._file.close()
+            self.writer.write_metadata("dnfsim.summary", {"json": _json(summary).decode()})
+            self.writer.close()
             self.closed = True
             self._restore_ctrl_c()
 
