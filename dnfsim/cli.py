@@ -14,6 +14,7 @@ from pathlib import Path
 
 import nav
 from dnfsim import __version__, runner
+from dnfsim.log import live
 from dnfsim.table import flight_rows, kinematic_rows, result_table
 
 
@@ -37,9 +38,11 @@ def _scenario(args: argparse.Namespace) -> nav.Scenario:
 def _cmd_kinematic(args: argparse.Namespace) -> int:
     scenario = _scenario(args)
     summary = runner.run_case(scenario, "kinematic", args.out, log=not args.no_log,
-                              log_every=args.log_every, figures=True)  # fmt: skip
+                              log_every=args.log_every, figures=True,
+                              live=_live(args))  # fmt: skip
     print(result_table(kinematic_rows(summary), f"{scenario.name}: kinematic"))
     print(f"outputs in {args.out}/")
+    live.serve_until_interrupted()
     return 0
 
 
@@ -48,12 +51,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     model = f"jsbsim:{args.aircraft}"
     log = not args.no_log
     summary = runner.run_case(scenario, model, args.out, log=log, log_every=args.log_every,
-                              figures=True)  # fmt: skip
+                              figures=True, live=_live(args))  # fmt: skip
     print(result_table(kinematic_rows(summary["kinematic"]), f"{scenario.name}: kinematic twin"))
     print()
     print(result_table(flight_rows(summary["jsbsim"], summary["comparison"]),
                        f"{scenario.name}: JSBSim {args.aircraft}"))  # fmt: skip
     print(f"outputs in {args.out}/")
+    live.serve_until_interrupted()
     return 0
 
 
@@ -159,6 +163,36 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _live(args: argparse.Namespace) -> live.LiveOptions | None:
+    """The live view's options (``--live``), ``None`` without it."""
+    given = [f"--{k}" for k in ("host", "port", "speed") if getattr(args, k) is not None]
+    if not args.live:
+        if given:
+            raise nav.InputError(f"{', '.join(given)}: only with --live")
+        return None
+    defaults = live.LiveOptions()
+    return live.LiveOptions(
+        host=defaults.host if args.host is None else args.host,
+        port=defaults.port if args.port is None else args.port,
+        speed=defaults.speed if args.speed is None else args.speed,
+    )
+
+
+def _live_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("live view in Foxglove (docs/foxglove.md)")
+    g.add_argument("--live", action="store_true",
+                   help="serve the run to Foxglove over WebSocket as it goes, paced; keep "
+                        "serving after the end until Ctrl-C")  # fmt: skip
+    g.add_argument("--host", help="address to listen on (default 127.0.0.1: this machine only)")
+    g.add_argument("--port", type=int, help=f"TCP port (default {live.DEFAULT_PORT}; 0: any)")
+    g.add_argument(
+        "--speed",
+        type=float,
+        metavar="X",
+        help="simulated seconds per second (default 1; 0: as fast as possible)",
+    )
+
+
 def _run_options(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--out", type=Path, default=Path(out), help="output folder")
     p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
@@ -171,6 +205,7 @@ def _run_options(p: argparse.ArgumentParser, out: str) -> None:
         metavar="TABLE.KEY=VALUE",
         help="override a scenario key, e.g. --set flight.bank=paper (repeatable)",
     )
+    _live_options(p)
 
 
 def build_parser() -> argparse.ArgumentParser:

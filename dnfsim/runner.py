@@ -7,6 +7,7 @@ from pathlib import Path
 import nav
 from dnfsim.compare import closed_loop_summary
 from dnfsim.jsonio import write_json
+from dnfsim.log.live import LiveOptions
 from dnfsim.log.proc import BackgroundRunLog, open_log
 from dnfsim.log.writer import RunLog
 from fdm_bridge import AircraftProfile, FlightModelError, load_profile
@@ -24,6 +25,7 @@ def run_case(
     log: bool = True,
     log_every: int = 1,
     figures: bool = False,
+    live: LiveOptions | None = None,
 ) -> dict:
     """Run ``model`` on ``scenario``, write ``out_dir/summary.json`` (and ``run.mcap``).
 
@@ -35,6 +37,9 @@ def run_case(
     log : stream the samples of every model to ``run.mcap``.
     log_every : log every N-th sample (and always the last).
     figures : draw the PNG figures too.
+    live : also serve the run to Foxglove over WebSocket, paced (:mod:`dnfsim.log.live`);
+        needs ``log``. After the run the server keeps serving until
+        :func:`dnfsim.log.live.serve_until_interrupted` (or the process's end) stops it.
 
     Returns
     -------
@@ -48,6 +53,8 @@ def run_case(
         profile = load_profile(model.removeprefix("jsbsim:"))
     elif model != "kinematic":
         raise nav.InputError(f"model: unknown model {model!r} (expected {MODELS_HELP})")
+    if live is not None and not log:
+        raise nav.InputError("--live: needs the log (drop --no-log)")
     if log:
         params = {"model": model}
         text = None
@@ -61,7 +68,7 @@ def run_case(
             }
             text = Path(profile.source).read_text()
         with open_log(out / "run.mcap", scenario, parameters=params, aircraft_profile=text,
-                      decimation=log_every) as rl:  # fmt: skip
+                      decimation=log_every, live=live) as rl:  # fmt: skip
             kin, flight = _run(scenario, profile, rl)
             summary = _summary(kin, flight)
             rl.finish(summary)

@@ -43,7 +43,7 @@ from itertools import count
 from typing import Any
 
 import foxglove
-from foxglove.websocket import ChannelView, Client, WebSocketServer
+from foxglove.websocket import ChannelView, Client, ServerListener, WebSocketServer
 
 import nav
 
@@ -97,7 +97,7 @@ def url(host: str, port: int) -> str:
     return f"ws://{host}:{port}"
 
 
-class Subscriptions:
+class Subscriptions(ServerListener):
     """A ``foxglove.websocket.ServerListener`` noting the topics clients subscribe to (called
     from the server's thread; :meth:`take` hands them to the writer's thread)."""
 
@@ -276,17 +276,19 @@ _lingering: list[tuple[str, Callable[[], None]]] = []
 
 
 def linger(where: str, stop: Callable[[], None]) -> None:
-    """Register a live server that keeps serving a finished run (``stop()`` ends it)."""
+    """Register a live server that keeps serving a finished run (``stop()`` ends it; at
+    the latest at interpreter exit)."""
+    if not _lingering:  # registered now, after multiprocessing's own exit handler, so that
+        # it runs before that one joins the (still serving) writer process
+        atexit.register(stop_lingering)
     _lingering.append((where, stop))
 
 
 def stop_lingering() -> None:
-    """Stop every registered server (also run at interpreter exit)."""
+    """Stop every registered server."""
+    atexit.unregister(stop_lingering)
     while _lingering:
         _lingering.pop()[1]()
-
-
-atexit.register(stop_lingering)
 
 
 def serve_until_interrupted() -> bool:

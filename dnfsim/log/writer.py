@@ -590,10 +590,11 @@ class RunLog(LogBase):
 
     def flight_rows(self, metres_per_unit: float):
         """A function turning each block ``fdm_bridge.flight.fly`` hands its observer into
-        its ``(t, row)`` sample rows, in order, with ``/events`` for the trimmed start and
-        each translation switching on or off (written as the rows are consumed). The
-        clearances are computed here (at once for the block), against the log's scenario:
-        fly that one."""
+        an iterator of its ``(t, row)`` sample rows, with ``/events`` for the trimmed start
+        and each translation switching on or off (each written once its sample has been
+        taken from the iterator). Everything but the writing is done when the block comes
+        (clearances at once for the block, against the log's scenario: fly that one), so
+        blocks may be consumed later, e.g. by a live view's pacing."""
         from fdm_bridge.flight import P_NED, clearances, flight_row
         from fdm_bridge.guidance import FLAGS
 
@@ -605,24 +606,32 @@ class RunLog(LogBase):
                 self.scenario, metres_per_unit, p_ned_m, state.get("p_ned_m")
             )
             state["p_ned_m"] = p_ned_m[-1:]
-            return rows(block.tolist(), clear_obs.tolist(), clear_bound.tolist())
-
-        def rows(block: list, clear_obs: list, clear_bound: list):
-            for sample, obs, bound in zip(block, clear_obs, clear_bound, strict=True):
+            items = []
+            for sample, obs, bound in zip(
+                block.tolist(), clear_obs.tolist(), clear_bound.tolist(), strict=True
+            ):
                 t, row = sample[0], flight_row(sample, obs, bound)
+                notes = []
                 if "flags" not in state:
-                    self.event(t, "info", (
+                    notes.append(
                         f"jsbsim: trimmed start, h = {row['geodetic'][2]:.0f} m, true "
                         f"airspeed {row['airspeed_mps'][0]:.1f} m/s, course "
                         f"{math.degrees(row['course_rad']):.1f} deg, gamma "
                         f"{math.degrees(row['gamma_rad']):.1f} deg"
-                    ))  # fmt: skip
+                    )
                     state["flags"] = [0.0] * len(FLAGS)
                 for name, was, now in zip(FLAGS, state["flags"], row["flags"], strict=True):
                     if bool(now) != bool(was):
-                        self.event(t, "info", f"jsbsim: {name} {'on' if now else 'off'}")
+                        notes.append(f"jsbsim: {name} {'on' if now else 'off'}")
                 state["flags"] = row["flags"]
+                items.append((t, row, notes))
+            return rows(items)
+
+        def rows(items: list) -> Iterator[tuple[float, dict[str, Any]]]:
+            for t, row, notes in items:
                 yield t, row
+                for note in notes:
+                    self.event(t, "info", note)
 
         return rows_of
 

@@ -1,0 +1,291 @@
+"""The live view: ``dnfsim run --live`` serves the run over Foxglove's WebSocket protocol (real
+server, real client with the ``websockets`` package, real subprocesses), paced, with the
+kinematic twin in step, a late client still served after the end, Ctrl-C finishing the file;
+and the pacing queue itself."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import queue
+import re
+import signal
+import struct
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import orjson
+import pytest
+from websockets.sync.client import connect
+
+from dnfsim.log import live as lv
+from dnfsim.log.reader import load_run
+from tests.conftest import ROOT, SCENARIOS
+
+WAIT_S = 120.0  # upper bound of every wait below (a loaded machine); the runs take seconds
+# the c172p flying the paper's scenario for a long time: still going when the test is done
+LONG_FLIGHT = (
+    SCENARIOS / "paper.toml"
+).read_text() + "\n[flight]\nduration = 30000.0\ncapture_radius = 0.001\n"
+
+
+def start(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, str]:
+    """``dnfsim ARGS --port 0 --out tmp_path`` in a new session; returns it and the URL it
+    prints. Its stdout lines are collected by a thread (:func:`wait_for_line`)."""
+    cmd = [sys.executable, "-m", "dnfsim.cli", *args, "--port", "0", "--out", str(tmp_path)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    lines: queue.Queue[str] = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(x) for x in proc.stdout], daemon=True).start()
+    proc.lines = lines  # type: ignore[attr-defined]
+    found = re.search(r"ws://127\.0\.0\.1:\d+", wait_for_line(proc, "live view on ws://"))
+    assert found
+    return proc, found.group(0)
+
+
+def wait_for_line(proc: subprocess.Popen, text: str) -> str:
+    """The next line of the run's stdout holding ``text`` (fails after WAIT_S)."""
+    deadline = time.monotonic() + WAIT_S
+    while (left := deadline - time.monotonic()) > 0:
+        try:
+            line = proc.lines.get(timeout=left)  # type: ignore[attr-defined]
+        except queue.Empty:
+            break
+        if text in line:
+            return line
+    stop(proc)
+    raise AssertionError(f"no line with {text!r} printed: {proc.stderr.read()}")
+
+
+def stop(proc: subprocess.Popen, sig: int = signal.SIGINT) -> int:
+    """Send ``sig`` to the run (as Ctrl-C in its terminal: the whole group); its exit code."""
+    if proc.poll() is None:
+        os.killpg(proc.pid, sig)
+    try:
+        return proc.wait(timeout=WAIT_S)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+class Client:
+    """A Foxglove WebSocket client (subprotocol ``foxglove.sdk.v1``) subscribing to every
+    channel advertised; records ``(topic, log time ns, data)`` of each message."""
+
+    def __init__(self, url: str):
+        self.url = url
+        self.topics: dict[int, str] = {}  # subscription id -> topic
+        self.messages: list[tuple[str, int, bytes]] = []
+
+    def receive_until(self, done, seconds: float = WAIT_S) -> None:
+        """Receive until ``done(self)``; fails after ``seconds``."""
+        deadline = time.monotonic() + seconds
+        while not done(self):
+            assert time.monotonic() < deadline, f"timed out; topics {sorted(self.advertised)}"
+            try:
+                frame = self.ws.recv(timeout=0.5)
+            except TimeoutError:
+                continue
+            if isinstance(frame, str):
+                msg = json.loads(frame)
+                if msg["op"] == "advertise":
+                    subs = []
+                    for channel in msg["channels"]:
+                        sid = len(self.topics) + 1
+                        self.topics[sid] = channel["topic"]
+                        subs.append({"id": sid, "channelId": channel["id"]})
+                    self.ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+            else:  # message data: opcode 1, subscription id, log time, payload
+                opcode, sid, log_time = struct.unpack_from("<BIQ", frame)
+                assert opcode == 1
+                self.messages.append((self.topics[sid], log_time, frame[13:]))
+
+    @property
+    def advertised(self) -> set[str]:
+        return set(self.topics.values())
+
+    def on(self, topic: str) -> list[tuple[int, bytes]]:
+        return [(ns, data) for t, ns, data in self.messages if t == topic]
+
+    def __enter__(self) -> Client:
+        self._connection = connect(self.url, subprotocols=["foxglove.sdk.v1"],
+                                   open_timeout=WAIT_S)  # fmt: skip
+        self.ws = self._connection.__enter__()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._connection.__exit__(*exc)
+
+
+def test_live_run_streams_the_flight_and_its_twin_and_ctrl_c_finishes_the_file(tmp_path):
+    scenario = tmp_path / "long.toml"
+    scenario.write_text(LONG_FLIGHT)
+    proc, url = start(tmp_path, "run", str(scenario), "--live", "--speed", "20")
+    try:
+        with Client(url) as client:
+            client.receive_until(lambda c: len(c.on("/jsbsim/state")) >= 50)
+    finally:
+        code = stop(proc)
+    assert code == 130
+    assert "Traceback" not in proc.stderr.read()
+    expected = {"/kinematic/state", "/scene", "/tf", *(f"/jsbsim/{name}" for name in (
+        "state", "command", "reference", "clearance", "location"))}  # fmt: skip
+    assert expected <= client.advertised
+    # the twin, simulated before the flight, streams in step with it: its samples do not
+    # all come first
+    order = [t for t, _, _ in client.messages if t in ("/kinematic/state", "/jsbsim/state")]
+    assert "/kinematic/state" in order[order.index("/jsbsim/state") :]
+    # what the client got is what the file has (same bytes, same log times)
+    run = load_run(tmp_path / "run.mcap")
+    assert run.complete
+    assert run.results["jsbsim"].status == "interrupted"
+    live_states = client.on("/jsbsim/state")
+    logged = {round(t * 1e9) + run.start_time_ns for t in run.channels["/jsbsim/state"]["t"]}
+    assert {ns for ns, _ in live_states} <= logged
+    first = orjson.loads(live_states[0][1])
+    assert set(first) == set(run.channels["/jsbsim/state"])
+
+
+def test_late_client_sees_the_scene_after_the_run(tmp_path):
+    proc, url = start(tmp_path, "kinematic", str(SCENARIOS / "paper.toml"), "--live",
+                      "--speed", "0")  # fmt: skip
+    try:
+        wait_for_line(proc, "still serving")  # the run has ended, the server lingers
+        run = load_run(tmp_path / "run.mcap")
+        assert run.complete
+
+        def seen(c: Client) -> bool:
+            return (
+                any(b'"kinematic/path/all"' in data for _, data in c.on("/scene"))
+                and any(b'"kinematic_body"' in data for _, data in c.on("/tf"))
+                and bool(c.on("/kinematic/state"))
+            )
+
+        with Client(url) as client:
+            client.receive_until(seen)
+    finally:
+        code = stop(proc)
+    assert code == 0  # Ctrl-C after the end: the run was complete
+    scene = [orjson.loads(d) for _, d in client.on("/scene")]
+    entities = {e["id"]: e for msg in scene for e in msg["entities"]}
+    assert {"workspace", "obstacles", "start", "target", "kinematic_body/vehicle"} <= set(entities)
+    assert len(entities["obstacles"]["spheres"]) == len(run.scenario.workspace.obstacles)
+    points = entities["kinematic/path/all"]["lines"][0]["points"]
+    state = run.results["kinematic"].state
+    assert (points[0]["x"], points[-1]["x"]) == (state[0, 0], state[-1, 0])
+    last_ns, last = client.on("/kinematic/state")[-1]
+    assert orjson.loads(last)["t"] == run.results["kinematic"].t[-1]
+    frames = {orjson.loads(d)["child_frame_id"] for _, d in client.on("/tf")}
+    assert {"ned", "kinematic_body"} <= frames
+
+
+def test_a_client_that_does_not_read_neither_slows_nor_corrupts_the_run(tmp_path):
+    """A client subscribed to everything that never reads: the paced run still ends and its
+    file equals the file of the same run without --live."""
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(LONG_FLIGHT.replace("30000.0", "300.0"))
+    live_dir, plain_dir = tmp_path / "live", tmp_path / "plain"
+    proc, url = start(live_dir, "run", str(scenario), "--live", "--speed", "100")
+    try:
+        with Client(url) as client:  # subscribes to everything, then reads no more
+            client.receive_until(lambda c: "/jsbsim/state" in c.advertised)
+            wait_for_line(proc, "still serving")
+    finally:
+        code = stop(proc)
+    assert code == 0
+    subprocess.run([sys.executable, "-m", "dnfsim.cli", "run", str(scenario), "--out",
+                    str(plain_dir)], cwd=ROOT, check=True, capture_output=True,
+                   timeout=WAIT_S)  # fmt: skip
+    a, b = load_run(live_dir / "run.mcap"), load_run(plain_dir / "run.mcap")
+    assert a.complete and b.complete
+    assert a.summary == b.summary
+    for model in ("kinematic", "jsbsim"):
+        for name, value in vars(a.results[model]).items():
+            if isinstance(value, np.ndarray):
+                assert np.array_equal(value, vars(b.results[model])[name], equal_nan=True), name
+    assert {t: len(c["t"]) for t, c in a.channels.items() if t != "/scene"} == {
+        t: len(c["t"]) for t, c in b.channels.items() if t != "/scene"
+    }
+
+
+def test_port_in_use_is_one_line_error(tmp_path):
+    first, url = start(tmp_path / "a", "kinematic", str(SCENARIOS / "paper.toml"), "--live",
+                       "--speed", "0")  # fmt: skip
+    try:
+        port = url.rsplit(":", 1)[1]
+        p = subprocess.run([sys.executable, "-m", "dnfsim.cli", "kinematic",
+                            str(SCENARIOS / "paper.toml"), "--live", "--port", port, "--out",
+                            str(tmp_path / "b")], cwd=ROOT, capture_output=True, text=True,
+                           timeout=WAIT_S)  # fmt: skip
+    finally:
+        stop(first)
+    assert p.returncode == 2
+    assert p.stderr.startswith(f"dnfsim: error: --live: cannot listen on ws://127.0.0.1:{port}")
+    assert p.stderr.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--speed", "2"], "--speed: only with --live"),
+        (["--live", "--speed", "-1"], "--speed: must be a finite number >= 0"),
+        (["--live", "--port", "70000"], "--port: must be in 0..65535"),
+        (["--live", "--no-log"], "--live: needs the log"),
+    ],
+)
+def test_bad_live_options(tmp_path, args, message):
+    p = subprocess.run([sys.executable, "-m", "dnfsim.cli", "kinematic",
+                        str(SCENARIOS / "paper.toml"), *args, "--out", str(tmp_path)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=WAIT_S)  # fmt: skip
+    assert p.returncode == 2
+    assert p.stderr.startswith(f"dnfsim: error: {message}") and p.stderr.count("\n") == 1
+
+
+# --- the pacing queue -----------------------------------------------------------------------
+
+
+def test_timeline_holds_a_twin_until_the_run_starts_the_clock():
+    written: list[tuple[str, float]] = []
+
+    def writer(model):
+        return lambda rows: written.extend((model, t) for t, _ in rows)
+
+    timeline = lv.Timeline(lv.Clock(1e9), twins=["kinematic"])  # everything due once started
+    timeline.rows("kinematic", iter([(0.0, None), (0.5, None), (1.0, None)]), writer("kinematic"))
+    timeline.call("kinematic", lambda: written.append(("kinematic end", math.nan)))
+    timeline.at(0.2, lambda: written.append(("event", 0.2)))
+    assert timeline.pump() is None and written == []  # a twin does not start the clock
+    timeline.rows("jsbsim", iter([(0.0, None), (0.05, None)]), writer("jsbsim"))
+    assert timeline.pending
+    time.sleep(1e-3)
+    timeline.pump()
+    assert not timeline.pending
+    assert written[:3] == [("kinematic", 0.0), ("kinematic", 0.5), ("kinematic", 1.0)]
+    assert written[3][0] == "kinematic end"
+    assert written[4:] == [("jsbsim", 0.0), ("jsbsim", 0.05), ("event", 0.2)]
+
+
+def test_timeline_paces_and_hurries():
+    written: list[float] = []
+    timeline = lv.Timeline(lv.Clock(1e-3))  # a thousandth of real time: nothing more comes due
+    rows = iter([(0.0, None), (10.0, None), (20.0, None)])
+    timeline.rows("kinematic", rows, lambda due: written.extend(t for t, _ in due))
+    next_due = timeline.pump()
+    assert written == [0.0]
+    assert next_due == pytest.approx(timeline.clock.origin + 10.0 / 1e-3)
+    timeline.hurry()
+    assert timeline.pump() is None and written == [0.0, 10.0, 20.0]
+
+
+def test_live_options_and_url():
+    assert lv.LiveOptions() == lv.LiveOptions("127.0.0.1", 8765, 1.0)
+    assert not lv.LiveOptions(speed=0).paced
+    assert lv.url("::1", 9) == "ws://[::1]:9" and lv.url("localhost", 9) == "ws://localhost:9"
+    with pytest.raises(lv.LiveError):
+        lv.LiveOptions(speed=math.inf)
