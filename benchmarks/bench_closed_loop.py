@@ -13,18 +13,31 @@ survive a shared, noisy machine), over the same simulated time at the same dt (1
 * ``fly + log``: the same streaming every guidance sample to ``run.mcap`` as ``dnfsim run``
   does (:func:`dnfsim.log.proc.open_log`), from opening the log to the finished file.
 
-``ratio = (fly sim-s per wall-s) / (stock sim-s per wall-s)``; target >= 0.6. The scenario is
+``ratio = (fly sim-s per wall-s) / (stock sim-s per wall-s)``; target >= 0.6.
+``ratio_logged`` is the same for ``fly + log`` *as a single ``dnfsim run`` pays it*: the best
+repeat with its log opening replaced by the first start of the log writer process in this
+process (``log_first_start_s``, also reported on its own; the repeats reuse nothing of it,
+but a ``forkserver`` writer would pay its server's start only there). Target >= 0.6, and the
+log no larger than 0.9 MB per simulated minute. The scenario is
 scenarios/paper.toml with ``flight.duration = 120`` and ``capture_radius = 0.001`` so that it
 flies the whole duration; where an aircraft ends that flight within half the duration the
 benchmark falls back to a level start on the target axis (and reports both). Then one
 instrumented ``fly()`` gives the per-call breakdown (law / translate / raw_record / ...).
 
-The last line is one JSON object of the figures.
+Then (unless ``--no-memory``) the peak resident memory of a long flight, as a user runs it:
+``dnfsim run scenarios/paper.toml --aircraft c172p --set flight.duration=7200 --set
+flight.capture_radius=0.01`` in a subprocess (figures included), the largest resident set of
+that process and its children (``os.wait4``'s ``ru_maxrss``), with its wall time and log size.
+
+Run: ``python benchmarks/bench_closed_loop.py [AIRCRAFT ...] [--no-memory]``. The last line is
+one JSON object of the figures.
 """
 
+import argparse
 import json
 import math
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -44,6 +57,9 @@ SIM_S = 120.0
 DT_S = 1.0 / 120.0
 REPEATS = 9
 RATIO_TARGET = 0.6
+LOG_MB_PER_MIN_TARGET = 0.9
+MEMORY_RUN = ["run", "scenarios/paper.toml", "--aircraft", "c172p", "--set",
+              "flight.duration=7200", "--set", "flight.capture_radius=0.01"]  # fmt: skip
 FALLBACK = {"start": {"position": [-120.0, 0.0, 0.0], "attitude": [0.0, 0.0, 0.0]}}
 
 
@@ -171,7 +187,17 @@ def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> tuple
     return t3 - t0, t1 - t0, t2 - t1, t3 - t2
 
 
-def bench(name: str) -> dict:
+def first_log_start(scenario, profile) -> float:
+    """Wall time of the first ``open_log`` of this process (the writer process's start)."""
+    path = Path(tempfile.mkdtemp()) / "first.mcap"
+    t0 = time.perf_counter()
+    log = open_log(path, scenario, aircraft_profile=Path(profile.source).read_text())
+    elapsed = time.perf_counter() - t0
+    log.close("incomplete")
+    return elapsed
+
+
+def bench(name: str, first_start_s: float) -> dict:
     profile = load_profile(name)
     scenario, label, paper_status = scenario_for(profile)
     initial = flight.initial_condition(scenario, profile)
@@ -202,6 +228,7 @@ def bench(name: str) -> dict:
         bd, bd_wall, _ = instrumented_fly(scenario, profile, aircraft)
 
     logged, log_open, log_fly, log_finish = logged
+    logged = logged - log_open + first_start_s  # as one dnfsim run: the first start
     loop = fly - start  # fly() without its start/trim (the bare loops are timed trimmed)
     parts = {}
     for part in PARTS:
@@ -253,9 +280,12 @@ def bench(name: str) -> dict:
         "log_finish_s": log_finish,
         "logged_steps_per_s": n_steps / logged,
         "logged_real_time_factor": rate["logged"],
+        "log_first_start_s": first_start_s,
         "ratio_logged": rate["logged"] / rate["stock"],
+        "ratio_logged_warm": stock / (logged - first_start_s + log_open),
         "ratio_logged_pass": rate["logged"] / rate["stock"] >= RATIO_TARGET,
         "log_bytes_per_sim_minute": log_bytes / sim_s * 60.0,
+        "log_size_pass": log_bytes / sim_s * 60.0 <= LOG_MB_PER_MIN_TARGET * 1e6,
         "breakdown_wall_s": bd_wall,
         "breakdown_wrapper_us": bd.overhead_s * 1e6,
         "breakdown": parts,
@@ -275,7 +305,7 @@ def report(r: dict) -> None:
         ("stock", "bare fdm.run(), stock model"),
         ("built", "bare fdm.run(), built model (inner-loop XML)"),
         ("fly", "fly() closed loop"),
-        ("logged", "fly() closed loop + run.mcap (as dnfsim run)"),
+        ("logged", "fly() + run.mcap, as one dnfsim run"),
     ):
         print(
             f"  {what:<46} {r[key + '_s'] * 1e3:8.1f} ms  {r[key + '_steps_per_s']:8.0f} steps/s"
@@ -287,16 +317,18 @@ def report(r: dict) -> None:
         f"built/stock {r['ratio_built_vs_stock']:.3f}, fly/built {r['ratio_fly_vs_built']:.3f}"
     )
     ok_logged = "PASS" if r["ratio_logged_pass"] else "FAIL"
+    ok_size = "PASS" if r["log_size_pass"] else "FAIL"
     print(
         f"  ratio (fly + log)/stock {r['ratio_logged']:.3f} [{ok_logged}: target >= "
-        f"{RATIO_TARGET}]; log size {r['log_bytes_per_sim_minute'] / 1e6:.2f} MB per simulated "
-        "minute"
+        f"{RATIO_TARGET}] (the log's first start included; repeats alone "
+        f"{r['ratio_logged_warm']:.3f}); log size {r['log_bytes_per_sim_minute'] / 1e6:.2f} MB "
+        f"per simulated minute [{ok_size}: target <= {LOG_MB_PER_MIN_TARGET}]"
     )
     print(
-        f"    of which: opening the log (writer process) {r['log_open_s'] * 1e3:.1f} ms, the "
-        f"flight streaming to it {r['log_fly_s'] * 1e3:.1f} ms (plain fly() "
-        f"{r['fly_s'] * 1e3:.1f} ms), summary and finishing the file "
-        f"{r['log_finish_s'] * 1e3:.1f} ms"
+        f"    of which: the writer process's first start {r['log_first_start_s'] * 1e3:.1f} ms "
+        f"(later opens {r['log_open_s'] * 1e3:.1f} ms), the flight streaming to it "
+        f"{r['log_fly_s'] * 1e3:.1f} ms (plain fly() {r['fly_s'] * 1e3:.1f} ms), summary and "
+        f"finishing the file {r['log_finish_s'] * 1e3:.1f} ms"
     )
     print(
         f"  breakdown of one instrumented fly() ({r['breakdown_wall_s'] * 1e3:.1f} ms wall, "
@@ -316,15 +348,51 @@ def report(r: dict) -> None:
     )
 
 
+def peak_memory() -> dict:
+    """Peak resident memory of ``dnfsim MEMORY_RUN`` (the process and its children)."""
+    root = Path(__file__).resolve().parent.parent
+    with tempfile.TemporaryDirectory() as out:
+        cmd = [sys.executable, "-m", "dnfsim.cli", *MEMORY_RUN, "--out", out]
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(cmd, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        code = os.waitstatus_to_exitcode(status)
+        if code != 0:
+            raise SystemExit(f"{' '.join(cmd)} failed ({code}): {proc.stderr.read().decode()}")
+        log_bytes = (Path(out) / "run.mcap").stat().st_size
+    return {
+        "command": "dnfsim " + " ".join(MEMORY_RUN),
+        "peak_rss_mb": usage.ru_maxrss / 1024,  # kB on Linux
+        "wall_s": wall,
+        "log_mb": log_bytes / 1e6,
+    }
+
+
 def main() -> None:
-    results = [bench(name) for name in sys.argv[1:] or ("c172p", "f16")]
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("aircraft", nargs="*", default=["c172p", "f16"])
+    parser.add_argument("--no-memory", action="store_true", help="skip the long flight")
+    args = parser.parse_args()
+    first = load_profile(args.aircraft[0])
+    paper = load_scenario(SCENARIO).with_overrides(flight={"duration": SIM_S})
+    first_start_s = first_log_start(paper, first)  # before any other log of this process
+    results = [bench(name, first_start_s) for name in args.aircraft]
     for r in results:
         report(r)
+    memory = None if args.no_memory else peak_memory()
+    if memory is not None:
+        print(f"{memory['command']}: peak resident memory {memory['peak_rss_mb']:.0f} MB, "
+              f"{memory['wall_s']:.1f} s, log {memory['log_mb']:.0f} MB")  # fmt: skip
     print(
         json.dumps(
             {
                 "closed_loop_benchmark": results,
-                "all_pass": all(r["ratio_pass"] for r in results),
+                "long_flight_memory": memory,
+                "all_pass": all(
+                    r["ratio_pass"] and r["ratio_logged_pass"] and r["log_size_pass"]
+                    for r in results
+                ),
             }
         )
     )

@@ -1,6 +1,29 @@
-"""MCAP logging cost on the kinematic paper run: wall time with and without the logger (in
-process, and in a forked child as ``dnfsim`` runs use it), log size per simulated minute,
-and read-back speed of :func:`dnfsim.log.reader.load_channels`.
+"""MCAP logging cost on the kinematic paper run, and the choice of the log's compression.
+
+Runs, interleaved (each repeat runs every variant once, in a rotated order, so a load spike
+or a warm cache favours none of them):
+
+* ``bare``: ``nav.simulate`` without a logger;
+* ``in process``: a :class:`~dnfsim.log.writer.RunLog` written in the run's process;
+* ``writer process``: :func:`dnfsim.log.proc.open_log` as ``dnfsim run`` uses it (the log
+  written by a child process).
+
+The ``as dnfsim run`` figure is the first run through the writer process in this process,
+which pays the writer process's first start (reported on its own as well); the repeats
+give the best and median of later runs.
+
+Compression: the messages of the paper run's log are written again with each candidate
+(codec, zstd level, chunk size) through the same foxglove-sdk calls, flushed where the log
+was (the end of each of its chunks: every simulated second), interleaved; this isolates the
+writer's cost per message (the SDK's log call and the compression) from the rest. Then the
+read-back speed of :func:`dnfsim.log.reader.load_channels`. A run that does not end as
+expected or a log that does not hold every sample fails the benchmark (exit status 1).
+
+The chosen compression, :data:`dnfsim.log.writer.COMPRESSION`: zstd level 1, 1 MiB chunks
+(the flush timer closes them first), single-threaded. Figures of the run that chose it
+(this 2-core machine; best of 9 interleaved repeats; 15043 messages):
+
+FIGURES_TABLE
 
 Run: ``python benchmarks/bench_mcap.py [--repeat N]``. The last line printed is one JSON
 object with the figures.
@@ -9,83 +32,251 @@ object with the figures.
 from __future__ import annotations
 
 import argparse
+import statistics
+import sys
 import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
 
+import foxglove
 import orjson
+from mcap.reader import make_reader
+from mcap.records import Channel, Chunk, Message, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
 
 import nav
-from dnfsim.log.proc import BackgroundRunLog
-from dnfsim.log.reader import load_channels
-from dnfsim.log.writer import RunLog
+from dnfsim.log.channels import KINEMATIC
+from dnfsim.log.proc import open_log
+from dnfsim.log.reader import load_channels, load_run
+from dnfsim.log.writer import COMPRESSION, Compression, RunLog
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper.toml"
+CHOSEN = "zstd 1 (chosen)"
+CANDIDATES = {
+    CHOSEN: COMPRESSION,
+    "zstd 3 (the library default)": Compression("zstd", 3),
+    "zstd 6": Compression("zstd", 6),
+    "zstd 9": Compression("zstd", 9),
+    "lz4": Compression("lz4", 0),
+    "none": Compression("none", 0),
+    "zstd 1, 16 KiB chunks": Compression("zstd", 1, 16 * 1024),
+    "zstd 1, 64 MiB chunks": Compression("zstd", 1, 64 * 1024 * 1024),
+}
 
 
-def best_of(repeat: int, fn: Callable[[], object]) -> float:
-    """Smallest wall time of ``repeat`` calls of ``fn``, s."""
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
+class BenchmarkFailure(Exception):
+    """A run or a log is not what it must be."""
+
+
+def timed(fn: Callable[[], object]) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def interleaved(variants: dict[str, Callable[[], object]], repeat: int) -> dict[str, list[float]]:
+    """Wall times of each variant, ``repeat`` rounds, each round in a rotated order."""
+    times: dict[str, list[float]] = {name: [] for name in variants}
+    names = list(variants)
+    for k in range(repeat):
+        for name in names[k % len(names) :] + names[: k % len(names)]:
+            times[name].append(timed(variants[name]))
+    return times
+
+
+def chunks_of(path: Path) -> list[list[tuple[str, str, bytes, int, bytes]]]:
+    """The messages of a log, chunk by chunk in file order: (topic, schema name, schema, log
+    time, data)."""
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    chunks = []
+
+    def note(record) -> None:
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+
+    with path.open("rb") as f:
+        for record in StreamReader(f, emit_chunks=True).records:
+            note(record)
+            if isinstance(record, Chunk):
+                inner = breakup_chunk(record)
+                for r in inner:
+                    note(r)
+                chunks.append([(channels[m.channel_id].topic,
+                                schemas[channels[m.channel_id].schema_id].name,
+                                schemas[channels[m.channel_id].schema_id].data, m.log_time, m.data)
+                               for m in inner if isinstance(m, Message)])  # fmt: skip
+    return chunks
+
+
+def rewrite(chunks, path: Path, compression: Compression) -> None:
+    """Write the chunks' messages again with ``compression`` and the same flushes."""
+    context = foxglove.Context()
+    writer = foxglove.open_mcap(path, allow_overwrite=True, context=context,
+                                writer_options=compression.writer_options())  # fmt: skip
+    channels = {}
+    for chunk in chunks:
+        for topic, name, schema, ns, data in chunk:
+            log = channels.get(topic)
+            if log is None:
+                schema_record = foxglove.Schema(name=name, encoding="jsonschema", data=schema)
+                channel = foxglove.Channel(topic, message_encoding="json", schema=schema_record,
+                                           context=context)  # fmt: skip
+                log = channels[topic] = channel.base.log  # as the log writes
+            log(data, ns)
+        writer.flush()
+    writer.close()
+
+
+def check_log(name: str, path: Path, samples: int) -> None:
+    """Every sample is in the log (its summary says so)."""
+    with path.open("rb") as f:
+        summary = make_reader(f).get_summary()
+    counts = {summary.channels[cid].topic: n
+              for cid, n in summary.statistics.channel_message_counts.items()}  # fmt: skip
+    for topic in KINEMATIC.topics:
+        if counts.get(topic) != samples:
+            raise BenchmarkFailure(f"{name}: {counts.get(topic)} messages on {topic} for "
+                                   f"{samples} samples")  # fmt: skip
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=9)
     args = parser.parse_args()
     scenario = nav.load_scenario(PAPER)
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "run.mcap"
+    expected = nav.simulate(scenario)
+    if expected.status != "arrived":
+        raise BenchmarkFailure(f"the paper run ends {expected.status}, not arrived")
+    samples = int(expected.t.size)
 
-        def logged(writer=RunLog) -> nav.KinematicResult:
-            with writer(path, scenario) as log:
+    def check(result: nav.KinematicResult) -> None:
+        if result.status != expected.status or result.t.size != samples:
+            raise BenchmarkFailure(f"the run ended {result.status} ({result.t.size} samples)")
+
+    with tempfile.TemporaryDirectory() as tmp:
+        in_process, background = Path(tmp) / "in_process.mcap", Path(tmp) / "background.mcap"
+        opened: list[float] = []
+
+        def logged_in_process() -> None:
+            with RunLog(in_process, scenario) as log:
                 result = nav.simulate(scenario, observer=log.kinematic_observer())
                 log.end("kinematic", result.status, result.detail)
                 log.finish(result.summary())
-            return result
+            check(result)
 
-        bare_s = best_of(args.repeat, lambda: nav.simulate(scenario))
-        logged_s = best_of(args.repeat, logged)
-        background_s = best_of(args.repeat, lambda: logged(BackgroundRunLog))
-        result = logged()
-        size = path.stat().st_size
-        channels = load_channels(path)
-        messages = sum(len(cols["t"]) for cols in channels.values())
-        read_s = best_of(args.repeat, lambda: load_channels(path))
-    sim_minutes = float(result.t[-1]) / 60.0
+        def logged_as_dnfsim_run() -> None:
+            t0 = time.perf_counter()
+            with open_log(background, scenario) as log:
+                opened.append(time.perf_counter() - t0)
+                result = nav.simulate(scenario, observer=log.kinematic_observer())
+                log.end("kinematic", result.status, result.detail)
+                log.finish(result.summary())
+            check(result)
+
+        first_run_s = timed(logged_as_dnfsim_run)  # before any other log of this process
+        first_start_s = opened[0]
+        runs = interleaved(
+            {
+                "bare": lambda: check(nav.simulate(scenario)),
+                "in process": logged_in_process,
+                "writer process": logged_as_dnfsim_run,
+            },
+            args.repeat,
+        )
+        for name, path in (("in process", in_process), ("writer process", background)):
+            check_log(name, path, samples)
+            run = load_run(path)
+            if not run.complete or run.results["kinematic"].t.size != samples:
+                raise BenchmarkFailure(f"{name}: the log does not read back whole")
+
+        chunks = chunks_of(in_process)
+        n_messages = sum(len(c) for c in chunks)
+        paths = {name: Path(tmp) / f"candidate{i}.mcap" for i, name in enumerate(CANDIDATES)}
+        writes = interleaved(
+            {
+                name: (lambda n=name: rewrite(chunks, paths[n], CANDIDATES[n]))
+                for name in CANDIDATES
+            },
+            args.repeat,
+        )
+        for name, path in paths.items():
+            check_log(name, path, samples)
+        sizes = {name: path.stat().st_size for name, path in paths.items()}
+        channels = load_channels(in_process)
+        n_read = sum(len(cols["t"]) for cols in channels.values())
+        read_s = min(timed(lambda: load_channels(in_process)) for _ in range(args.repeat))
+
+    sim_minutes = float(expected.t[-1]) / 60.0
+    best = {name: min(v) for name, v in runs.items()}
+    median = {name: statistics.median(v) for name, v in runs.items()}
+    bare_s, logged_s, background_s = best["bare"], best["in process"], best["writer process"]
+    compression = {
+        name: {
+            "codec": c.codec,
+            "level": c.level,
+            "chunk_bytes": c.chunk_bytes,
+            "us_per_message": min(writes[name]) / n_messages * 1e6,
+            "median_us_per_message": statistics.median(writes[name]) / n_messages * 1e6,
+            "log_bytes": sizes[name],
+            "log_mb_per_sim_minute": sizes[name] / 1e6 / sim_minutes,
+        }
+        for name, c in CANDIDATES.items()
+    }
     figures = {
-        "samples": int(result.t.size),
-        "sim_time_s": float(result.t[-1]),
+        "samples": samples,
+        "sim_time_s": float(expected.t[-1]),
+        "repeats": args.repeat,
         "bare_s": bare_s,
         "logged_s": logged_s,
+        "logged_median_s": median["in process"],
         "throughput_ratio_logged_to_bare": bare_s / logged_s,
-        "logging_us_per_sample": (logged_s - bare_s) / result.t.size * 1e6,
+        "logging_us_per_sample": (logged_s - bare_s) / samples * 1e6,
+        "writer_first_start_s": first_start_s,
+        "as_dnfsim_run_s": first_run_s,
+        "throughput_ratio_as_dnfsim_run": bare_s / first_run_s,
         "background_s": background_s,
+        "background_median_s": median["writer process"],
         "throughput_ratio_background_to_bare": bare_s / background_s,
-        "log_bytes": size,
-        "log_mb_per_sim_minute": size / 1e6 / sim_minutes,
-        "messages": messages,
+        "log_bytes": sizes[CHOSEN],
+        "log_mb_per_sim_minute": compression[CHOSEN]["log_mb_per_sim_minute"],
+        "compression": compression,
+        "compression_messages": n_messages,
+        "messages": n_read,
         "read_s": read_s,
-        "read_messages_per_s": messages / read_s,
+        "read_messages_per_s": n_read / read_s,
     }
-    print(f"kinematic paper run: {figures['samples']} samples, {figures['sim_time_s']:.2f} s")
-    print(f"wall time bare {bare_s * 1e3:.1f} ms, logged {logged_s * 1e3:.1f} ms "
-          f"(throughput ratio {figures['throughput_ratio_logged_to_bare']:.2f}, "
-          f"{figures['logging_us_per_sample']:.1f} us of logging per sample)")  # fmt: skip
-    print(f"with the log written by a child process (as dnfsim runs do): "
-          f"{background_s * 1e3:.1f} ms (throughput ratio "
-          f"{figures['throughput_ratio_background_to_bare']:.2f})")  # fmt: skip
-    print(f"log size {size / 1e6:.2f} MB = {figures['log_mb_per_sim_minute']:.2f} MB per "
-          f"simulated minute")  # fmt: skip
-    print(f"read-back {messages} messages in {read_s * 1e3:.1f} ms = "
+    print(f"kinematic paper run: {samples} samples, {figures['sim_time_s']:.2f} s; "
+          f"{args.repeat} interleaved repeats, best (median)")  # fmt: skip
+    print(f"  bare {bare_s * 1e3:.1f} ms ({median['bare'] * 1e3:.1f})")
+    print(f"  in process {logged_s * 1e3:.1f} ms ({median['in process'] * 1e3:.1f}): ratio "
+          f"{figures['throughput_ratio_logged_to_bare']:.2f}, "
+          f"{figures['logging_us_per_sample']:.1f} us of logging per sample")  # fmt: skip
+    print(f"  writer process, as dnfsim run (its first run): {first_run_s * 1e3:.1f} ms, ratio "
+          f"{figures['throughput_ratio_as_dnfsim_run']:.2f}; of which the writer process's first "
+          f"start {first_start_s * 1e3:.1f} ms")  # fmt: skip
+    print(f"  writer process, later runs {background_s * 1e3:.1f} ms "
+          f"({median['writer process'] * 1e3:.1f}): ratio "
+          f"{figures['throughput_ratio_background_to_bare']:.2f}")  # fmt: skip
+    print(
+        f"compression ({n_messages} messages of the run written again, flushed every "
+        "simulated second):"
+    )
+    for name, c in compression.items():
+        print(f"  {name:<30} {c['us_per_message']:5.2f} us/message "
+              f"({c['median_us_per_message']:5.2f})  {c['log_mb_per_sim_minute']:.2f} MB per "
+              "simulated minute")  # fmt: skip
+    print(f"read-back {n_read} messages in {read_s * 1e3:.1f} ms = "
           f"{figures['read_messages_per_s']:.0f} messages/s")  # fmt: skip
     print(orjson.dumps(figures).decode())
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except BenchmarkFailure as err:
+        print(f"bench_mcap: FAILED: {err}", file=sys.stderr)
+        sys.exit(1)
