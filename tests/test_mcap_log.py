@@ -23,12 +23,13 @@ from mcap.writer import Writer
 import nav
 from dnfsim.log import channels as ch
 from dnfsim.log import foxglove as fx
-from dnfsim.log.export import export_acmi, export_csv
+from dnfsim.log.export import DEFAULT_METRES_PER_UNIT, export_acmi, export_csv
 from dnfsim.log.proc import open_log
 from dnfsim.log.reader import LogError, load_channels, load_run
 from dnfsim.log.writer import RunLog
 from fdm_bridge import load_profile
 from fdm_bridge.flight import fly
+from fdm_bridge.frames import GeoReference, ned_to_geodetic
 from tests.conftest import wait_for_logged_time
 
 REPO = Path(__file__).resolve().parents[1]
@@ -284,6 +285,25 @@ def test_exports(paper_log, tmp_path):
     assert acmi[:2] == ["FileType=text/acmi/tacview", "FileVersion=2.1"]
     assert acmi[2].startswith("0,ReferenceTime=")
     assert sum(line.startswith("1,T=") for line in acmi) == live.t.size
+    # the obstacles, the start and the target: static objects in the first frame, placed as
+    # the kinematic vehicle is (its first sample is the start)
+    first = acmi.index("#0.000")
+    statics = {line.split(",", 1)[0]: line for line in acmi[first + 1 :] if "Static" in line}
+    ws = live.scenario.workspace
+    assert set(statics) == {f"{0x100 + j:x}" for j in range(len(ws.obstacles))} | {"fe", "ff"}
+    vehicle = next(line for line in acmi if line.startswith("1,T="))
+    start_lon_lat_alt = statics["ff"].split("T=")[1].split(",")[0]
+    assert vehicle.split("T=")[1].startswith(start_lon_lat_alt.rsplit("|", 1)[0])
+    mpu = DEFAULT_METRES_PER_UNIT
+    ref = GeoReference(h_m=ws.radius * mpu)
+    for j, obstacle in enumerate(ws.obstacles):
+        lat, lon, alt = ned_to_geodetic(np.array(obstacle.center_ned) * mpu, ref)
+        fields = dict(kv.split("=", 1) for kv in statics[f"{0x100 + j:x}"].split(",")[1:])
+        assert [float(v) for v in fields["T"].split("|")] == pytest.approx(
+            [math.degrees(lon), math.degrees(lat), alt], abs=1e-6
+        )
+        assert float(fields["Radius"]) == pytest.approx(obstacle.radius * mpu, abs=0.01)
+    assert "Name=target" in statics["fe"]
 
 
 # --- crash safety with real subprocesses ------------------------------------------------

@@ -6,18 +6,22 @@ without one (the kinematic vehicle) is placed with the flight's own flat-earth c
 run's ``metres_per_unit``, else the scenario's ``flight.metres_per_unit``, else
 :data:`DEFAULT_METRES_PER_UNIT`) about the run's reference point (the workspace centre,
 logged by ``dnfsim run``), else the default :class:`~fdm_bridge.frames.GeoReference` at an
-altitude that puts the bottom of the workspace sphere at sea level.
+altitude that puts the bottom of the workspace sphere at sea level. The scenario's
+obstacles, start and target are static objects placed the same way, so Tacview shows the
+scene Foxglove's ``/scene`` shows.
 """
 
 from __future__ import annotations
 
 import csv
 import datetime as _dt
+import math
 from pathlib import Path
 
 import numpy as np
 import orjson
 
+import nav
 from dnfsim.log import channels as ch
 from dnfsim.log.reader import load_channels, load_run
 from fdm_bridge.frames import GeoReference, ned_to_geodetic
@@ -83,13 +87,34 @@ def _track(spec: ch.ModelSpec, result: object, mpu: float, ref: GeoReference) ->
     )
 
 
+def _static_objects(scenario: nav.Scenario, mpu: float, ref: GeoReference) -> list[str]:
+    """ACMI lines of the scenario's obstacles (spheres of their radius), start and target."""
+    items = [
+        (f"{0x100 + j:x}", o.center_ned, f"Name=obstacle {j},Type=Misc+Static,Color=Red,"
+         f"Radius={o.radius * mpu:.2f},EngagementRange={o.radius * mpu:.2f}")
+        for j, o in enumerate(scenario.workspace.obstacles)
+    ]  # fmt: skip
+    items.append(("ff", scenario.start_ned, "Name=start,Type=Navaid+Static+Waypoint,Color=Blue"))
+    items.append(("fe", scenario.target_ned, "Name=target,Type=Navaid+Static+Waypoint,Color=Green"))
+    lines = []
+    for object_id, p_units, props in items:
+        lat, lon, alt = ned_to_geodetic(np.asarray(p_units, dtype=float) * mpu, ref)
+        lines.append(
+            f"{object_id},T={math.degrees(lon):.7f}|{math.degrees(lat):.7f}|{alt:.2f},{props}"
+        )
+    return lines
+
+
 def export_acmi(
     path: str | Path, file: str | Path, *, metres_per_unit: float | None = None
 ) -> Path:
     """Write the vehicles of a log as a Tacview ACMI 2.1 text file.
 
     Each model is one object (``Type=Air+FixedWing``) with ``T=lon|lat|alt|roll|pitch|yaw``
-    (deg, m) at every logged sample; the reference time is the run's wall-clock start.
+    (deg, m) at every logged sample; the reference time is the run's wall-clock start. At
+    time 0 the static objects: each obstacle (id ``100`` + its index, hexadecimal;
+    ``Radius`` and ``EngagementRange`` its radius in m, which Tacview draws as a sphere), the
+    start (``ff``) and the target (``fe``), both waypoints.
 
     Parameters
     ----------
@@ -117,16 +142,17 @@ def export_acmi(
         f"0,Title=dnfsim {run.scenario.name}",
         "0,DataSource=dnfsim",
     ]
+    lines += ["#0.000", *_static_objects(run.scenario, mpu, ref)]
     samples: list[tuple[float, int, str]] = []
     for k, (name, result) in enumerate(run.results.items()):
         track = _track(ch.MODELS[name], result, mpu, ref)
         for i, (t, row) in enumerate(zip(result.t, track, strict=True)):
             fields = "|".join(f"{v:.7f}" if j < 2 else f"{v:.2f}" for j, v in enumerate(row))
-            color = "Blue" if name == "kinematic" else "Red"
+            color = "Blue" if name == "kinematic" else "Orange"  # as in Foxglove's scene
             extra = f",Name={name},Type=Air+FixedWing,Color={color}"
             samples.append((float(t), k, f"{k + 1:x},T={fields}{extra if i == 0 else ''}"))
     samples.sort(key=lambda s: (s[0], s[1]))
-    last_stamp = ""
+    last_stamp = "#0.000"
     for t, _, line in samples:
         stamp = f"#{t:.3f}"
         if stamp != last_stamp:
