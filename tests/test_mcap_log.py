@@ -410,12 +410,27 @@ def test_garbage_empty_truncated_missing(paper_log, tmp_path):
 
 
 def test_foxglove_layout_paths_exist():
+    """Every plotted path of docs/foxglove-layout.json is a logged field, every panel is in
+    the layout, and the map follows a LocationFix topic."""
     layout = orjson.loads((REPO / "docs" / "foxglove-layout.json").read_bytes())
     fields = {
         c.topic: {"t", *(f.key for f in c.fields)} for m in ch.MODELS.values() for c in m.channels
     }
-    paths = [p["value"] for cfg in layout["configById"].values() for p in cfg.get("paths", [])]
+    arrays = {c.topic: {f.key for f in c.fields if f.is_array} for m in ch.MODELS.values()
+              for c in m.channels}  # fmt: skip
+    config = layout["configById"]
+    paths = [p["value"] for cfg in config.values() for p in cfg.get("paths", [])]
     assert paths
     for path in paths:
         topic, key = path.split(".", 1)
+        key, index = re.fullmatch(r"(\w+)(\[\d+\])?", key).groups()
         assert key in fields[topic], path
+        assert (index is not None) == (key in arrays[topic]), path
+    assert {"/jsbsim/reference.gamma_clipped", "/jsbsim/clearance.boundary"} <= set(paths)
+
+    def panels(node) -> set[str]:
+        return {node} if isinstance(node, str) else panels(node["first"]) | panels(node["second"])
+
+    assert panels(layout["layout"]) == set(config)
+    (map_panel,) = (cfg for name, cfg in config.items() if name.startswith("map!"))
+    assert map_panel["followTopic"] == "/jsbsim/location"
