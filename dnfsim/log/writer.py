@@ -54,6 +54,7 @@ import math
 import platform
 import signal
 import subprocess
+import sys
 import threading
 import time
 from array import array
@@ -137,11 +138,17 @@ def default_twins(aircraft_profile: str | None) -> tuple[str, ...]:
 
 
 def versions() -> dict[str, str]:
-    """Versions of dnfsim, Python and the libraries a run depends on (git revision if any)."""
+    """Versions of dnfsim, Python and the libraries a run depends on (git revision if any).
+
+    A library already imported gives its ``__version__`` (the package metadata lookup costs
+    milliseconds, which the writer process would pay at every start)."""
     out = {"dnfsim": dnfsim.__version__, "python": platform.python_version()}
-    for package in ("numpy", "jsbsim", "foxglove-sdk", "mcap", "orjson"):
+    packages = {"numpy": "numpy", "jsbsim": "jsbsim", "foxglove-sdk": "foxglove", "mcap": "mcap",
+                "orjson": "orjson"}  # fmt: skip
+    for package, module in packages.items():
+        version = getattr(sys.modules.get(module), "__version__", None)
         try:
-            out[package] = _importlib_metadata.version(package)
+            out[package] = version or _importlib_metadata.version(package)
         except _importlib_metadata.PackageNotFoundError:
             continue
     try:
@@ -620,10 +627,11 @@ class RunLog(LogBase):
                         f"{math.degrees(row['gamma_rad']):.1f} deg"
                     )
                     state["flags"] = [0.0] * len(FLAGS)
-                for name, was, now in zip(FLAGS, state["flags"], row["flags"], strict=True):
-                    if bool(now) != bool(was):
-                        notes.append(f"jsbsim: {name} {'on' if now else 'off'}")
-                state["flags"] = row["flags"]
+                if row["flags"] != state["flags"]:  # the same mostly: skip the loop
+                    for name, was, now in zip(FLAGS, state["flags"], row["flags"], strict=True):
+                        if bool(now) != bool(was):
+                            notes.append(f"jsbsim: {name} {'on' if now else 'off'}")
+                    state["flags"] = row["flags"]
                 items.append((t, row, notes))
             return rows(items)
 
