@@ -414,9 +414,13 @@ class BackgroundRunLog(LogBase):
             raise KeyboardInterrupt
         return answer
 
-    def _end_child(self) -> None:
-        """Close the pipe (the child ends on it) and reap the child."""
+    def _end_child(self, wait: bool = True) -> None:
+        """Close the pipe (the child ends on it) and reap the child; ``wait=False`` when it
+        has answered a ``finish`` and exits by itself (the run need not wait for the end of
+        its process, 0.1-2 ms: multiprocessing reaps it later)."""
         self._conn.close()
+        if not wait:
+            return
         self._proc.join(10.0)
         if self._proc.is_alive():
             self._proc.terminate()
@@ -431,7 +435,7 @@ class BackgroundRunLog(LogBase):
         if self.url is not None:
             lv.linger(self.url, self._end_child)
         else:
-            self._end_child()
+            self._end_child(wait=False)
 
     def close(self, status: str = "interrupted") -> dict[str, Any] | None:
         """Finish a run that did not reach :meth:`finish`; returns the regenerated summary."""
