@@ -16,8 +16,9 @@ time. The run's loop hands its samples over in blocks (a flight: one block per s
 second); before a block goes to the writer, the run waits until the block's first sample is
 due, so the simulation never runs more than one block ahead of the clock. The writer (a
 :class:`Timeline`) then writes each sample when it is due, so the view moves sample by
-sample, not a second at a time. The file gets the same messages at the same log times as
-without ``--live``; only the wall time changes.
+sample, not a second at a time. The file gets the same samples, events and records at the
+same log times as without ``--live`` (plus a scene published again when a client subscribes
+to ``/scene`` during the run); only the wall time changes.
 
 A client that falls behind loses messages (the server drops the oldest beyond its backlog
 for that client); neither the run nor the file waits for it. The server does not replay
