@@ -13,7 +13,10 @@ survive a shared, noisy machine), over the same simulated time at the same dt (1
 * ``fly + log``: the same streaming every guidance sample to ``run.mcap`` as ``dnfsim run``
   does (:func:`dnfsim.log.proc.open_log`), from opening the log to the finished file.
 
-``ratio = (fly sim-s per wall-s) / (stock sim-s per wall-s)``; target >= 0.6.
+``ratio = (fly sim-s per wall-s) / (stock sim-s per wall-s)``; target >= 0.6. The CPU times
+of ``fly`` and ``fly + log`` (the run's process; best of the repeats) and of the log writer
+process show what the log costs where its second core is busy: the wall-time ratios assume
+a free one.
 ``ratio_logged`` is the same for ``fly + log`` *as a single ``dnfsim run`` pays it*: the best
 repeat with its log opening replaced by the first start of the log writer process in this
 process (``log_first_start_s``, also reported on its own; the repeats reuse nothing of it,
@@ -36,7 +39,9 @@ one JSON object of the figures.
 import argparse
 import json
 import math
+import multiprocessing
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -170,12 +175,22 @@ def instrumented_fly(scenario, profile, aircraft: Aircraft) -> tuple[Breakdown, 
 # --- the benchmark ------------------------------------------------------------------------
 
 
+def children_cpu_s() -> float:
+    """CPU time (user + system) of this process's children reaped so far, s."""
+    for child in multiprocessing.active_children():  # reap the log writers that have ended
+        child.join()
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> tuple[float, ...]:
     """Wall times of fly() streaming to run.mcap exactly as ``dnfsim run`` does:
-    (total, opening the log, the flight, summary and finishing the file)."""
+    (total, opening the log, the flight, summary and finishing the file), then the CPU
+    times of the run's process and of the log writer process over the whole."""
     mpu = flight.metres_per_unit(scenario, profile)
     params = {"aircraft": profile.name, "metres_per_unit": mpu}
     text = Path(profile.source).read_text()
+    children0, cpu0 = children_cpu_s(), time.process_time()
     t0 = time.perf_counter()
     with open_log(path, scenario, parameters=params, aircraft_profile=text) as log:
         t1 = time.perf_counter()
@@ -184,7 +199,8 @@ def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> tuple
         log.end("jsbsim", flown.status, flown.detail)
         log.finish(flown.summary())
     t3 = time.perf_counter()
-    return t3 - t0, t1 - t0, t2 - t1, t3 - t2
+    cpu = time.process_time() - cpu0
+    return t3 - t0, t1 - t0, t2 - t1, t3 - t2, cpu, children_cpu_s() - children0
 
 
 def first_log_start(scenario, profile) -> float:
@@ -206,7 +222,7 @@ def bench(name: str, first_start_s: float) -> dict:
         sim_s = float(result.t[-1])
         n_steps = round(sim_s / DT_S)
         guidance_samples = len(result.t)
-        stock = built = fly = start = math.inf
+        stock = built = fly = start = fly_cpu = writer_cpu = logged_cpu = math.inf
         logged = (math.inf,) * 4
         log_path = Path(tempfile.mkdtemp()) / "bench.mcap"
         for _ in range(REPEATS):  # interleaved: a load spike hits all sides alike
@@ -215,12 +231,15 @@ def bench(name: str, first_start_s: float) -> dict:
             del fdm
             aircraft.start(initial)
             built = min(built, timed_run(aircraft._fdm.run, n_steps))  # the built executive
-            t0 = time.perf_counter()
+            t0, cpu0 = time.perf_counter(), time.process_time()
             flown = flight.fly(scenario, profile, aircraft=aircraft)
             fly = min(fly, time.perf_counter() - t0)
+            fly_cpu = min(fly_cpu, time.process_time() - cpu0)
             if abs(flown.t[-1] - sim_s) > 1e-6:
                 raise RuntimeError(f"{name}: fly() is not deterministic ({flown.t[-1]} s)")
-            logged = min(logged, timed_logged_fly(scenario, profile, aircraft, log_path))
+            *walls, cpu, writer = timed_logged_fly(scenario, profile, aircraft, log_path)
+            logged = min(logged, tuple(walls))
+            logged_cpu, writer_cpu = min(logged_cpu, cpu), min(writer_cpu, writer)
             t0 = time.perf_counter()
             aircraft.start(initial)
             start = min(start, time.perf_counter() - t0)
@@ -284,6 +303,9 @@ def bench(name: str, first_start_s: float) -> dict:
         "ratio_logged": rate["logged"] / rate["stock"],
         "ratio_logged_warm": stock / (logged - first_start_s + log_open),
         "ratio_logged_pass": rate["logged"] / rate["stock"] >= RATIO_TARGET,
+        "fly_cpu_s": fly_cpu,
+        "logged_cpu_s": logged_cpu,
+        "writer_cpu_s": writer_cpu,
         "log_bytes_per_sim_minute": log_bytes / sim_s * 60.0,
         "log_size_pass": log_bytes / sim_s * 60.0 <= LOG_MB_PER_MIN_TARGET * 1e6,
         "breakdown_wall_s": bd_wall,
@@ -329,6 +351,11 @@ def report(r: dict) -> None:
         f"(later opens {r['log_open_s'] * 1e3:.1f} ms), the flight streaming to it "
         f"{r['log_fly_s'] * 1e3:.1f} ms (plain fly() {r['fly_s'] * 1e3:.1f} ms), summary and "
         f"finishing the file {r['log_finish_s'] * 1e3:.1f} ms"
+    )
+    print(
+        f"    CPU: the run's process {r['logged_cpu_s'] * 1e3:.1f} ms (plain fly() "
+        f"{r['fly_cpu_s'] * 1e3:.1f} ms), the log writer process {r['writer_cpu_s'] * 1e3:.1f} ms "
+        "(on the other core when it is free)"
     )
     print(
         f"  breakdown of one instrumented fly() ({r['breakdown_wall_s'] * 1e3:.1f} ms wall, "
