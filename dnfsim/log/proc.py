@@ -11,10 +11,10 @@ and the same file as :class:`RunLog`.
 
 The child is a fork of the run on Linux (:func:`start_method`): it starts in about 3 ms,
 where a ``forkserver`` child first costs its server's start (a fresh interpreter importing
-numpy, the SDK, ...: about 250 ms, more than a whole 120 s flight), measured by
+numpy, the SDK, ...: 190-260 ms here, more than a whole 120 s flight), measured by
 ``benchmarks/bench_closed_loop.py``; the price of the fork is a copy-on-write fault for each
-page of the run's memory touched while the child lives (about 2000 faults, 2-3 ms, per
-flight). The child touches nothing the run uses: it closes the parent's end of the pipe,
+page of the run's memory first written while the child lives (about 1500 in a 120 s flight:
+a few ms). The child touches nothing the run uses: it closes the parent's end of the pipe,
 builds its own ``foxglove.Context`` and never returns into the run's code (it ends with
 ``os._exit``). Other POSIX systems use ``forkserver`` (fork without exec is unsafe with
 macOS system libraries).
@@ -42,6 +42,7 @@ import signal
 import sys
 import time
 import traceback
+import warnings
 from array import array
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -278,7 +279,11 @@ class BackgroundRunLog(LogBase):
         )
         for stream in (sys.stdout, sys.stderr):  # a forked child must not repeat their buffers
             stream.flush()
-        with _sigint_blocked():
+        with _sigint_blocked(), warnings.catch_warnings():
+            # Python >= 3.12 warns about any fork of a process with threads (numpy's BLAS
+            # pool has some). The child runs only the writer's code: no lock another thread
+            # of the run may hold (no logging, no BLAS; it prints only a traceback, last).
+            warnings.filterwarnings("ignore", ".*multi-threaded, use of fork", DeprecationWarning)
             self._proc.start()
         child.close()
         self._drains: list = []  # one per observer: sends its pending batch
