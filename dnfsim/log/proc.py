@@ -145,8 +145,11 @@ class _Writer:
             try:
                 msg = self._receive()
             except (EOFError, OSError, pickle.UnpicklingError):  # the parent died: keep what
-                # was written, no footer (the reader recovers it as an incomplete run)
+                # it sent, no footer (the reader recovers it as an incomplete run)
                 if not log.closed:
+                    if self.timeline is not None:
+                        self.timeline.hurry()
+                        self.timeline.pump()
                     log.writer.flush()
                 return
             if msg is not None and self._apply(msg):
@@ -219,20 +222,16 @@ class _Writer:
 
     def _linger(self) -> None:
         """After the file is finished: serve on, publishing the scene again now and then
-        and whenever a client subscribes, until the parent ends (stop message or EOF)."""
+        and whenever a client subscribes, until the parent closes its end of the pipe."""
         log, next_time = self.log, 0.0
         try:
-            while True:
+            while not self.conn.poll(0.25):  # readable only once the parent has closed it
                 topics = log.subscriptions.take()
                 if topics or time.monotonic() >= next_time:
                     log.republish()
                     if "/events" in topics:
                         log.republish({"/events"})
                     next_time = time.monotonic() + lv.REPUBLISH_PERIOD_S
-                if self.conn.poll(0.25) and self.conn.recv()[0] == "stop":
-                    return
-        except (EOFError, OSError, pickle.UnpicklingError):
-            return
         finally:
             log.stop_server()
 
