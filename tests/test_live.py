@@ -11,6 +11,7 @@ import os
 import queue
 import re
 import signal
+import socket
 import struct
 import subprocess
 import sys
@@ -24,7 +25,7 @@ import pytest
 from websockets.sync.client import connect
 
 from dnfsim.log import live as lv
-from dnfsim.log.reader import load_run
+from dnfsim.log.reader import LogError, load_channels, load_run
 from tests.conftest import ROOT, SCENARIOS
 
 WAIT_S = 120.0  # upper bound of every wait below (a loaded machine); the runs take seconds
@@ -212,6 +213,40 @@ def test_a_client_that_does_not_read_neither_slows_nor_corrupts_the_run(tmp_path
     assert {t: len(c["t"]) for t, c in a.channels.items() if t != "/scene"} == {
         t: len(c["t"]) for t, c in b.channels.items() if t != "/scene"
     }
+
+
+def test_sigkill_of_a_live_run_leaves_a_readable_log_and_no_server(tmp_path):
+    scenario = tmp_path / "long.toml"
+    scenario.write_text(LONG_FLIGHT)
+    proc, url = start(tmp_path, "run", str(scenario), "--live", "--speed", "20")
+    path = tmp_path / "run.mcap"
+    try:
+        deadline = time.monotonic() + WAIT_S
+        seen = 0.0
+        while seen < 5.0:  # simulated seconds of the flight in the file
+            assert time.monotonic() < deadline and proc.poll() is None
+            time.sleep(0.2)
+            try:
+                seen = float(load_channels(path).get("/jsbsim/state", {"t": [0.0]})["t"][-1])
+            except LogError:
+                continue
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)  # the run only: its writer process must cope
+        proc.wait(timeout=WAIT_S)
+    port = int(url.rsplit(":", 1)[1])
+    deadline = time.monotonic() + WAIT_S
+    while True:  # the writer process writes what it got, stops its server and ends
+        with socket.socket() as s:
+            try:
+                s.bind(("127.0.0.1", port))
+                break
+            except OSError:
+                assert time.monotonic() < deadline, "the live server outlived its run"
+                time.sleep(0.2)
+    run = load_run(path)
+    assert not run.complete
+    assert run.results["jsbsim"].status == "incomplete"
+    assert run.results["jsbsim"].t[-1] >= seen
 
 
 def test_port_in_use_is_one_line_error(tmp_path):
