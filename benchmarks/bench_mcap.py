@@ -12,18 +12,42 @@ The ``as dnfsim run`` figure is the first run through the writer process in this
 which pays the writer process's first start (reported on its own as well); the repeats
 give the best and median of later runs.
 
-Compression: the messages of the paper run's log are written again with each candidate
-(codec, zstd level, chunk size) through the same foxglove-sdk calls, flushed where the log
-was (the end of each of its chunks: every simulated second), interleaved; this isolates the
-writer's cost per message (the SDK's log call and the compression) from the rest. Then the
+Compression: the messages of the paper run's log, and of a 120 s c172p flight's, are
+written again with each candidate (codec, zstd level, chunk size) through the same
+foxglove-sdk calls, flushed where the log was (the end of each of its chunks: every
+simulated second), interleaved; this isolates the writer's cost per message (the SDK's log
+call and the compression) from the rest. Then the
 read-back speed of :func:`dnfsim.log.reader.load_channels`. A run that does not end as
 expected or a log that does not hold every sample fails the benchmark (exit status 1).
 
 The chosen compression, :data:`dnfsim.log.writer.COMPRESSION`: zstd level 1, 1 MiB chunks
-(the flush timer closes them first), single-threaded. Figures of the run that chose it
-(this 2-core machine; best of 9 interleaved repeats; 15043 messages):
+(the flush timer closes them first), single-threaded. The figures of the run that chose it
+(this 2-core machine, shared and busy: load average 3.7, so the times vary by 20 %, the
+sizes are exact; best of 9 interleaved repeats, us per message written, MB per simulated
+minute), for the kinematic paper run (15043 messages) and the c172p flight of
+``bench_closed_loop.py`` (120 s, 14665 messages):
 
-FIGURES_TABLE
+=============================  =========  =========  =========  =========
+compression                    kinematic  kinematic  flight     flight
+                               us/msg     MB/min     us/msg     MB/min
+=============================  =========  =========  =========  =========
+zstd 1 (chosen)                2.26       1.138      1.87       0.877
+zstd 3 (the library default)   2.27       1.193      1.95       0.921
+zstd 6                         4.83       1.152      4.11       0.902
+zstd 9                         6.83       1.136      5.81       0.889
+lz4                            1.70       1.911      1.39       1.512
+none                           0.95       3.775      0.83       3.062
+zstd 1, 16 KiB chunks          2.45       1.297      2.04       1.020
+zstd 1, 64 MiB chunks          2.00       1.138      1.90       0.877
+=============================  =========  =========  =========  =========
+
+On chunks of one simulated second, level 1 is as fast as the default level 3 and 5 %
+smaller: the only zstd level both fast and under the flight's 0.9 MB per simulated minute
+(level 3: 0.92; levels 6-9 cost 2-3x the time for a file still larger than level 1's).
+lz4 and no compression write faster but 1.7x and 3.5x the size. A chunk limit below the
+data of one flush period costs 15 % of size for nothing; above it the chunk size does not
+matter (the flush timer closes the chunks). (The mcap 1.x writer, zstd level 3, wrote 0.92
+and 1.16 MB per simulated minute.)
 
 Run: ``python benchmarks/bench_mcap.py [--repeat N]``. The last line printed is one JSON
 object with the figures.
@@ -45,13 +69,16 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 
+import fdm_bridge.flight as flight_module
 import nav
-from dnfsim.log.channels import KINEMATIC
+from dnfsim.log.channels import JSBSIM, KINEMATIC
 from dnfsim.log.proc import open_log
 from dnfsim.log.reader import load_channels, load_run
 from dnfsim.log.writer import COMPRESSION, Compression, RunLog
+from fdm_bridge import load_profile
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper.toml"
+FLIGHT = {"duration": 120.0, "capture_radius": 0.001}  # as bench_closed_loop.py flies it
 CHOSEN = "zstd 1 (chosen)"
 CANDIDATES = {
     CHOSEN: COMPRESSION,
@@ -131,16 +158,59 @@ def rewrite(chunks, path: Path, compression: Compression) -> None:
     writer.close()
 
 
-def check_log(name: str, path: Path, samples: int) -> None:
+def check_log(name: str, path: Path, samples: int, topics=KINEMATIC.topics) -> None:
     """Every sample is in the log (its summary says so)."""
     with path.open("rb") as f:
         summary = make_reader(f).get_summary()
     counts = {summary.channels[cid].topic: n
               for cid, n in summary.statistics.channel_message_counts.items()}  # fmt: skip
-    for topic in KINEMATIC.topics:
+    for topic in topics:
         if counts.get(topic) != samples:
             raise BenchmarkFailure(f"{name}: {counts.get(topic)} messages on {topic} for "
                                    f"{samples} samples")  # fmt: skip
+
+
+def compare_compressions(log: Path, tmp: Path, repeat: int, samples: int, topics, sim_s: float):
+    """Each candidate writing the chunks of ``log`` again: us per message, MB per minute."""
+    chunks = chunks_of(log)
+    n_messages = sum(len(c) for c in chunks)
+    paths = {name: tmp / f"{log.stem}-{i}.mcap" for i, name in enumerate(CANDIDATES)}
+    writes = interleaved(
+        {name: (lambda n=name: rewrite(chunks, paths[n], CANDIDATES[n])) for name in CANDIDATES},
+        repeat,
+    )
+    out = {}
+    for name, c in CANDIDATES.items():
+        check_log(name, paths[name], samples, topics)
+        size = paths[name].stat().st_size
+        out[name] = {
+            "codec": c.codec,
+            "level": c.level,
+            "chunk_bytes": c.chunk_bytes,
+            "messages": n_messages,
+            "us_per_message": min(writes[name]) / n_messages * 1e6,
+            "median_us_per_message": statistics.median(writes[name]) / n_messages * 1e6,
+            "log_bytes": size,
+            "log_mb_per_sim_minute": size / 1e6 / (sim_s / 60.0),
+        }
+    return out
+
+
+def flight_log(path: Path) -> tuple[int, float]:
+    """The c172p flying paper.toml for 120 s, logged in process; (samples, simulated s)."""
+    scenario = nav.load_scenario(PAPER).with_overrides(flight=FLIGHT)
+    profile = load_profile("c172p")
+    mpu = flight_module.metres_per_unit(scenario, profile)
+    params = {"aircraft": profile.name, "metres_per_unit": mpu}
+    with RunLog(
+        path, scenario, parameters=params, aircraft_profile=profile.source.read_text()
+    ) as log:
+        flown = flight_module.fly(scenario, profile, observer=log.flight_observer(mpu))
+        log.end("jsbsim", flown.status, flown.detail)
+        log.finish(flown.summary())
+    if flown.status != "timeout":
+        raise BenchmarkFailure(f"the 120 s flight ended {flown.status} ({flown.detail})")
+    return len(flown.t), float(flown.t[-1])
 
 
 def main() -> None:
@@ -193,39 +263,20 @@ def main() -> None:
             if not run.complete or run.results["kinematic"].t.size != samples:
                 raise BenchmarkFailure(f"{name}: the log does not read back whole")
 
-        chunks = chunks_of(in_process)
-        n_messages = sum(len(c) for c in chunks)
-        paths = {name: Path(tmp) / f"candidate{i}.mcap" for i, name in enumerate(CANDIDATES)}
-        writes = interleaved(
-            {
-                name: (lambda n=name: rewrite(chunks, paths[n], CANDIDATES[n]))
-                for name in CANDIDATES
-            },
-            args.repeat,
+        compression = compare_compressions(in_process, Path(tmp), args.repeat, samples,
+                                           KINEMATIC.topics, float(expected.t[-1]))  # fmt: skip
+        flight_path = Path(tmp) / "flight.mcap"
+        flight_samples, flight_s = flight_log(flight_path)
+        flight_compression = compare_compressions(
+            flight_path, Path(tmp), args.repeat, flight_samples, JSBSIM.topics, flight_s
         )
-        for name, path in paths.items():
-            check_log(name, path, samples)
-        sizes = {name: path.stat().st_size for name, path in paths.items()}
         channels = load_channels(in_process)
         n_read = sum(len(cols["t"]) for cols in channels.values())
         read_s = min(timed(lambda: load_channels(in_process)) for _ in range(args.repeat))
 
-    sim_minutes = float(expected.t[-1]) / 60.0
     best = {name: min(v) for name, v in runs.items()}
     median = {name: statistics.median(v) for name, v in runs.items()}
     bare_s, logged_s, background_s = best["bare"], best["in process"], best["writer process"]
-    compression = {
-        name: {
-            "codec": c.codec,
-            "level": c.level,
-            "chunk_bytes": c.chunk_bytes,
-            "us_per_message": min(writes[name]) / n_messages * 1e6,
-            "median_us_per_message": statistics.median(writes[name]) / n_messages * 1e6,
-            "log_bytes": sizes[name],
-            "log_mb_per_sim_minute": sizes[name] / 1e6 / sim_minutes,
-        }
-        for name, c in CANDIDATES.items()
-    }
     figures = {
         "samples": samples,
         "sim_time_s": float(expected.t[-1]),
@@ -241,10 +292,11 @@ def main() -> None:
         "background_s": background_s,
         "background_median_s": median["writer process"],
         "throughput_ratio_background_to_bare": bare_s / background_s,
-        "log_bytes": sizes[CHOSEN],
+        "log_bytes": compression[CHOSEN]["log_bytes"],
         "log_mb_per_sim_minute": compression[CHOSEN]["log_mb_per_sim_minute"],
         "compression": compression,
-        "compression_messages": n_messages,
+        "flight_log_mb_per_sim_minute": flight_compression[CHOSEN]["log_mb_per_sim_minute"],
+        "flight_compression": flight_compression,
         "messages": n_read,
         "read_s": read_s,
         "read_messages_per_s": n_read / read_s,
@@ -261,14 +313,14 @@ def main() -> None:
     print(f"  writer process, later runs {background_s * 1e3:.1f} ms "
           f"({median['writer process'] * 1e3:.1f}): ratio "
           f"{figures['throughput_ratio_background_to_bare']:.2f}")  # fmt: skip
-    print(
-        f"compression ({n_messages} messages of the run written again, flushed every "
-        "simulated second):"
-    )
-    for name, c in compression.items():
-        print(f"  {name:<30} {c['us_per_message']:5.2f} us/message "
-              f"({c['median_us_per_message']:5.2f})  {c['log_mb_per_sim_minute']:.2f} MB per "
-              "simulated minute")  # fmt: skip
+    for title, table in (("kinematic paper run", compression),
+                         ("c172p flight, 120 s", flight_compression)):  # fmt: skip
+        print(f"compression, {title} ({table[CHOSEN]['messages']} messages written again, "
+              "flushed where the log was):")  # fmt: skip
+        for name, c in table.items():
+            print(f"  {name:<30} {c['us_per_message']:5.2f} us/message "
+                  f"({c['median_us_per_message']:5.2f})  {c['log_mb_per_sim_minute']:.3f} MB per "
+                  "simulated minute")  # fmt: skip
     print(f"read-back {n_read} messages in {read_s * 1e3:.1f} ms = "
           f"{figures['read_messages_per_s']:.0f} messages/s")  # fmt: skip
     print(orjson.dumps(figures).decode())

@@ -120,11 +120,11 @@ class Compression:
 
 
 COMPRESSION = Compression()
-"""The compression of every log: zstd level 1, chunks closed by the flush timer. Measured by
-``benchmarks/bench_mcap.py`` (kinematic paper run, in process, best of 5): level 1 writes
-faster and smaller than the default level 3 on chunks of a simulated second (the higher
-levels cost 1.5-2x the time for under 1 % less), lz4 is faster but 1.7x the size, no
-compression 3.3x; a chunk limit below the flush period's data costs size for nothing."""
+"""The compression of every log: zstd level 1, chunks closed by the flush timer. Chosen with
+``benchmarks/bench_mcap.py`` (its docstring has the figures): on chunks of a simulated
+second level 1 writes as fast as the default level 3 and 5 % smaller, the only zstd level
+that keeps a flight's log under 0.9 MB per simulated minute without costing 2-3x the time;
+lz4 is faster but 1.7x the size, no compression 3.5x."""
 
 
 def _json(obj: Any) -> bytes:
