@@ -13,11 +13,13 @@ The child is a fork of the run on Linux (:func:`start_method`): it starts in abo
 where a ``forkserver`` child first costs its server's start (a fresh interpreter importing
 numpy, the SDK, ...: 190-260 ms here, more than a whole 120 s flight), measured by
 ``benchmarks/bench_closed_loop.py``; the price of the fork is a copy-on-write fault for each
-page of the run's memory first written while the child lives (about 1500 in a 120 s flight:
-a few ms). The child touches nothing the run uses: it closes the parent's end of the pipe,
-builds its own ``foxglove.Context`` and never returns into the run's code (it ends with
-``os._exit``). Other POSIX systems use ``forkserver`` (fork without exec is unsafe with
-macOS system libraries).
+page of the run's memory first written while the child lives (about 1500 in a 120 s flight,
+3.5-4.5 us each here: 5-7 ms; a warm forkserver child costs the run none, so a process
+writing dozens of logs would do better with one, a single ``dnfsim run`` much worse). The
+child touches nothing the run uses: it closes the parent's end of the pipe, builds its own
+``foxglove.Context`` and never returns into the run's code (it ends with ``os._exit``).
+Other POSIX systems use ``forkserver`` (fork without exec is unsafe with macOS system
+libraries).
 
 Crash safety is kept: the child writes each batch as it arrives, so a run killed with SIGKILL
 leaves a file readable up to the last batch; the child ignores Ctrl-C (the parent handles it
