@@ -227,13 +227,15 @@ class _Writer:
         and whenever a client subscribes, until the parent closes its end of the pipe."""
         log, next_time = self.log, 0.0
         try:
-            while not self.conn.poll(0.25):  # readable only once the parent has closed it
+            while True:
                 topics = log.subscriptions.take()
                 if topics or time.monotonic() >= next_time:
                     log.republish()
                     if "/events" in topics:
                         log.republish({"/events"})
                     next_time = time.monotonic() + lv.REPUBLISH_PERIOD_S
+                if self.conn.poll(0.1):  # readable only once the parent has closed it
+                    return
         finally:
             log.stop_server()
 
