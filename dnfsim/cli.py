@@ -15,6 +15,7 @@ from pathlib import Path
 
 import nav
 from dnfsim import __version__, runner
+from dnfsim.log import live
 from dnfsim.table import flight_rows, kinematic_rows, ladder_rows, result_table
 from fdm_bridge import list_profiles
 from nav.law import BUILTIN, check_law_name
@@ -80,6 +81,7 @@ def _run(args: argparse.Namespace, model: str) -> dict:
             progress=progress,
             warn=_warn,
             ladder=getattr(args, "ladder", False),
+            live=_live(args),
         )
     finally:
         close()
@@ -89,6 +91,7 @@ def _cmd_kinematic(args: argparse.Namespace) -> int:
     summary = _run(args, "kinematic")
     print(result_table(kinematic_rows(summary), f"{summary['scenario']}: kinematic"))
     print(f"outputs in {args.out}/")
+    live.serve_until_interrupted()
     return 0
 
 
@@ -117,6 +120,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print()
         print(result_table(ladder_rows(summary["ladder"]), f"{summary['scenario']}: the ladder"))
     print(f"outputs in {args.out}/")
+    live.serve_until_interrupted()
     return 0
 
 
@@ -274,6 +278,36 @@ def _seconds(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a time in seconds, got {text!r}") from None
 
 
+def _live(args: argparse.Namespace) -> live.LiveOptions | None:
+    """The live view's options (``--live``), ``None`` without it."""
+    given = [f"--{k}" for k in ("host", "port", "speed") if getattr(args, k) is not None]
+    if not args.live:
+        if given:
+            raise nav.InputError(f"{', '.join(given)}: only with --live")
+        return None
+    defaults = live.LiveOptions()
+    return live.LiveOptions(
+        host=defaults.host if args.host is None else args.host,
+        port=defaults.port if args.port is None else args.port,
+        speed=defaults.speed if args.speed is None else args.speed,
+    )
+
+
+def _live_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("live view in Foxglove (docs/foxglove.md)")
+    g.add_argument("--live", action="store_true",
+                   help="serve the run to Foxglove over WebSocket as it goes, paced; keep "
+                        "serving after the end until Ctrl-C")  # fmt: skip
+    g.add_argument("--host", help="address to listen on (default 127.0.0.1: this machine only)")
+    g.add_argument("--port", type=int, help=f"TCP port (default {live.DEFAULT_PORT}; 0: any)")
+    g.add_argument(
+        "--speed",
+        type=float,
+        metavar="X",
+        help="simulated seconds per second (default 1; 0: as fast as possible)",
+    )
+
+
 def _run_options(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument(
         "--out",
@@ -312,6 +346,7 @@ def _run_options(p: argparse.ArgumentParser, out: str) -> None:
         "(default: the scenario's control.law, else dnf)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _live_options(p)
 
 
 def build_parser() -> argparse.ArgumentParser:

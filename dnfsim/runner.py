@@ -26,6 +26,7 @@ from dnfsim.jsonio import write_json
 from dnfsim.ladder import ladder_summary
 from dnfsim.ladder.envelope import fly_envelope
 from dnfsim.ladder.reduced import fly_reduced
+from dnfsim.log.live import LiveOptions
 from dnfsim.log.proc import BackgroundRunLog, open_log
 from dnfsim.log.writer import RunLog
 from fdm_bridge import AircraftProfile, FlightModelError, load_profile
@@ -123,6 +124,7 @@ def run_case(
     progress: Progress | None = None,
     warn: Warn | None = None,
     ladder: bool = False,
+    live: LiveOptions | None = None,
 ) -> dict:
     """Run ``model`` on ``scenario``, write ``out_dir/summary.json`` (and ``run.mcap``).
 
@@ -145,6 +147,9 @@ def run_case(
         summary's ``warnings``).
     ladder : fly every rung of the model's aircraft (envelope, reduced and JSBSim) and add
         the ``ladder`` section (:func:`dnfsim.ladder.ladder_summary`).
+    live : also serve the run to Foxglove over WebSocket, paced (:mod:`dnfsim.log.live`);
+        needs ``log``. After the run the server keeps serving until
+        :func:`dnfsim.log.live.serve_until_interrupted` (or the process's end) stops it.
 
     Returns
     -------
@@ -157,6 +162,8 @@ def run_case(
         profile = load_profile(name.aircraft)
     if ladder and profile is None:
         raise nav.InputError("--ladder: the ladder climbs to an aircraft: give one (run)")
+    if live is not None and not log:
+        raise nav.InputError("--live: needs the log (drop --no-log)")
     out = Path(out_dir)
     kinds = FLIGHT_KINDS if ladder else () if name.kind == "kinematic" else (name.kind,)
     plan = _Plan(scenario, profile, law or scenario.law, progress, warn, kinds)
@@ -170,6 +177,7 @@ def run_case(
             parameters=plan.parameters(model),
             aircraft_profile=profile.text if profile else None,
             decimation=log_every,
+            live=live,
         ) as rl:
             results = plan.run(rl)
             summary = results.summary()
