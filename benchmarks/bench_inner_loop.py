@@ -1,13 +1,16 @@
-"""Cost of the inner loop: bare ``fdm.run()`` vs ``Aircraft.run`` with 20 Hz references.
+"""Cost of the inner loops: bare ``fdm.run()`` vs ``Aircraft.run`` with 20 Hz references,
+for each autopilot (``classic``, ``tecs``).
 
-All three fly the same model for the same simulated time from the same trimmed start:
+All fly the same model for the same simulated time from the same trimmed start:
 
 * ``stock``: JSBSim's bundled model without the inner loop, ``fdm.run()`` in a loop;
 * ``bare``: the built model (inner-loop ``<system>`` active), ``fdm.run()`` in a loop;
 * ``loop``: ``Aircraft.run`` with a guidance call at 20 Hz (``state_vector()`` plus
   ``set_references(...)``), as the closed loop runs it.
 
-The last line is one JSON object of the figures.
+Repeats interleave the autopilots, so that both see the same machine load;
+``tecs_vs_classic`` is the ratio of their ``loop`` speeds (1: the same cost). The last line
+is one JSON object of the figures.
 """
 
 import json
@@ -19,6 +22,7 @@ import time
 import jsbsim
 
 from fdm_bridge import Aircraft, GeoReference, InitialCondition, load_profile
+from fdm_bridge.autopilot import AUTOPILOTS
 
 SIM_S = 60.0
 GUIDANCE_STEPS = 6
@@ -60,40 +64,53 @@ def _stock(name: str, n_steps: int) -> float:
     return _timed(fdm.run, n_steps)
 
 
-def bench(name: str) -> dict:
+def bench(name: str) -> list[dict]:
     profile = load_profile(name)
-    with Aircraft(profile) as aircraft:
-        n_steps = round(SIM_S / aircraft.dt_s)
+    aircraft = {ap: Aircraft(profile, autopilot=ap) for ap in AUTOPILOTS}
+    try:
+        n_steps = round(SIM_S / aircraft["classic"].dt_s)
         initial = InitialCondition(ref=GeoReference(h_m=profile.trim.altitude_m))
-        stock, bare, loop = math.inf, math.inf, math.inf
+        stock = math.inf
+        bare = dict.fromkeys(AUTOPILOTS, math.inf)
+        loop = dict.fromkeys(AUTOPILOTS, math.inf)
         for _ in range(REPEATS):
             stock = min(stock, _stock(name, n_steps))
-            aircraft.start(initial)
-            bare = min(bare, _timed(aircraft._fdm.run, n_steps))  # the built executive
-            aircraft.start(initial)
-            loop = min(loop, _with_guidance(aircraft, n_steps))
-    return {
-        "aircraft": name,
-        "sim_s": SIM_S,
-        "stock_steps_per_s": n_steps / stock,
-        "bare_steps_per_s": n_steps / bare,
-        "loop_steps_per_s": n_steps / loop,
-        "bare_real_time_factor": SIM_S / bare,
-        "loop_real_time_factor": SIM_S / loop,
-        "ratio_loop_vs_bare": bare / loop,
-        "ratio_loop_vs_stock": stock / loop,
-    }
+            for ap, a in aircraft.items():
+                a.start(initial)
+                bare[ap] = min(bare[ap], _timed(a._fdm.run, n_steps))  # the built executive
+                a.start(initial)
+                loop[ap] = min(loop[ap], _with_guidance(a, n_steps))
+    finally:
+        for a in aircraft.values():
+            a.close()
+    return [
+        {
+            "aircraft": name,
+            "autopilot": ap,
+            "sim_s": SIM_S,
+            "stock_steps_per_s": n_steps / stock,
+            "bare_steps_per_s": n_steps / bare[ap],
+            "loop_steps_per_s": n_steps / loop[ap],
+            "bare_real_time_factor": SIM_S / bare[ap],
+            "loop_real_time_factor": SIM_S / loop[ap],
+            "ratio_loop_vs_bare": bare[ap] / loop[ap],
+            "ratio_loop_vs_stock": stock / loop[ap],
+            "tecs_vs_classic": loop["classic"] / loop["tecs"],
+        }
+        for ap in AUTOPILOTS
+    ]
 
 
 def main() -> None:
-    results = [bench(name) for name in sys.argv[1:] or ("c172p", "f16")]
+    results = [r for name in sys.argv[1:] or ("c172p", "f16") for r in bench(name)]
     for r in results:
         print(
-            f"{r['aircraft']:>8}: stock {r['stock_steps_per_s']:7.0f} steps/s, "
+            f"{r['aircraft']:>8} {r['autopilot']:>7}: stock {r['stock_steps_per_s']:7.0f} steps/s, "
             f"bare {r['bare_steps_per_s']:7.0f} steps/s ({r['bare_real_time_factor']:5.0f}x "
             f"real time), 20 Hz guidance {r['loop_steps_per_s']:7.0f} steps/s "
             f"({r['loop_real_time_factor']:5.0f}x); loop/bare {r['ratio_loop_vs_bare']:.3f}, "
-            f"loop/stock {r['ratio_loop_vs_stock']:.3f}"
+            f"loop/stock {r['ratio_loop_vs_stock']:.3f}, tecs/classic speed "
+            f"{r['tecs_vs_classic']:.3f}"
         )
     print(json.dumps({"inner_loop_benchmark": results}))
 

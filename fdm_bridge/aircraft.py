@@ -15,6 +15,8 @@ import jsbsim
 import numpy as np
 from numpy.typing import NDArray
 
+from fdm_bridge.autopilot import AUTOPILOTS
+from fdm_bridge.autopilot.engine import best_power_mixture
 from fdm_bridge.build import load_fdm, make_build, remove_build
 from fdm_bridge.errors import FlightModelError, ProfileError, TrimError
 from fdm_bridge.frames import GeoReference, ned_to_geodetic, radii_of_curvature_m
@@ -28,6 +30,9 @@ from fdm_bridge.properties import (
     PISTON_ONLY,
     REF,
     STATE,
+    TECS,
+    TECS_NAMES,
+    TECS_START,
     TRIM,
     check_properties,
 )
@@ -207,6 +212,13 @@ def _captured_stdout() -> Iterator[Callable[[], str]]:
             text.append(sink.read().decode(errors="replace"))
 
 
+# (integrator start, the actuator's input under TECS, the command): what start() hands over
+_TRIMMED = (
+    (TRIM.aileron, TECS.aileron_demand, CONTROL.aileron_cmd_norm),
+    (TRIM.elevator, TECS.elevator_demand, CONTROL.elevator_cmd_norm),
+    (TRIM.rudder, TECS.rudder_demand, CONTROL.rudder_cmd_norm),
+    (TRIM.throttle, TECS.throttle_demand, CONTROL.throttle_cmd_norm),
+)
 TRIM_FULL, TRIM_TURN = 1, 5  # simulation/do_simple_trim: straight flight, steady turn
 
 
@@ -262,8 +274,10 @@ def trim_start(fdm: jsbsim.FGFDMExec, profile: AircraftProfile, initial: Initial
     if not fdm.run_ic():
         raise FlightModelError(f"{profile.source}: JSBSim run_ic failed")
     fdm[ENV.gust_down_fps] = w_d
-    fdm[CONTROL.set_running] = -1.0
-    fdm[CONTROL.mixture_cmd_norm] = 1.0
+    fdm[CONTROL.set_running] = -1.0  # the mixture leaned for best power (piston)
+    fdm[CONTROL.mixture_cmd_norm] = (
+        best_power_mixture(fdm[STATE.pressure_psf]) if profile.trim.engine == "piston" else 1.0
+    )
     if profile.trim.engine == "piston":
         fdm[CONTROL.magneto_cmd] = 3.0
     fdm[CONTROL.fuel_freeze] = 1.0
@@ -302,19 +316,32 @@ class Aircraft:
     dt_s
         JSBSim integration step.
     autopilot
-        The inner loop (``"classic"``; ``None``: the profile's).
+        The inner loop, one of :data:`fdm_bridge.autopilot.AUTOPILOTS` (``"tecs"``,
+        ``"classic"``); ``None``: the profile's ``[autopilot] kind``.
+
+    Raises
+    ------
+    ProfileError
+        An unknown autopilot.
     """
 
     def __init__(
         self, profile: AircraftProfile, dt_s: float = 1.0 / 120.0, autopilot: str | None = None
     ) -> None:
-        if autopilot not in (None, "classic"):
-            raise ProfileError(f"{profile.source}: autopilot {autopilot!r} is not built yet")
+        chosen = profile.autopilot_settings.kind if autopilot is None else autopilot
+        if chosen not in AUTOPILOTS:
+            raise ProfileError(
+                f"{profile.source}: autopilot: must be one of {', '.join(AUTOPILOTS)}, "
+                f"got {chosen!r}"
+            )
         self.profile = profile
-        self.autopilot = autopilot or "classic"
+        self.autopilot: str = chosen
+        """The inner loop that flies (what the summary and the log record)."""
         self.dt_s = dt_s
-        self._build = make_build(profile, dt_s)
+        self._build = make_build(profile, dt_s, chosen)
         self._names = ALL_NAMES + (PISTON_ONLY if profile.trim.engine == "piston" else ())
+        if chosen == "tecs":
+            self._names += TECS_NAMES
         try:
             self._load()
             check_properties(self._fdm, self._names, f"{profile.source}: model {profile.model}")
@@ -356,7 +383,7 @@ class Aircraft:
     def _get(self, name: str) -> float:
         return self._node[name].get_double_value()
 
-    def start(self, initial: InitialCondition) -> AircraftState:
+    def start(self, initial: InitialCondition, fallback: bool = True) -> AircraftState:
         """Place the aircraft, trim it and hand it to the inner loop.
 
         Every start but the first reloads the model: JSBSim keeps state (engine, FCS
@@ -364,7 +391,8 @@ class Aircraft:
         closed loop amplifies it (up to kilometres after two minutes), so that a restarted
         aircraft would not repeat a fresh one. If JSBSim cannot trim the start asked, the
         starts of :func:`trim_fallbacks` are tried (each on a freshly loaded model) and
-        :attr:`start_note` says which one flies. References are set to the trimmed
+        :attr:`start_note` says which one flies (``fallback`` False: only the start
+        asked is tried). References are set to the trimmed
         condition (course, gamma, bank, airspeed); the loops' integrators start at the
         trimmed commands.
 
@@ -375,7 +403,7 @@ class Aircraft:
             failure at the start asked).
         """
         failures: list[TrimError] = []
-        for attempt in trim_fallbacks(initial):
+        for attempt in trim_fallbacks(initial) if fallback else [initial]:
             if self._started:
                 self._load()
             self._started = True  # even a failed trim leaves state behind
@@ -396,10 +424,13 @@ class Aircraft:
         r_n, r_e = radii_of_curvature_m(initial.ref.lat_rad)
         self._north_per_rad = r_n
         self._east_per_rad = r_e * math.cos(initial.ref.lat_rad)
-        self._set(TRIM.aileron, self._get(CONTROL.aileron_cmd_norm))
-        self._set(TRIM.elevator, self._get(CONTROL.elevator_cmd_norm))
-        self._set(TRIM.rudder, self._get(CONTROL.rudder_cmd_norm))
-        self._set(TRIM.throttle, self._get(CONTROL.throttle_cmd_norm))
+        trimmed = {start: self._get(command) for start, _, command in _TRIMMED}
+        for start, value in trimmed.items():
+            self._set(start, value)
+        if self.autopilot == "tecs":
+            self._set(TECS_START.vt_fps, self._get(STATE.vt_fps))
+            self._set(TECS_START.q_rad_sec, self._get(STATE.q_rad_sec))
+            self._set(TECS_START.r_rad_sec, self._get(STATE.r_rad_sec))
         self.set_references(
             self._get(STATE.psi_gt_rad),
             self._get(STATE.gamma_rad),
@@ -413,9 +444,25 @@ class Aircraft:
         self._fdm.suspend_integration()
         try:
             self._fdm.run()
+            if self.autopilot == "tecs":
+                self._match_trim(trimmed)
         finally:
             self._fdm.resume_integration()
         return self.state()
+
+    def _match_trim(self, trimmed: dict[str, float]) -> None:
+        """Make each TECS command equal the trimmed one (a second zero-dt pass): the
+        integrators start lower by what the feed-forwards (turn compensation, the climb
+        table's throttle, the interconnect) add at the trimmed condition. The pass runs
+        with JSBSim's trim flag up, so that the actuators take the corrected commands
+        without rate limit, as on their first run."""
+        for start, demand, _ in _TRIMMED:
+            self._set(start, 2.0 * trimmed[start] - self._get(demand))
+        self._fdm.set_trim_status(True)
+        try:
+            self._fdm.run()
+        finally:
+            self._fdm.set_trim_status(False)
 
     # -- the air ------------------------------------------------------------------------
     def start_turbulence(self, severity: int, wind_20ft_mps: float, seed: int) -> None:
@@ -454,6 +501,12 @@ class Aircraft:
             (ENV.cosine_start, 1.0),
         ):
             self._set(name, value)
+
+    def set_altitude(self, h_msl_m: float) -> None:
+        """Move the aircraft to this altitude, keeping everything else (velocity, attitude,
+        the loops' state): the climb table's measurement flies its climbs and descents at
+        one altitude this way (:mod:`fdm_bridge.envelope`)."""
+        self._set(STATE.h_sl_ft, h_msl_m / FT_TO_M)
 
     # -- hot path ----------------------------------------------------------------------
     def set_references(

@@ -6,6 +6,7 @@ process: two processes writing the same patched file corrupt it), the aircraft X
 ``<system file="dnf_inner_loop"/>`` line and the generated system XML is written beside it.
 """
 
+import hashlib
 import os
 import shutil
 import tempfile
@@ -14,8 +15,8 @@ from pathlib import Path
 
 import jsbsim
 
+from fdm_bridge.autopilot import SYSTEM_NAME, system_xml
 from fdm_bridge.errors import FlightModelError
-from fdm_bridge.inner_loop import SYSTEM_NAME, system_xml
 from fdm_bridge.profile import AircraftProfile
 
 
@@ -34,8 +35,19 @@ def jsbsim_root() -> Path:
     return Path(jsbsim.get_default_root_dir())
 
 
-def make_build(profile: AircraftProfile, dt_s: float) -> Build:
-    """Copy ``profile.model`` into a new temporary folder and add the inner loop.
+def inner_loop_fingerprint(
+    profile: AircraftProfile, autopilot: str, dt_s: float = 1.0 / 120.0
+) -> str:
+    """A stable hash (SHA-256, hex) of the inner-loop system XML :func:`make_build` writes
+    for ``profile`` and ``autopilot`` at ``dt_s``: it changes exactly when the inner loop
+    does (gains, limits, climb table, structure), e.g. to key a cache of an identified
+    model of the closed inner loop."""
+    return hashlib.sha256(system_xml(profile, dt_s, autopilot).encode("utf-8")).hexdigest()
+
+
+def make_build(profile: AircraftProfile, dt_s: float, autopilot: str = "classic") -> Build:
+    """Copy ``profile.model`` into a new temporary folder and add the inner loop of
+    ``autopilot`` (:data:`fdm_bridge.autopilot.AUTOPILOTS`).
 
     Raises
     ------
@@ -48,6 +60,7 @@ def make_build(profile: AircraftProfile, dt_s: float) -> Build:
         raise FlightModelError(
             f"{profile.source}: model: no JSBSim aircraft {profile.model!r} in {source.parent}"
         )
+    system = system_xml(profile, dt_s, autopilot)  # before any file: it validates
     root = Path(tempfile.mkdtemp(prefix=f"dnfsim-{profile.model}-"))
     target = root / "aircraft" / profile.model
     shutil.copytree(source, target)
@@ -59,7 +72,7 @@ def make_build(profile: AircraftProfile, dt_s: float) -> Build:
     anchor = min(i for i in found if i >= 0)
     line = f'<system file="{SYSTEM_NAME}"/>\n '
     (target / xml_name).write_text(text[:anchor] + line + text[anchor:], encoding="utf-8")
-    (target / f"{SYSTEM_NAME}.xml").write_text(system_xml(profile, dt_s), encoding="utf-8")
+    (target / f"{SYSTEM_NAME}.xml").write_text(system, encoding="utf-8")
     return Build(
         root=root,
         aircraft_dir=root / "aircraft",

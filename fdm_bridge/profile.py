@@ -5,6 +5,7 @@ Validation is strict: unknown keys, missing keys, wrong types and out-of-range v
 one-line :class:`ProfileError` naming the file, the field and the problem.
 """
 
+import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass
@@ -14,6 +15,9 @@ from typing import Any
 import jsbsim
 import tomli_w
 
+from fdm_bridge.climb_table import SECTION as CLIMB_TABLE
+from fdm_bridge.climb_table import ClimbTable
+from fdm_bridge.climb_table import from_toml as climb_table_from_toml
 from fdm_bridge.errors import ProfileError
 
 AIRCRAFT_DIR = Path(__file__).resolve().parents[1] / "aircraft"
@@ -21,6 +25,8 @@ AIRCRAFT_DIR = Path(__file__).resolve().parents[1] / "aircraft"
 
 FCS_KINDS = ("surfaces", "fbw")
 ENGINE_KINDS = ("piston", "turbine")
+AUTOPILOT_KINDS = ("tecs", "classic")
+"""The inner loops (:mod:`fdm_bridge.autopilot`): ``[autopilot] kind`` picks the default."""
 
 
 @dataclass(frozen=True)
@@ -97,6 +103,137 @@ class Capture:
 
 
 @dataclass(frozen=True)
+class Autopilot:
+    """The ``[autopilot]`` table: which inner loop flies by default, and the gains of the
+    TECS loop (:mod:`fdm_bridge.autopilot.tecs`; its bank loop and sideslip loop take the
+    ``[gains]`` of the classic one). Every key is optional; a missing gain takes the
+    default of :func:`default_autopilot` (derived from ``[gains]``), a missing ``kind`` is
+    ``"classic"``.
+
+    Attributes
+    ----------
+    kind
+        ``"tecs"`` or ``"classic"``: what flies when the scenario does not say.
+    reference_airspeed_mps
+        The calibrated airspeed the gains below are stated at (the schedule scales them
+        from there).
+    max_roll_rate_rps
+        Slew limit of the bank command (the roll rate asked of the bank loop).
+    bank_kp, bank_ki, roll_rate_kd
+        Aileron per rad of bank error (and per rad s), per rad/s of roll rate.
+    sideslip_kp, sideslip_ki
+        Rudder per rad of sideslip (and per rad s).
+    speed_gain_per_s
+        The acceleration demanded per m/s of true-airspeed error (1/s):
+        ``dV/dt_demand = speed_gain * (V_ref - V)``.
+    max_acceleration_mps2
+        Limit of the acceleration demand.
+    energy_kp, energy_ki
+        Throttle per rad (and per rad s) of total specific energy rate error
+        ``(gamma + dV/dt / g)_demand - (gamma + dV/dt / g)``.
+    balance_kp, balance_ki
+        Elevator per rad (and per rad s) of energy balance rate error (at the reference
+        dynamic pressure: scheduled).
+    pitch_rate_kd, pitch_washout_s
+        Elevator per rad/s of the body pitch rate q, washed out with this time constant (a
+        steady turn's q is not fought).
+    turn_compensation
+        Elevator per unit of (1 / cos(bank) - 1) at the reference dynamic pressure.
+    yaw_rate_kd, yaw_washout_s
+        Yaw damper: rudder per rad/s of the washed-out body yaw rate r.
+    aileron_to_rudder
+        Rudder per unit of aileron command (adverse-yaw compensation).
+    speed_weight
+        The energy balance's weight on speed, 0..2 (1: climb and speed alike; 2: the
+        elevator holds the speed alone).
+    underspeed_start_mps, underspeed_full_mps
+        Speed priority: the weight grows from ``speed_weight`` to 2 as the airspeed falls
+        from ``underspeed_start`` to ``underspeed_full`` below the reference.
+    alpha_margin_rad, alpha_gain
+        Alpha protection: above ``max_alpha - alpha_margin`` the excess (times
+        ``alpha_gain``) is taken off the energy balance demand.
+    load_factor_margin, load_factor_gain
+        Load-factor protection: n_z beyond ``[min_load_factor + margin, max_load_factor -
+        margin]``, per g.
+    balance_limit_rad
+        Clip of the energy balance error (the protections act beyond it): bounds what a
+        large error asks of the elevator (a jet's drag due to lift otherwise couples a
+        hard push or pull back into the speed error).
+    climb_margin_rad
+        The flight-path angle is clipped to the climb table's sustained climb less this
+        (so that the throttle keeps some authority), and to its descent.
+    """
+
+    kind: str
+    reference_airspeed_mps: float
+    max_roll_rate_rps: float
+    bank_kp: float
+    bank_ki: float
+    roll_rate_kd: float
+    sideslip_kp: float
+    sideslip_ki: float
+    speed_gain_per_s: float
+    max_acceleration_mps2: float
+    energy_kp: float
+    energy_ki: float
+    balance_kp: float
+    balance_ki: float
+    pitch_rate_kd: float
+    pitch_washout_s: float
+    turn_compensation: float
+    yaw_rate_kd: float
+    yaw_washout_s: float
+    aileron_to_rudder: float
+    speed_weight: float
+    underspeed_start_mps: float
+    underspeed_full_mps: float
+    alpha_margin_rad: float
+    alpha_gain: float
+    load_factor_margin: float
+    load_factor_gain: float
+    climb_margin_rad: float
+    balance_limit_rad: float
+
+
+def default_autopilot(gains: Gains, trim: TrimPoint) -> Autopilot:
+    """The ``[autopilot]`` of a profile that has none (or the keys it leaves out): the
+    classic loop by default; TECS gains from the classic ``[gains]`` (the balance error of
+    a pure climb step is twice the flight-path-angle error, hence half the gains), stated
+    at the trim airspeed."""
+    return Autopilot(
+        kind="classic",
+        reference_airspeed_mps=trim.calibrated_airspeed_kts * 1852.0 / 3600.0,
+        max_roll_rate_rps=math.radians(20.0),
+        bank_kp=gains.bank_kp,
+        bank_ki=gains.bank_ki,
+        roll_rate_kd=gains.roll_rate_kd,
+        sideslip_kp=gains.sideslip_kp,
+        sideslip_ki=gains.sideslip_ki,
+        speed_gain_per_s=0.2,
+        max_acceleration_mps2=1.0,
+        energy_kp=1.0,
+        energy_ki=0.3,
+        balance_kp=gains.gamma_kp / 2.0,
+        balance_ki=gains.gamma_ki / 2.0,
+        pitch_rate_kd=gains.pitch_rate_kd,
+        pitch_washout_s=1.0,
+        turn_compensation=gains.turn_compensation,
+        yaw_rate_kd=0.0,
+        yaw_washout_s=1.0,
+        aileron_to_rudder=0.0,
+        speed_weight=1.0,
+        underspeed_start_mps=1.0,
+        underspeed_full_mps=4.0,
+        alpha_margin_rad=math.radians(3.0),
+        alpha_gain=4.0,
+        load_factor_margin=0.5,
+        load_factor_gain=0.2,
+        climb_margin_rad=math.radians(0.5),
+        balance_limit_rad=math.radians(10.0),
+    )
+
+
+@dataclass(frozen=True)
 class AircraftProfile:
     """Everything ``fdm_bridge`` needs to fly one JSBSim model."""
 
@@ -112,6 +249,17 @@ class AircraftProfile:
     capture: Capture = Capture()
     text: str = ""
     """The profile file's TOML text (with any overrides applied): what a log stores."""
+    autopilot: Autopilot | None = None
+    """The ``[autopilot]`` table (``None``: :func:`default_autopilot`, see
+    :attr:`autopilot_settings`)."""
+    climb_table: ClimbTable | None = None
+    """The measured sustained climb and descent (``None``: the profile has none; the
+    envelope's constant ``max_climb_gamma`` / ``max_descent_gamma`` apply)."""
+
+    @property
+    def autopilot_settings(self) -> Autopilot:
+        """The ``[autopilot]`` table, or its defaults."""
+        return self.autopilot or default_autopilot(self.gains, self.trim)
 
     def with_overrides(self, overrides: dict[str, Any], where: str = "") -> "AircraftProfile":
         """A copy with keys replaced, e.g. ``{"gains.bank_kp": 1.2, "metres_per_unit": 50}``
@@ -128,7 +276,7 @@ class AircraftProfile:
             table, dot, name = key.partition(".")
             if not dot:
                 table, name = "", table
-            spec = _TOP if not table else {**_SECTIONS, "capture": _CAPTURE}.get(table)
+            spec = _TOP if not table else _OVERRIDABLE.get(table)
             if spec is None or name not in spec:
                 raise ProfileError(f"{where or self.source}: {key}: not a profile key")
             (data.setdefault(table, {}) if table else data)[name] = value
@@ -197,11 +345,46 @@ _ACTUATORS: _Spec = {
     "loop_rate_hz": _Field(float, 0.0, 1000.0, high_closed=True),
 }
 _SECTIONS = {"trim": _TRIM, "envelope": _ENVELOPE, "gains": _GAINS, "actuators": _ACTUATORS}
+_AUTOPILOT: _Spec = {  # optional table, every key optional
+    "kind": _Field(str),
+    "reference_airspeed_mps": _NUMBER,
+    "max_roll_rate_deg_s": _NUMBER,
+    "bank_kp": _GAIN,
+    "bank_ki": _GAIN,
+    "roll_rate_kd": _GAIN,
+    "sideslip_kp": _GAIN,
+    "sideslip_ki": _GAIN,
+    "speed_gain_per_s": _GAIN,
+    "max_acceleration_mps2": _NUMBER,
+    "energy_kp": _GAIN,
+    "energy_ki": _GAIN,
+    "balance_kp": _GAIN,
+    "balance_ki": _GAIN,
+    "pitch_rate_kd": _GAIN,
+    "pitch_washout_s": _NUMBER,
+    "turn_compensation": _GAIN,
+    "yaw_rate_kd": _GAIN,
+    "yaw_washout_s": _NUMBER,
+    "aileron_to_rudder": _Field(float),
+    "speed_weight": _Field(float, 0.0, 2.0, low_closed=True, high_closed=True),
+    "underspeed_start_mps": _GAIN,
+    "underspeed_full_mps": _NUMBER,
+    "alpha_margin_deg": _Field(float, 0.0, 90.0, low_closed=True),
+    "alpha_gain": _GAIN,
+    "load_factor_margin": _GAIN,
+    "load_factor_gain": _GAIN,
+    "climb_margin_deg": _Field(float, 0.0, 90.0, low_closed=True),
+    "balance_limit_deg": _Field(float, 0.0, 90.0),
+}
 _CAPTURE: _Spec = {  # optional table, every key optional
     "radius": _NUMBER,
     "heading_tolerance_deg": _Field(float, 0.0, 180.0, high_closed=True),
     "gamma_tolerance_deg": _Field(float, 0.0, 90.0, high_closed=True),
 }
+
+
+_OPTIONAL = ("capture", "autopilot", CLIMB_TABLE)  # optional tables
+_OVERRIDABLE = {**_SECTIONS, "capture": _CAPTURE, "autopilot": _AUTOPILOT}
 
 
 def list_profiles() -> list[str]:
@@ -294,10 +477,10 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ProfileError(f"{src}: malformed TOML: {exc}") from None
-    top = {key: value for key, value in data.items() if key not in (*_SECTIONS, "capture")}
+    top = {key: value for key, value in data.items() if key not in (*_SECTIONS, *_OPTIONAL)}
     for key in top:
         if key not in _TOP:
-            allowed = ", ".join([*_TOP, *(f"[{s}]" for s in (*_SECTIONS, "capture"))])
+            allowed = ", ".join([*_TOP, *(f"[{s}]" for s in (*_SECTIONS, *_OPTIONAL))])
             raise ProfileError(f"{src}: {key}: unknown key (allowed: {allowed})")
     head = _table(top, _TOP, f"{src}:")
     trim = _section(data, "trim", src)
@@ -318,26 +501,29 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
             f"max_airspeed_mps, got {env['cruise_airspeed_mps']:g}"
         )
     rad = math.radians
+    envelope = Envelope(
+        min_airspeed_mps=env["min_airspeed_mps"],
+        max_airspeed_mps=env["max_airspeed_mps"],
+        cruise_airspeed_mps=env["cruise_airspeed_mps"],
+        max_bank_rad=rad(env["max_bank_deg"]),
+        max_climb_gamma_rad=rad(env["max_climb_gamma_deg"]),
+        max_descent_gamma_rad=rad(env["max_descent_gamma_deg"]),
+        max_turn_rate_rps=rad(env["max_turn_rate_deg_s"]),
+        max_alpha_rad=rad(env["max_alpha_deg"]),
+        max_load_factor=env["max_load_factor"],
+        min_load_factor=env["min_load_factor"],
+        upset_bank_rad=rad(env["upset_bank_deg"]),
+    )
+    gain_values = Gains(**gains)
+    climb = data.get(CLIMB_TABLE)
     return AircraftProfile(
         name=path.stem,
         model=head["model"],
         fcs_kind=head["fcs_kind"],
         metres_per_unit=head["metres_per_unit"],
         trim=TrimPoint(**trim),
-        envelope=Envelope(
-            min_airspeed_mps=env["min_airspeed_mps"],
-            max_airspeed_mps=env["max_airspeed_mps"],
-            cruise_airspeed_mps=env["cruise_airspeed_mps"],
-            max_bank_rad=rad(env["max_bank_deg"]),
-            max_climb_gamma_rad=rad(env["max_climb_gamma_deg"]),
-            max_descent_gamma_rad=rad(env["max_descent_gamma_deg"]),
-            max_turn_rate_rps=rad(env["max_turn_rate_deg_s"]),
-            max_alpha_rad=rad(env["max_alpha_deg"]),
-            max_load_factor=env["max_load_factor"],
-            min_load_factor=env["min_load_factor"],
-            upset_bank_rad=rad(env["upset_bank_deg"]),
-        ),
-        gains=Gains(**gains),
+        envelope=envelope,
+        gains=gain_values,
         actuators=Actuators(
             **{k: v for k, v in actuators.items() if k != "gamma_ref_rate_deg_s"},
             gamma_ref_rate_rps=rad(actuators["gamma_ref_rate_deg_s"]),
@@ -345,7 +531,34 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
         source=path,
         capture=_capture(data.get("capture", {}), src),
         text=text,
+        autopilot=_autopilot(data["autopilot"], gain_values, TrimPoint(**trim), src)
+        if "autopilot" in data
+        else None,
+        climb_table=None if climb is None else climb_table_from_toml(climb, src),
     )
+
+
+def _autopilot(table: Any, gains: Gains, trim: TrimPoint, src: str) -> Autopilot:
+    """The optional ``[autopilot]`` table: missing keys take :func:`default_autopilot`'s."""
+    where = f"{src}: [autopilot]"
+    if not isinstance(table, dict):
+        raise ProfileError(f"{where}: must be a table, got {table!r}")
+    for key in table:
+        if key not in _AUTOPILOT:
+            raise ProfileError(f"{where} {key}: unknown key (allowed: {', '.join(_AUTOPILOT)})")
+    v = {key: _value(table, key, _AUTOPILOT[key], where) for key in table}
+    if "kind" in v:
+        _choice(v["kind"], AUTOPILOT_KINDS, f"{where} kind")
+    for key in ("alpha_margin_deg", "climb_margin_deg", "balance_limit_deg", "max_roll_rate_deg_s"):
+        if key in v:
+            v[key.replace("_deg", "_rad").replace("_rad_s", "_rps")] = math.radians(v.pop(key))
+    settings = dataclasses.replace(default_autopilot(gains, trim), **v)
+    if settings.underspeed_full_mps <= settings.underspeed_start_mps:
+        raise ProfileError(
+            f"{where} underspeed_full_mps: must be above underspeed_start_mps "
+            f"({settings.underspeed_start_mps:g}), got {settings.underspeed_full_mps:g}"
+        )
+    return settings
 
 
 def _capture(table: Any, src: str) -> Capture:

@@ -1,7 +1,7 @@
 """Every JSBSim property name used by ``fdm_bridge``, declared once.
 
 Names keep JSBSim's own unit suffixes. The ``dnf/...`` properties are declared by the
-generated inner-loop ``<system>`` (see :mod:`fdm_bridge.inner_loop`).
+generated inner-loop ``<system>`` (see :mod:`fdm_bridge.autopilot`).
 """
 
 from collections.abc import Iterable
@@ -73,6 +73,8 @@ class StateNames:
     q_rad_sec: str = "velocities/q-rad_sec"
     r_rad_sec: str = "velocities/r-rad_sec"
     thetadot_rad_sec: str = "velocities/thetadot-rad_sec"
+    qbar_psf: str = "aero/qbar-psf"
+    pressure_psf: str = "atmosphere/P-psf"
     nz_g: str = "accelerations/Nz"
     wow: str = "gear/wow"
     fbz_gear_lbs: str = "forces/fbz-gear-lbs"
@@ -148,6 +150,39 @@ class LoopOutputNames:
     gamma_cmd_rad: str = "dnf/lon/gamma-cmd-rad"
 
 
+@dataclass(frozen=True)
+class TecsStartNames:
+    """The trimmed values the TECS loop's filters start from (written by
+    :meth:`fdm_bridge.Aircraft.start`: JSBSim's filters start from a zero input)."""
+
+    vt_fps: str = "dnf/start/vt-fps"
+    q_rad_sec: str = "dnf/start/q-rad_sec"
+    r_rad_sec: str = "dnf/start/r-rad_sec"
+
+
+@dataclass(frozen=True)
+class TecsNames:
+    """Signals of the TECS loop (see :mod:`fdm_bridge.autopilot.tecs`), for logs and tests.
+
+    Energy rates are specific and normalised by the airspeed: ``gamma + dV/dt / g``
+    (rad); the balance is ``(2 - w) gamma - w dV/dt / g`` with the speed weight ``w``.
+    """
+
+    airspeed_ref_mps: str = "dnf/tecs/airspeed-ref-mps"  # slewed at max_acceleration
+    vdot_fps2: str = "dnf/tecs/vdot-fps2"  # the measured airspeed rate, low-passed
+    vdot_demand_g: str = "dnf/tecs/vdot-demand-g"  # the demanded one, in g
+    energy_rate_error: str = "dnf/tecs/energy-rate-error"  # rad: the throttle's input
+    speed_weight: str = "dnf/tecs/speed-weight"  # 0..2; 2: the elevator holds the speed
+    balance_error: str = "dnf/tecs/balance-error"  # rad: the elevator's input
+    max_climb_rad: str = "dnf/tecs/max-climb-rad"  # the climb table's limits here
+    max_descent_rad: str = "dnf/tecs/max-descent-rad"
+    protection: str = "dnf/tecs/protection-rad"  # what alpha and n_z take off the balance
+    elevator_demand: str = "dnf/elevator/demand"  # the actuators' inputs
+    throttle_demand: str = "dnf/throttle/demand"
+    rudder_demand: str = "dnf/rudder/demand"
+    aileron_demand: str = "dnf/aileron/pid"
+
+
 IC = InitialConditionNames()
 CONTROL = ControlNames()
 STATE = StateNames()
@@ -155,6 +190,8 @@ ENV = EnvironmentNames()
 REF = ReferenceNames()
 TRIM = TrimStartNames()
 LOOP = LoopOutputNames()
+TECS_START = TecsStartNames()
+TECS = TecsNames()
 
 PISTON_ONLY: tuple[str, ...] = (CONTROL.magneto_cmd,)
 """Properties that exist only on piston-engined models."""
@@ -166,6 +203,9 @@ ALL_NAMES: tuple[str, ...] = tuple(
     if name not in PISTON_ONLY
 )
 """Names every supported model must have once the inner loop is loaded."""
+
+TECS_NAMES: tuple[str, ...] = astuple(TECS_START) + astuple(TECS)
+"""Names the TECS loop adds (checked at load when it flies)."""
 
 
 def check_properties(fdm: jsbsim.FGFDMExec, names: Iterable[str], source: str) -> None:
