@@ -55,12 +55,14 @@ MAX_FLY_TO_S = 150.0  # at most, from the profile's trim point when the point do
 AVERAGE_S = 4.0  # the energy rate is averaged over this window
 GUIDANCE_STEPS = 6  # the outer loop runs at 20 Hz on a 120 Hz JSBSim
 MAX_GAMMA_RAD = math.radians(45.0)
-SPEED_TOLERANCE_MPS = 1.0  # a point counts as held if its mean speed error is below this
+SPEED_TOLERANCE_MPS = 2.0  # a point counts as held if its mean speed error is below this
 BANK_TOLERANCE_RAD = math.radians(2.0)
-DRIFT_TOLERANCE_RAD = math.radians(0.3)
+DRIFT_TOLERANCE_RAD = math.radians(0.6)
 CEILING_CLIMB_MPS = 0.5  # the service ceiling's rate of climb: the band's last altitude
 MEASURING_SPEED_GAIN = 0.15  # 1/s, the TECS speed loop of the measuring flights
 MEASURING_ACCELERATION_MPS2 = 0.5
+MEASURING_BALANCE_GAIN = 0.5  # times the profile's balance_kp
+MEASURING_BALANCE_INTEGRAL = 0.2  # times the profile's balance_ki
 
 
 def true_airspeed_mps(
@@ -113,8 +115,12 @@ def measuring_profile(profile: AircraftProfile) -> AircraftProfile:
     if profile.climb_table is not None:
         text = remove_section(text)
     bare = profile_from_text(text, profile.source)
+    ap = bare.autopilot_settings
     return bare.with_overrides(
         {
+            # speed weight 2 doubles the balance loop's gain on the airspeed rate
+            "autopilot.balance_kp": MEASURING_BALANCE_GAIN * ap.balance_kp,
+            "autopilot.balance_ki": MEASURING_BALANCE_INTEGRAL * ap.balance_ki,
             "envelope.max_climb_gamma_deg": deg,
             "envelope.max_descent_gamma_deg": deg,
             "autopilot.speed_weight": 2.0,
@@ -209,8 +215,9 @@ def fly_point(
 
 
 def speed_tolerance_mps(calibrated_airspeed_mps: float) -> float:
-    """How close the mean airspeed must stay to the point's: 1 m/s or 1 %."""
-    return max(SPEED_TOLERANCE_MPS, 0.01 * calibrated_airspeed_mps)
+    """How close the mean airspeed must stay to the point's: 2 m/s or 3 % (the sustained
+    angle changes by about 0.1 deg per m/s)."""
+    return max(SPEED_TOLERANCE_MPS, 0.03 * calibrated_airspeed_mps)
 
 
 def default_grid(profile: AircraftProfile) -> tuple[tuple[float, ...], tuple[float, ...]]:

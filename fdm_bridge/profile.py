@@ -131,6 +131,11 @@ class Autopilot:
     energy_kp, energy_ki
         Throttle per rad (and per rad s) of total specific energy rate error
         ``(gamma + dV/dt / g)_demand - (gamma + dV/dt / g)``.
+    throttle_feed_forward
+        The fraction of the climb table's throttle slope fed forward (the throttle from
+        idle at the sustained descent to ``max_throttle`` at the sustained climb, linear in
+        the demanded energy rate; a piston engine's thrust is not linear in the throttle,
+        so less than 1 there); 0: none.
     balance_kp, balance_ki
         Elevator per rad (and per rad s) of energy balance rate error (at the reference
         dynamic pressure: scheduled).
@@ -176,6 +181,7 @@ class Autopilot:
     max_acceleration_mps2: float
     energy_kp: float
     energy_ki: float
+    throttle_feed_forward: float
     balance_kp: float
     balance_ki: float
     pitch_rate_kd: float
@@ -213,6 +219,7 @@ def default_autopilot(gains: Gains, trim: TrimPoint) -> Autopilot:
         max_acceleration_mps2=1.0,
         energy_kp=1.0,
         energy_ki=0.3,
+        throttle_feed_forward=1.0,
         balance_kp=gains.gamma_kp / 2.0,
         balance_ki=gains.gamma_ki / 2.0,
         pitch_rate_kd=gains.pitch_rate_kd,
@@ -358,6 +365,7 @@ _AUTOPILOT: _Spec = {  # optional table, every key optional
     "max_acceleration_mps2": _NUMBER,
     "energy_kp": _GAIN,
     "energy_ki": _GAIN,
+    "throttle_feed_forward": _Field(float, 0.0, 1.0, low_closed=True, high_closed=True),
     "balance_kp": _GAIN,
     "balance_ki": _GAIN,
     "pitch_rate_kd": _GAIN,

@@ -1,4 +1,5 @@
-"""Inner-loop step responses and the coordinated-bank finding, on real JSBSim.
+"""The classic inner loop's step responses and the coordinated-bank finding, on real
+JSBSim (the TECS loop and the comparisons of both: tests/test_tecs.py).
 
 Step metrics: rise time is 10 % -> 90 % of the step, overshoot is the peak beyond the step in
 percent of the step, steady error is the mean error over the last 3 s of the window. Bounds
@@ -54,12 +55,12 @@ BOUNDS = {
 
 @pytest.fixture(scope="module")
 def aircraft_by_name():
-    """One built aircraft per model, reused by every test of this module."""
+    """One built aircraft per model (classic loop), reused by every test of this module."""
     built: dict[str, Aircraft] = {}
 
     def get(name: str) -> Aircraft:
         if name not in built:
-            built[name] = Aircraft(load_profile(name))
+            built[name] = Aircraft(load_profile(name), autopilot="classic")
         return built[name]
 
     yield get
@@ -183,7 +184,7 @@ def test_gravity_aware_bank_holds_altitude_kinematic_bank_spirals_down(aircraft_
     steep = dataclasses.replace(
         profile, envelope=dataclasses.replace(profile.envelope, max_bank_rad=math.pi / 2)
     )
-    with Aircraft(steep) as kinematic:
+    with Aircraft(steep, autopilot="classic") as kinematic:
         d_max, _, nz_max = _turn(kinematic, math.pi / 2, 30.0)
     assert d_max > 500.0
     assert nz_max > 3.0

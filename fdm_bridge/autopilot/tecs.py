@@ -145,7 +145,7 @@ def _climb_limits(profile: AircraftProfile) -> tuple[str, str]:
     (``""`` without a table)."""
     env, ap = profile.envelope, profile.autopilot_settings
     data = profile.climb_table
-    if data is None:
+    if data is None or ap.throttle_feed_forward == 0.0:
         constant_climb = env.max_climb_gamma_rad - ap.climb_margin_rad
         parts = function(TECS.max_climb_rad, v(constant_climb))
         parts += function(TECS.max_descent_rad, v(env.max_descent_gamma_rad))
@@ -175,8 +175,8 @@ def _climb_limits(profile: AircraftProfile) -> tuple[str, str]:
         ),
         function(
             gain,
-            f"<quotient>{v(data.max_throttle)}<max><sum>{prop(climb)}{prop(descent)}</sum>"
-            f"{v(MIN_ENERGY_RANGE_RAD)}</max></quotient>",
+            f"<quotient>{v(ap.throttle_feed_forward * data.max_throttle)}<max><sum>"
+            f"{prop(climb)}{prop(descent)}</sum>{v(MIN_ENERGY_RANGE_RAD)}</max></quotient>",
         ),
     ]
     return "".join(parts), gain
@@ -304,6 +304,21 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
     turn_ff = f"<product>{operand(k['turn-compensation'])}{turn}</product>"
     throttle, elevator = _pid_name("throttle"), _pid_name("elevator")
     a_max_g = ap.max_acceleration_mps2 / G0_MPS2
+
+    def accel_room(limit: str, op: str) -> str:
+        """The acceleration (in g) the energy left at the climb (``op`` difference) or
+        descent (``op`` sum) limit allows: ``(2 - w) * max(limit -+ gamma_d, 0) + (w - 1) *
+        a_max``, capped at ``a_max``: at speed weight 1 the throttle alone accelerates (the
+        elevator does not trade height for a speed step), with speed priority the elevator
+        does."""
+        close = op.replace("<", "</")
+        room = positive_part(f"{op}{limit}{gamma_d}{close}")
+        blended = (
+            f"<sum><product><difference>{v(2.0)}{w}</difference>{room}</product>"
+            f"<product><difference>{w}{v(1.0)}</difference>{v(a_max_g)}</product></sum>"
+        )
+        return f"<min>{blended}{v(a_max_g)}</min>"
+
     return "".join(
         [
             function("dnf/lon/gamma-clipped-rad", prop(REF.gamma_rad), clip=(f"-{descent}", climb)),
@@ -314,10 +329,14 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
                 f"<difference>{prop(STATE.vt_fps)}{prop(TECS_START.vt_fps)}</difference>",
             ),
             derivative(TECS.vdot_fps2, "dnf/tecs/airspeed-change-fps", VDOT_FILTER_S),
+            function(TECS.speed_weight, weight),
             function(
                 TECS.vdot_demand_g,
-                f"<product>{v(ap.speed_gain_per_s / G0_MPS2)}{airspeed_error}</product>",
-                clip=(-a_max_g, a_max_g),
+                clamp(
+                    f"<product>{v(ap.speed_gain_per_s / G0_MPS2)}{airspeed_error}</product>",
+                    f"<product>{v(-1.0)}{accel_room(prop(descent), '<sum>')}</product>",
+                    accel_room(prop(climb), "<difference>"),
+                ),
             ),
             # throttle on the total energy rate
             function(
@@ -351,7 +370,6 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
                 "dnf/tecs/pitch-rate-change",
                 1.0 / ap.pitch_washout_s,
             ),  # fmt: skip
-            function(TECS.speed_weight, weight),
             function(TECS.protection, protection),
             function(
                 TECS.balance_error,
