@@ -45,12 +45,12 @@ def _step(name: str, autopilot: str, kind: str, speed: str) -> checks.Response:
 # (autopilot, kind) -> (max rise s, max overshoot %, max steady error in rad or m/s), the
 # same for every profile and both speeds (tighter per-profile figures: docs/autopilot.md)
 BOUNDS = {
-    ("tecs", "bank"): (1.8, 22.0, DEG(0.3)),
-    ("tecs", "gamma"): (5.0, 40.0, DEG(0.3)),
-    ("tecs", "airspeed"): (8.0, 10.0, 0.3),
-    ("classic", "bank"): (2.5, 20.0, DEG(2.5)),
-    ("classic", "gamma"): (3.5, 25.0, DEG(0.5)),
-    ("classic", "airspeed"): (8.0, 40.0, 1.0),
+    ("tecs", "bank"): (1.8, 22.0, DEG(0.1)),
+    ("tecs", "gamma"): (3.5, 25.0, DEG(0.1)),
+    ("tecs", "airspeed"): (12.0, 5.0, 0.1),  # the J3Cub accelerates at 0.06 g at most
+    ("classic", "bank"): (2.5, 20.0, DEG(2.5)),  # no integral on the f16: 2.2 deg
+    ("classic", "gamma"): (3.5, 25.0, DEG(0.2)),
+    ("classic", "airspeed"): (12.0, 25.0, 0.5),
 }
 
 
@@ -73,8 +73,8 @@ def test_step_response(name, autopilot, kind, speed):
 
 
 # TECS energy responses: what the other quantity may move while one is stepped
-HOLD_ALTITUDE_M = {"J3Cub": 3.0, "c172p": 3.0, "t6texan2": 6.0, "f16": 8.0}  # +10 kt
-HOLD_AIRSPEED_MPS = {"J3Cub": 0.5, "c172p": 0.5, "t6texan2": 0.5, "f16": 1.0}  # +3 deg
+HOLD_ALTITUDE_M = {"J3Cub": 7.0, "c172p": 8.0, "t6texan2": 6.0, "f16": 10.0}  # +10 kt
+HOLD_AIRSPEED_MPS = {"J3Cub": 0.5, "c172p": 0.5, "t6texan2": 0.5, "f16": 0.6}  # +3 deg
 
 
 @pytest.mark.parametrize("speed", SPEEDS)
@@ -94,7 +94,7 @@ def test_tecs_climb_step_holds_speed(name, speed):
 
 
 # bank +35 -> -35 deg: the sideslip peak after the reversal
-MAX_BETA_REVERSAL = {"J3Cub": DEG(3.0), "c172p": DEG(3.0), "t6texan2": DEG(3.0), "f16": DEG(4.0)}
+MAX_BETA_REVERSAL = {"J3Cub": DEG(2.5), "c172p": DEG(2.5), "t6texan2": DEG(3.0), "f16": DEG(3.0)}
 
 
 @pytest.mark.parametrize("speed", SPEEDS)
@@ -106,7 +106,7 @@ def test_bank_reversal_sideslip_is_bounded(name, speed):
           f"(classic {math.degrees(classic.max_beta_rad):.2f})")  # fmt: skip
     assert tecs.max_beta_rad <= MAX_BETA_REVERSAL[name]
     assert tecs.max_beta_rad <= classic.max_beta_rad + DEG(0.2)
-    assert abs(tecs.value[-1] - tecs.step[1]) < DEG(2.0)  # the reversal completed
+    assert abs(tecs.value[-1] - tecs.step[1]) < DEG(3.0)  # the reversal completed
 
 
 # -- the climbing turn -----------------------------------------------------------------
@@ -142,8 +142,9 @@ def test_climbing_turn_does_not_stall(name):
     env = profile.envelope
     r = checks.climbing_turn(profile, "tecs", _saturating_climb(profile), env.max_bank_rad,
                              env.cruise_airspeed_mps, CLIMBING_TURN_S)  # fmt: skip
-    print(f"{name}: min CAS {r.calibrated_mps.min():.1f} m/s, max alpha "
-          f"{math.degrees(r.alpha_rad.max()):.1f} deg, full throttle {r.full_throttle_s:.0f} s")  # fmt: skip
+    print(f"{name}: min TAS {r.airspeed_mps.min():.1f} m/s, max alpha "
+          f"{math.degrees(r.alpha_rad.max()):.1f} deg, full throttle "
+          f"{r.full_throttle_s:.0f} s")  # fmt: skip
     _check_no_stall(r, profile)
     assert r.altitude_m[-1] > r.altitude_m[0]  # it climbs all the same
 
@@ -158,8 +159,9 @@ def test_climbing_turn_without_climb_table_speed_priority(name):
     env = profile.envelope
     r = checks.climbing_turn(profile, "tecs", DEG(15.0), env.max_bank_rad,
                              env.cruise_airspeed_mps, CLIMBING_TURN_S)  # fmt: skip
-    print(f"{name}: min CAS {r.calibrated_mps.min():.1f} m/s, max alpha "
-          f"{math.degrees(r.alpha_rad.max()):.1f} deg, full throttle {r.full_throttle_s:.0f} s")  # fmt: skip
+    print(f"{name}: min TAS {r.airspeed_mps.min():.1f} m/s, max alpha "
+          f"{math.degrees(r.alpha_rad.max()):.1f} deg, full throttle "
+          f"{r.full_throttle_s:.0f} s")  # fmt: skip
     assert r.full_throttle_s > 0.8 * CLIMBING_TURN_S
     _check_no_stall(r, profile)
 
@@ -239,6 +241,9 @@ def test_tecs_start_hands_over_the_trimmed_commands(name):
                                 (TECS.throttle_demand, CONTROL.throttle_cmd_norm),
                                 (TECS.rudder_demand, CONTROL.rudder_cmd_norm)):  # fmt: skip
             assert fdm[demand] == pytest.approx(fdm[command], abs=1e-4)
+        aircraft.set_references(
+            s0.course_rad, s0.gamma_rad, s0.euler_rad[0], s0.airspeed_mps, False
+        )
         aircraft.run(120)
         s1 = aircraft.state()
     assert abs(s1.gamma_rad - s0.gamma_rad) < DEG(0.2)

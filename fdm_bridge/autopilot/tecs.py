@@ -142,10 +142,10 @@ def _climb_limits(profile: AircraftProfile) -> tuple[str, str]:
     """The slow channel's climb limits: components writing ``TECS.max_climb_rad`` (the
     table's climb less the margin) and ``TECS.max_descent_rad`` (both positive; the
     envelope's constants without a table), and the throttle feed-forward gain's property
-    (``""`` without a table)."""
+    (``""`` without a table or a feed-forward)."""
     env, ap = profile.envelope, profile.autopilot_settings
     data = profile.climb_table
-    if data is None or ap.throttle_feed_forward == 0.0:
+    if data is None:
         constant_climb = env.max_climb_gamma_rad - ap.climb_margin_rad
         parts = function(TECS.max_climb_rad, v(constant_climb))
         parts += function(TECS.max_descent_rad, v(env.max_descent_gamma_rad))
@@ -161,7 +161,7 @@ def _climb_limits(profile: AircraftProfile) -> tuple[str, str]:
         return table(rows, columns, layers, [[list(r) for r in layer] for layer in grid])
 
     climb, descent = f"{_SCHED}climb-rad", TECS.max_descent_rad
-    gain = f"{_SCHED}throttle-per-energy"
+    gain = f"{_SCHED}throttle-per-energy" if ap.throttle_feed_forward else ""
     parts = [
         function(
             bank,
@@ -173,12 +173,15 @@ def _climb_limits(profile: AircraftProfile) -> tuple[str, str]:
             TECS.max_climb_rad,
             f"<difference>{prop(climb)}{v(ap.climb_margin_rad)}</difference>",
         ),
-        function(
-            gain,
-            f"<quotient>{v(ap.throttle_feed_forward * data.max_throttle)}<max><sum>"
-            f"{prop(climb)}{prop(descent)}</sum>{v(MIN_ENERGY_RANGE_RAD)}</max></quotient>",
-        ),
     ]
+    if gain:
+        parts.append(
+            function(
+                gain,
+                f"<quotient>{v(ap.throttle_feed_forward * data.max_throttle)}<max><sum>"
+                f"{prop(climb)}{prop(descent)}</sum>{v(MIN_ENERGY_RANGE_RAD)}</max></quotient>",
+            )
+        )
     return "".join(parts), gain
 
 
