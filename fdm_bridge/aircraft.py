@@ -392,9 +392,11 @@ class Aircraft:
         aircraft would not repeat a fresh one. If JSBSim cannot trim the start asked, the
         starts of :func:`trim_fallbacks` are tried (each on a freshly loaded model) and
         :attr:`start_note` says which one flies (``fallback`` False: only the start
-        asked is tried). References are set to the trimmed
-        condition (course, gamma, bank, airspeed); the loops' integrators start at the
-        trimmed commands.
+        asked is tried). References are set to the trimmed condition (course, gamma,
+        bank, airspeed, course gain on); the loops' integrators start at the trimmed
+        commands (under TECS less what its feed-forwards add there: every command is the
+        trimmed one at t = 0). A piston engine's mixture is leaned for best power
+        (:mod:`fdm_bridge.autopilot.engine`).
 
         Raises
         ------

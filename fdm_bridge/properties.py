@@ -176,7 +176,6 @@ class TecsNames:
     balance_error: str = "dnf/tecs/balance-error"  # rad: the elevator's input
     max_climb_rad: str = "dnf/tecs/max-climb-rad"  # the climb table's limits here
     max_descent_rad: str = "dnf/tecs/max-descent-rad"
-    protection: str = "dnf/tecs/protection-rad"  # what alpha and n_z take off the balance
     elevator_demand: str = "dnf/elevator/demand"  # the actuators' inputs
     throttle_demand: str = "dnf/throttle/demand"
     rudder_demand: str = "dnf/rudder/demand"

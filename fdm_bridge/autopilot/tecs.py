@@ -1,32 +1,37 @@
 r"""The TECS inner loop (``autopilot = "tecs"``): total energy control, envelope
-protection, damping on body rates, gains scheduled with dynamic pressure.
+protection, damping on body rates, gains scheduled with dynamic pressure (the gains: the
+profile's ``[autopilot]`` table, :class:`fdm_bridge.profile.Autopilot`; docs/autopilot.md).
 
 Longitudinal: total energy control (Lambregts; the structure of the PX4 and ArduPilot
 fixed-wing TECS), in specific energy rates normalised by the airspeed (rad):
 
 * demands: the flight-path angle ``gamma_d = clip(gamma_ref, -max_descent, max_climb)``
-  (the climb table's sustained limits at the current airspeed, bank and altitude, less
-  ``climb_margin``; the envelope's constants without a table), slewed; the acceleration
-  ``Vdot_d = clip(K_V (V_ref - V), +-a_max)``;
-* throttle on the **total** energy rate: ``E_dot = gamma + Vdot / g``, PI on
-  ``clip(gamma_d + Vdot_d / g, -max_descent, max_climb) - E_dot`` plus, with a climb
-  table, the throttle the table predicts for the demand, linear between idle (the
-  sustained descent) and ``max_throttle`` (the sustained climb);
-* elevator on the energy **balance** rate: ``B_dot = (2 - w) gamma - w Vdot / g``, PI on
-  ``B_dot_d - B_dot`` with the speed weight ``w`` (``speed_weight``, 1: climb and speed
-  alike) rising to 2 (the elevator holds the speed alone: **speed priority**) as the
-  airspeed falls from ``underspeed_start`` to ``underspeed_full`` below its reference;
-  pitch damping on the body rate q, washed out (a steady turn's q is not fought); the
-  turn's extra lift as a feed-forward ``-K_turn (1 / cos(phi) - 1)``;
+  (the climb table's sustained limits at the current airspeed, bank and altitude, the
+  climb less ``climb_margin``; the envelope's constants without a table), slewed; the
+  airspeed reference slewed at ``a_max``; the acceleration ``Vdot_d = K_V (V_ref - V)``
+  within ``+-a_max`` and within the energy left at the limits (at speed weight 1 the
+  throttle alone accelerates: a speed step does not trade height);
+* throttle on the **total** energy rate ``E_dot = gamma + Vdot / g``: PI on
+  ``clip(gamma_d + Vdot_d / g, -max_descent, max_climb) - E_dot``, plus
+  ``throttle_feed_forward`` times the throttle the climb table predicts for the demand
+  (linear from idle at the sustained descent to ``max_throttle`` at the sustained climb);
+* elevator on the energy **balance** rate ``B_dot = (2 - w) gamma - w Vdot / g``: PI on
+  ``B_dot_d - B_dot`` (clipped to ``balance_limit``), the speed weight ``w``
+  (``speed_weight``, 1: climb and speed alike) rising to 2 (the elevator holds the speed
+  alone: **speed priority**) as the airspeed falls from ``underspeed_start`` to
+  ``underspeed_full`` below its reference; pitch damping on the body rate q, washed out
+  (a steady turn's q is not fought); the turn's extra lift as a feed-forward
+  ``-K_turn (1 / cos(phi) - 1)``;
 * protection: alpha above ``max_alpha - alpha_margin`` and n_z beyond ``[min_load_factor
-  + margin, max_load_factor - margin]`` are taken off the balance demand (through its
-  integrator: a limiter, not a kick), before the ``stall`` / ``upset`` statuses.
+  + margin, max_load_factor - margin]`` are taken off the balance demand beyond its clip
+  (through the integrator: a limiter, steady at ``balance_limit / gain`` beyond its
+  start), before the ``stall`` / ``upset`` statuses.
 
 The airspeed rate is the true airspeed's derivative, low-passed (``VDOT_FILTER_S``).
 
-Lateral: the classic bank loop (PI on the bank error, roll-rate damping) and sideslip
-loop, plus a yaw damper (the washed-out body yaw rate r to rudder) and an
-aileron-to-rudder interconnect.
+Lateral: the bank command slewed at ``max_roll_rate``; PI on the bank error with
+roll-rate damping; rudder: PI on the sideslip, an aileron-to-rudder interconnect and a
+yaw damper (the washed-out body yaw rate r).
 
 Schedule: for a ``surfaces`` FCS the loops' gains scale with ``f = sqrt(qbar_ref / qbar)``
 (a surface's authority over the roll rate and the flight-path angle grows with the
@@ -34,10 +39,13 @@ airspeed) and the turn compensation with ``f**2`` (the elevator for a given extr
 falls with the dynamic pressure); ``qbar_ref`` is the one of ``[autopilot]
 reference_airspeed``. A ``fbw`` stick asks a pitch rate (blended with g) and a roll rate
 of the aircraft's own FCS, whose response does not change with the airspeed: nothing is
-scheduled. The schedule, the climb limits and
-the feed-forward gain run in a slow channel (``SCHEDULE_HZ``).
+scheduled. The schedule, the climb limits and the feed-forward gain run in a slow channel
+(``SCHEDULE_HZ``).
 
-Sign conventions as in :mod:`fdm_bridge.autopilot`: +elevator pitches nose down.
+JSBSim's filters start from a zero input: the washouts and the derivative take the
+change since the trimmed start (``dnf/start/*``, written by
+:meth:`fdm_bridge.Aircraft.start`). Sign conventions as in :mod:`fdm_bridge.autopilot`:
++elevator pitches nose down.
 """
 
 import math
@@ -78,6 +86,7 @@ VDOT_FILTER_S = 0.2
 SCHEDULE_HZ = 10.0
 SCHEDULE_LIMITS = (0.5, 2.0)  # clip of f = sqrt(qbar_ref / qbar)
 MIN_ENERGY_RANGE_RAD = math.radians(1.0)  # floor of (climb + descent) in the feed-forward
+IDLE_THROTTLE = 1e-6
 
 DECLARED = (TECS_START.vt_fps, TECS_START.q_rad_sec, TECS_START.r_rad_sec)
 """Properties the TECS system declares (the starts its filters subtract)."""
@@ -87,14 +96,6 @@ _SCHED = "dnf/sched/"
 
 def _pid_name(surface: str) -> str:
     return getattr(TRIM, surface).removesuffix(INTEGRATOR_START)
-
-
-def _idle_trigger(command: str, high: float) -> str:
-    """An integrator hold for a command whose lower limit is 0 (JSBSim's ``saturated`` flag
-    only works with two non-zero limits)."""
-    out = prop(command)
-    at_limit = f"<or><ge>{out}{v(high)}</ge><le>{out}{v(0.0)}</le></or>"
-    return function("dnf/throttle/saturated", f"<ifthen>{at_limit}{v(1.0)}{v(0.0)}</ifthen>")
 
 
 def _schedule(profile: AircraftProfile) -> tuple[str, dict[str, str | float]]:
@@ -211,14 +212,14 @@ def _lateral(profile: AircraftProfile, k: dict[str, str | float]) -> str:
             k["roll-kd"],
             STATE.p_rad_sec,
             "dnf/aileron/command/saturated",
-        ),  # fmt: skip
+        ),
         actuator(
             "dnf/aileron/command",
             aileron,
             act.aileron_rate_per_s,
             (-1.0, 1.0),
             CONTROL.aileron_cmd_norm,
-        ),  # fmt: skip
+        ),
     ]
     yaw_damper = ""
     if ap.yaw_rate_kd:
@@ -239,7 +240,7 @@ def _lateral(profile: AircraftProfile, k: dict[str, str | float]) -> str:
             k["yaw-kd"] if yaw_damper else 0.0,
             yaw_damper,
             "dnf/rudder/command/saturated",
-        ),  # fmt: skip
+        ),
         function(
             TECS.rudder_demand,
             f"<sum>{prop(rudder)}<product>{v(ap.aileron_to_rudder)}"
@@ -251,7 +252,7 @@ def _lateral(profile: AircraftProfile, k: dict[str, str | float]) -> str:
             act.rudder_rate_per_s,
             (-1.0, 1.0),
             CONTROL.rudder_cmd_norm,
-        ),  # fmt: skip
+        ),
     ]
     return "".join(parts)
 
@@ -347,22 +348,22 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
                 f"<difference>{energy_demand}<sum>{prop(STATE.gamma_rad)}{vdot_g}</sum>"
                 f"</difference>",
             ),
-            _idle_trigger("dnf/throttle/command", act.max_throttle),
             pid(
                 throttle,
                 TECS.energy_rate_error,
                 ap.energy_kp,
                 ap.energy_ki,
-                trigger="dnf/throttle/saturated",
-            ),  # fmt: skip
+                trigger="dnf/throttle/command/saturated",
+            ),
             function(TECS.throttle_demand, f"<sum>{prop(throttle)}{throttle_ff}</sum>"),
+            # idle a hair above 0: JSBSim flags a saturated actuator only at non-zero limits
             actuator(
                 "dnf/throttle/command",
                 TECS.throttle_demand,
                 act.throttle_rate_per_s,
-                (0.0, act.max_throttle),
+                (IDLE_THROTTLE, act.max_throttle),
                 CONTROL.throttle_cmd_norm,
-            ),  # fmt: skip
+            ),
             # elevator on the energy balance rate, protections beyond its clip
             function(
                 "dnf/tecs/pitch-rate-change",
@@ -372,12 +373,10 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
                 "dnf/tecs/pitch-rate-washout",
                 "dnf/tecs/pitch-rate-change",
                 1.0 / ap.pitch_washout_s,
-            ),  # fmt: skip
-            function(TECS.protection, protection),
+            ),
             function(
                 TECS.balance_error,
-                f"<difference>{clamp(balance, v(-limit), v(limit))}"
-                f"{prop(TECS.protection)}</difference>",
+                f"<difference>{clamp(balance, v(-limit), v(limit))}{protection}</difference>",
             ),
             pid(
                 elevator,
@@ -387,7 +386,7 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
                 k["pitch-kd"],
                 "dnf/tecs/pitch-rate-washout",
                 "dnf/elevator/command/saturated",
-            ),  # fmt: skip
+            ),
             function(TECS.elevator_demand, f"<sum>{prop(elevator)}{turn_ff}</sum>"),
             actuator(
                 "dnf/elevator/command",
@@ -395,7 +394,7 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
                 act.elevator_rate_per_s,
                 (-1.0, 1.0),
                 CONTROL.elevator_cmd_norm,
-            ),  # fmt: skip
+            ),
         ]
     )
 
