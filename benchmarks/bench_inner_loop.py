@@ -8,9 +8,10 @@ All fly the same model for the same simulated time from the same trimmed start:
 * ``loop``: ``Aircraft.run`` with a guidance call at 20 Hz (``state_vector()`` plus
   ``set_references(...)``), as the closed loop runs it.
 
-Repeats interleave the autopilots, so that both see the same machine load;
-``tecs_vs_classic`` is the ratio of their ``loop`` speeds (1: the same cost). The last line
-is one JSON object of the figures.
+Repeats interleave the autopilots, so that both see the same machine load, and times are
+this process's CPU time (``time.process_time``: other processes on a shared machine do not
+count; the loops are single-threaded); ``tecs_vs_classic`` is the ratio of their ``loop``
+speeds (1: the same cost). The last line is one JSON object of the figures.
 """
 
 import json
@@ -26,23 +27,23 @@ from fdm_bridge.autopilot import AUTOPILOTS
 
 SIM_S = 60.0
 GUIDANCE_STEPS = 6
-REPEATS = 3
+REPEATS = 5
 
 
 def _timed(step, n_steps: int) -> float:
-    start = time.perf_counter()
+    start = time.process_time()
     for _ in range(n_steps):
         step()
-    return time.perf_counter() - start
+    return time.process_time() - start
 
 
 def _with_guidance(aircraft: Aircraft, n_steps: int) -> float:
-    start = time.perf_counter()
+    start = time.process_time()
     for k in range(n_steps // GUIDANCE_STEPS):
         n, e, d, bank, gamma, course, airspeed = aircraft.state_vector()
         aircraft.set_references(course + 0.2 * math.sin(0.01 * k), -0.001 * d, 0.0, airspeed)
         aircraft.run(GUIDANCE_STEPS)
-    return time.perf_counter() - start
+    return time.process_time() - start
 
 
 def _stock(name: str, n_steps: int) -> float:

@@ -26,12 +26,14 @@ from fdm_bridge.properties import (
     CONTROL,
     ENV,
     IC,
+    INTEGRATOR_START,
     LOOP,
     PISTON_ONLY,
     REF,
     STATE,
     TECS,
     TECS_NAMES,
+    TECS_OPTIONAL,
     TECS_START,
     TRIM,
     check_properties,
@@ -212,12 +214,13 @@ def _captured_stdout() -> Iterator[Callable[[], str]]:
             text.append(sink.read().decode(errors="replace"))
 
 
-# (integrator start, the actuator's input under TECS, the command): what start() hands over
+# (integrator start, the actuator's input under TECS if not the pid, the command): what
+# start() hands over
 _TRIMMED = (
-    (TRIM.aileron, TECS.aileron_demand, CONTROL.aileron_cmd_norm),
+    (TRIM.aileron, None, CONTROL.aileron_cmd_norm),
     (TRIM.elevator, TECS.elevator_demand, CONTROL.elevator_cmd_norm),
-    (TRIM.rudder, TECS.rudder_demand, CONTROL.rudder_cmd_norm),
-    (TRIM.throttle, TECS.throttle_demand, CONTROL.throttle_cmd_norm),
+    (TRIM.rudder, TECS_OPTIONAL.rudder_demand, CONTROL.rudder_cmd_norm),
+    (TRIM.throttle, TECS_OPTIONAL.throttle_demand, CONTROL.throttle_cmd_norm),
 )
 TRIM_FULL, TRIM_TURN = 1, 5  # simulation/do_simple_trim: straight flight, steady turn
 
@@ -458,8 +461,11 @@ class Aircraft:
         table's throttle, the interconnect) add at the trimmed condition. The pass runs
         with JSBSim's trim flag up, so that the actuators take the corrected commands
         without rate limit, as on their first run."""
+        manager = self._fdm.get_property_manager()
         for start, demand, _ in _TRIMMED:
-            self._set(start, 2.0 * trimmed[start] - self._get(demand))
+            if demand is None or not manager.hasNode(demand):
+                demand = start.removesuffix(INTEGRATOR_START)  # the pid is the input
+            self._set(start, 2.0 * trimmed[start] - self._fdm[demand])
         self._fdm.set_trim_status(True)
         try:
             self._fdm.run()

@@ -114,6 +114,9 @@ class Autopilot:
     ----------
     kind
         ``"tecs"`` or ``"classic"``: what flies when the scenario does not say.
+    loop_rate_hz
+        The rate the TECS channels run at inside JSBSim (a divisor of the simulation rate;
+        default: ``[actuators] loop_rate_hz``).
     reference_airspeed_mps
         The calibrated airspeed the gains below are stated at (the schedule scales them
         from there).
@@ -170,6 +173,7 @@ class Autopilot:
     """
 
     kind: str
+    loop_rate_hz: float
     reference_airspeed_mps: float
     max_roll_rate_rps: float
     bank_kp: float
@@ -201,13 +205,14 @@ class Autopilot:
     balance_limit_rad: float
 
 
-def default_autopilot(gains: Gains, trim: TrimPoint) -> Autopilot:
+def default_autopilot(gains: Gains, trim: TrimPoint, actuators: Actuators) -> Autopilot:
     """The ``[autopilot]`` of a profile that has none (or the keys it leaves out): the
     classic loop by default; TECS gains from the classic ``[gains]`` (the balance error of
     a pure climb step is twice the flight-path-angle error, hence half the gains), stated
     at the trim airspeed."""
     return Autopilot(
         kind="classic",
+        loop_rate_hz=actuators.loop_rate_hz,
         reference_airspeed_mps=trim.calibrated_airspeed_kts * 1852.0 / 3600.0,
         max_roll_rate_rps=math.radians(20.0),
         bank_kp=gains.bank_kp,
@@ -266,7 +271,7 @@ class AircraftProfile:
     @property
     def autopilot_settings(self) -> Autopilot:
         """The ``[autopilot]`` table, or its defaults."""
-        return self.autopilot or default_autopilot(self.gains, self.trim)
+        return self.autopilot or default_autopilot(self.gains, self.trim, self.actuators)
 
     def with_overrides(self, overrides: dict[str, Any], where: str = "") -> "AircraftProfile":
         """A copy with keys replaced, e.g. ``{"gains.bank_kp": 1.2, "metres_per_unit": 50}``
@@ -354,6 +359,7 @@ _ACTUATORS: _Spec = {
 _SECTIONS = {"trim": _TRIM, "envelope": _ENVELOPE, "gains": _GAINS, "actuators": _ACTUATORS}
 _AUTOPILOT: _Spec = {  # optional table, every key optional
     "kind": _Field(str),
+    "loop_rate_hz": _Field(float, 0.0, 1000.0, high_closed=True),
     "reference_airspeed_mps": _NUMBER,
     "max_roll_rate_deg_s": _NUMBER,
     "bank_kp": _GAIN,
@@ -523,6 +529,10 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
         upset_bank_rad=rad(env["upset_bank_deg"]),
     )
     gain_values = Gains(**gains)
+    actuator_values = Actuators(
+        **{k: v for k, v in actuators.items() if k != "gamma_ref_rate_deg_s"},
+        gamma_ref_rate_rps=rad(actuators["gamma_ref_rate_deg_s"]),
+    )
     climb = data.get(CLIMB_TABLE)
     return AircraftProfile(
         name=path.stem,
@@ -532,21 +542,22 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
         trim=TrimPoint(**trim),
         envelope=envelope,
         gains=gain_values,
-        actuators=Actuators(
-            **{k: v for k, v in actuators.items() if k != "gamma_ref_rate_deg_s"},
-            gamma_ref_rate_rps=rad(actuators["gamma_ref_rate_deg_s"]),
-        ),
+        actuators=actuator_values,
         source=path,
         capture=_capture(data.get("capture", {}), src),
         text=text,
-        autopilot=_autopilot(data["autopilot"], gain_values, TrimPoint(**trim), src)
+        autopilot=_autopilot(
+            data["autopilot"], gain_values, TrimPoint(**trim), actuator_values, src
+        )
         if "autopilot" in data
         else None,
         climb_table=None if climb is None else climb_table_from_toml(climb, src),
     )
 
 
-def _autopilot(table: Any, gains: Gains, trim: TrimPoint, src: str) -> Autopilot:
+def _autopilot(
+    table: Any, gains: Gains, trim: TrimPoint, actuators: Actuators, src: str
+) -> Autopilot:
     """The optional ``[autopilot]`` table: missing keys take :func:`default_autopilot`'s."""
     where = f"{src}: [autopilot]"
     if not isinstance(table, dict):
@@ -560,7 +571,7 @@ def _autopilot(table: Any, gains: Gains, trim: TrimPoint, src: str) -> Autopilot
     for key in ("alpha_margin_deg", "climb_margin_deg", "balance_limit_deg", "max_roll_rate_deg_s"):
         if key in v:
             v[key.replace("_deg", "_rad").replace("_rad_s", "_rps")] = math.radians(v.pop(key))
-    settings = dataclasses.replace(default_autopilot(gains, trim), **v)
+    settings = dataclasses.replace(default_autopilot(gains, trim, actuators), **v)
     if settings.underspeed_full_mps <= settings.underspeed_start_mps:
         raise ProfileError(
             f"{where} underspeed_full_mps: must be above underspeed_start_mps "

@@ -169,6 +169,7 @@ class TecsNames:
     """
 
     airspeed_ref_mps: str = "dnf/tecs/airspeed-ref-mps"  # slewed at max_acceleration
+    airspeed_error_mps: str = "dnf/tecs/airspeed-error-mps"  # the slewed reference - TAS
     vdot_fps2: str = "dnf/tecs/vdot-fps2"  # the measured airspeed rate, low-passed
     vdot_demand_g: str = "dnf/tecs/vdot-demand-g"  # the demanded one, in g
     energy_rate_error: str = "dnf/tecs/energy-rate-error"  # rad: the throttle's input
@@ -176,10 +177,17 @@ class TecsNames:
     balance_error: str = "dnf/tecs/balance-error"  # rad: the elevator's input
     max_climb_rad: str = "dnf/tecs/max-climb-rad"  # the climb table's limits here
     max_descent_rad: str = "dnf/tecs/max-descent-rad"
-    elevator_demand: str = "dnf/elevator/demand"  # the actuators' inputs
+    elevator_demand: str = "dnf/elevator/demand"  # the actuator's input
+
+
+@dataclass(frozen=True)
+class TecsOptionalNames:
+    """Actuator inputs the TECS loop has only where a feed-forward adds to a pid (the
+    throttle with a climb table's feed-forward, the rudder with the interconnect); else
+    the pid (``TRIM`` less :data:`INTEGRATOR_START`) is the input. Checked when present."""
+
     throttle_demand: str = "dnf/throttle/demand"
     rudder_demand: str = "dnf/rudder/demand"
-    aileron_demand: str = "dnf/aileron/pid"
 
 
 IC = InitialConditionNames()
@@ -191,6 +199,7 @@ TRIM = TrimStartNames()
 LOOP = LoopOutputNames()
 TECS_START = TecsStartNames()
 TECS = TecsNames()
+TECS_OPTIONAL = TecsOptionalNames()
 
 PISTON_ONLY: tuple[str, ...] = (CONTROL.magneto_cmd,)
 """Properties that exist only on piston-engined models."""

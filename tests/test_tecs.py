@@ -20,7 +20,7 @@ from fdm_bridge.autopilot import AUTOPILOTS, checks
 from fdm_bridge.build import inner_loop_fingerprint
 from fdm_bridge.climb_table import remove_section
 from fdm_bridge.profile import profile_from_text
-from fdm_bridge.properties import CONTROL, TECS
+from fdm_bridge.properties import CONTROL, INTEGRATOR_START, TECS, TECS_OPTIONAL, TRIM
 
 PROFILES = ("J3Cub", "c172p", "f16", "t6texan2")
 SPEEDS = ("floor", "cruise")
@@ -237,10 +237,14 @@ def test_tecs_start_hands_over_the_trimmed_commands(name):
                                    gamma_rad=DEG(1.0), bank_rad=DEG(20.0))  # fmt: skip
         s0 = aircraft.start(initial)
         fdm = aircraft._fdm
-        for demand, command in ((TECS.elevator_demand, CONTROL.elevator_cmd_norm),
-                                (TECS.throttle_demand, CONTROL.throttle_cmd_norm),
-                                (TECS.rudder_demand, CONTROL.rudder_cmd_norm)):  # fmt: skip
-            assert fdm[demand] == pytest.approx(fdm[command], abs=1e-4)
+        has = fdm.get_property_manager().hasNode
+        for demand, pid, command in (
+            (TECS.elevator_demand, TRIM.elevator, CONTROL.elevator_cmd_norm),
+            (TECS_OPTIONAL.throttle_demand, TRIM.throttle, CONTROL.throttle_cmd_norm),
+            (TECS_OPTIONAL.rudder_demand, TRIM.rudder, CONTROL.rudder_cmd_norm),
+        ):
+            actuator_input = demand if has(demand) else pid.removesuffix(INTEGRATOR_START)
+            assert fdm[actuator_input] == pytest.approx(fdm[command], abs=1e-4)
         aircraft.set_references(
             s0.course_rad, s0.gamma_rad, s0.euler_rad[0], s0.airspeed_mps, False
         )

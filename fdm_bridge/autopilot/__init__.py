@@ -13,11 +13,13 @@ bank, true airspeed; written by :meth:`fdm_bridge.Aircraft.set_references`):
 Both lean a piston engine's mixture for best power with altitude
 (:mod:`~fdm_bridge.autopilot.engine`).
 
-The channels run inside JSBSim at the profile's ``loop_rate_hz`` (before the aircraft's own
-FCS), and only while ``dnf/ref/enable`` is non-zero (the channels' ``execute`` property):
-the trim runs on the aircraft alone, and the loop's components cost nothing. (Switched off
-in flight, the commands would keep their last values and the integrators their state;
-nothing does that: each start reloads the model.)
+The channels run inside JSBSim at the profile's ``loop_rate_hz`` (``[actuators]`` for the
+classic loop, ``[autopilot]`` for TECS: 30 Hz, which makes its 25 components cost what the
+classic loop's 16 cost at 60 Hz), before the aircraft's own FCS, and only while
+``dnf/ref/enable`` is non-zero (the channels' ``execute`` property): the trim runs on the
+aircraft alone, and the loop's components cost nothing. (Switched off in flight, the
+commands would keep their last values and the integrators their state; nothing does that:
+each start reloads the model.)
 
 Every integrator starts at the trimmed command (``.../initial-integrator-value``, written by
 :meth:`fdm_bridge.Aircraft.start`), every surface command goes through an ``<actuator>``
@@ -38,19 +40,24 @@ AUTOPILOTS = AUTOPILOT_KINDS
 """The inner loops :func:`system_xml` builds."""
 
 
-def execrate(profile: AircraftProfile, dt_s: float) -> int:
-    """JSBSim steps per inner-loop run: ``round(1 / (dt_s * loop_rate_hz))``.
+def execrate(profile: AircraftProfile, dt_s: float, autopilot: str = "classic") -> int:
+    """JSBSim steps per inner-loop run: ``round(1 / (dt_s * loop_rate_hz))``, the rate of
+    ``[actuators]`` (classic) or of ``[autopilot]`` (TECS).
 
     Raises
     ------
     ProfileError
-        If ``loop_rate_hz`` does not divide the simulation rate.
+        If the loop rate does not divide the simulation rate.
     """
-    rate = round(1.0 / (dt_s * profile.actuators.loop_rate_hz))
-    if rate < 1 or abs(rate * dt_s * profile.actuators.loop_rate_hz - 1.0) > 1e-9:
+    if autopilot == "tecs":
+        hz, table = profile.autopilot_settings.loop_rate_hz, "autopilot"
+    else:
+        hz, table = profile.actuators.loop_rate_hz, "actuators"
+    rate = round(1.0 / (dt_s * hz))
+    if rate < 1 or abs(rate * dt_s * hz - 1.0) > 1e-9:
         raise ProfileError(
-            f"{profile.source}: [actuators] loop_rate_hz: must divide the JSBSim rate "
-            f"{1.0 / dt_s:g} Hz (e.g. 30, 40, 60, 120), got {profile.actuators.loop_rate_hz:g}"
+            f"{profile.source}: [{table}] loop_rate_hz: must divide the JSBSim rate "
+            f"{1.0 / dt_s:g} Hz (e.g. 30, 40, 60, 120), got {hz:g}"
         )
     return rate
 
@@ -65,7 +72,7 @@ def system_xml(profile: AircraftProfile, dt_s: float, autopilot: str = "classic"
     ProfileError
         An unknown autopilot, or a loop rate that does not divide the simulation rate.
     """
-    rate = execrate(profile, dt_s)
+    rate = execrate(profile, dt_s, autopilot)
     declared = (REF.enable, REF.course_enable, REF.course_rad, REF.gamma_rad, REF.bank_rad)
     declared += (REF.airspeed_mps,)
     on = f'execute="{REF.enable}" execrate="{rate}"'

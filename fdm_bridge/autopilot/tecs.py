@@ -72,6 +72,7 @@ from fdm_bridge.properties import (
     REF,
     STATE,
     TECS,
+    TECS_OPTIONAL,
     TECS_START,
     TRIM,
 )
@@ -83,7 +84,7 @@ PA_PER_PSF = 47.880259
 RHO0_KGPM3 = 1.225
 MIN_COS_BANK = 0.3
 VDOT_FILTER_S = 0.2
-SCHEDULE_HZ = 10.0
+SCHEDULE_HZ = 5.0
 SCHEDULE_LIMITS = (0.5, 2.0)  # clip of f = sqrt(qbar_ref / qbar)
 MIN_ENERGY_RANGE_RAD = math.radians(1.0)  # floor of (climb + descent) in the feed-forward
 IDLE_THROTTLE = 1e-6
@@ -195,8 +196,9 @@ def _lateral(profile: AircraftProfile, k: dict[str, str | float]) -> str:
     parts = [
         function(
             "dnf/lat/bank-clipped-rad",
-            f"<sum>{prop(REF.bank_rad)}<product>{prop(REF.course_enable)}"
-            f"{v(g.course_to_bank)}{course_err}</product></sum>",
+            # ifthen evaluates one branch: no trigonometry while the course gain is off
+            f"<sum>{prop(REF.bank_rad)}<ifthen>{prop(REF.course_enable)}<product>"
+            f"{v(g.course_to_bank)}{course_err}</product>{v(0.0)}</ifthen></sum>",
             clip=(-env.max_bank_rad, env.max_bank_rad),
         ),
         slew(LOOP.bank_cmd_rad, "dnf/lat/bank-clipped-rad", ap.max_roll_rate_rps),
@@ -241,14 +243,21 @@ def _lateral(profile: AircraftProfile, k: dict[str, str | float]) -> str:
             yaw_damper,
             "dnf/rudder/command/saturated",
         ),
-        function(
-            TECS.rudder_demand,
-            f"<sum>{prop(rudder)}<product>{v(ap.aileron_to_rudder)}"
-            f"{prop(CONTROL.aileron_cmd_norm)}</product></sum>",
-        ),
+    ]
+    rudder_demand = rudder  # the pid alone, unless the interconnect adds to it
+    if ap.aileron_to_rudder:
+        rudder_demand = TECS_OPTIONAL.rudder_demand
+        parts.append(
+            function(
+                TECS_OPTIONAL.rudder_demand,
+                f"<sum>{prop(rudder)}<product>{v(ap.aileron_to_rudder)}"
+                f"{prop(CONTROL.aileron_cmd_norm)}</product></sum>",
+            )
+        )
+    parts += [
         actuator(
             "dnf/rudder/command",
-            TECS.rudder_demand,
+            rudder_demand,
             act.rudder_rate_per_s,
             (-1.0, 1.0),
             CONTROL.rudder_cmd_norm,
@@ -262,7 +271,7 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
     env, act, ap = profile.envelope, profile.actuators, profile.autopilot_settings
     climb, descent = TECS.max_climb_rad, TECS.max_descent_rad
     mps = f"<product>{v(FPS_TO_MPS)}{prop(STATE.vt_fps)}</product>"
-    airspeed_error = f"<difference>{prop(TECS.airspeed_ref_mps)}{mps}</difference>"  # m/s
+    airspeed_error = prop(TECS.airspeed_error_mps)
     vdot_g = f"<product>{v(FPS_TO_MPS / G0_MPS2)}{prop(TECS.vdot_fps2)}</product>"
     gamma_d = prop(LOOP.gamma_cmd_rad)
     # total energy rate demand, inside what the aircraft sustains here
@@ -271,18 +280,14 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
         f"<product>{v(-1.0)}{prop(descent)}</product>",
         prop(climb),
     )
-    throttle_ff = (  # linear between idle (the sustained descent) and the sustained climb
-        f"<product>{prop(ff_gain)}<sum>{energy_demand}{prop(descent)}</sum></product>"
-        if ff_gain
-        else v(0.0)
-    )
-    w0 = ap.speed_weight
-    underspeed = (
-        f"<quotient><difference>{airspeed_error}{v(ap.underspeed_start_mps)}</difference>"
-        f"{v(ap.underspeed_full_mps - ap.underspeed_start_mps)}</quotient>"
-    )
+    # linear between idle (the sustained descent) and the sustained climb
+    throttle_ff = f"<product>{prop(ff_gain)}<sum>{energy_demand}{prop(descent)}</sum></product>"
+    # speed weight: from speed_weight to 2 between the underspeed thresholds (a table
+    # lookup: one node, clamped at its ends; the expression cost 0.2 us a step)
     weight = (
-        f"<sum>{v(w0)}<product>{v(2.0 - w0)}{clamp(underspeed, v(0.0), v(1.0))}</product></sum>"
+        f"<table><independentVar>{TECS.airspeed_error_mps}</independentVar><tableData>\n"
+        f"{ap.underspeed_start_mps!r} {ap.speed_weight!r}\n{ap.underspeed_full_mps!r} 2.0\n"
+        f"</tableData></table>"
     )
     w = prop(TECS.speed_weight)
     alpha_p = env.max_alpha_rad - ap.alpha_margin_rad
@@ -311,7 +316,7 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
 
     def accel_room(limit: str, op: str) -> str:
         """The acceleration (in g) the energy left at the climb (``op`` difference) or
-        descent (``op`` sum) limit allows: ``(2 - w) * max(limit -+ gamma_d, 0) + (w - 1) *
+        descent (``op`` sum) limit allows, ``(2 - w) max(limit -+ gamma_d, 0) + (w - 1)
         a_max``, capped at ``a_max``: at speed weight 1 the throttle alone accelerates (the
         elevator does not trade height for a speed step), with speed priority the elevator
         does."""
@@ -333,6 +338,10 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
                 f"<difference>{prop(STATE.vt_fps)}{prop(TECS_START.vt_fps)}</difference>",
             ),
             derivative(TECS.vdot_fps2, "dnf/tecs/airspeed-change-fps", VDOT_FILTER_S),
+            function(
+                TECS.airspeed_error_mps,
+                f"<difference>{prop(TECS.airspeed_ref_mps)}{mps}</difference>",
+            ),
             function(TECS.speed_weight, weight),
             function(
                 TECS.vdot_demand_g,
@@ -355,11 +364,19 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
                 ap.energy_ki,
                 trigger="dnf/throttle/command/saturated",
             ),
-            function(TECS.throttle_demand, f"<sum>{prop(throttle)}{throttle_ff}</sum>"),
+            *(
+                [
+                    function(
+                        TECS_OPTIONAL.throttle_demand, f"<sum>{prop(throttle)}{throttle_ff}</sum>"
+                    )
+                ]
+                if ff_gain
+                else []
+            ),
             # idle a hair above 0: JSBSim flags a saturated actuator only at non-zero limits
             actuator(
                 "dnf/throttle/command",
-                TECS.throttle_demand,
+                TECS_OPTIONAL.throttle_demand if ff_gain else throttle,
                 act.throttle_rate_per_s,
                 (IDLE_THROTTLE, act.max_throttle),
                 CONTROL.throttle_cmd_norm,
