@@ -124,9 +124,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_envelope(args: argparse.Namespace) -> int:
+    from dnfsim.envelope import run_envelope
+
+    for path in run_envelope(args.aircraft, args.out, write=not args.no_write,
+                             fly_checks=not args.no_checks):  # fmt: skip
+        print(path)
+    return 0
+
+
 def _cmd_identify(args: argparse.Namespace) -> int:
     from dnfsim.jsonio import write_json
     from dnfsim.ladder.identify import identify, simulate_all
+    from dnfsim.ladder.reduced import reduced_limits
     from dnfsim.plots.common import save
     from dnfsim.plots.ladder import identification
     from fdm_bridge import load_profile
@@ -135,7 +145,9 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     result, responses = identify(profile, args.autopilot, use_cache=False)
     args.out.mkdir(parents=True, exist_ok=True)
     written = [write_json(args.out / "identified.json", result.as_dict())]
-    model = simulate_all(result.params, responses)
+    model = simulate_all(
+        result.params, responses, reduced_limits(profile, result.autopilot, result.params)
+    )
     figure = identification(responses, model, profile.name, result.residuals)
     written.append(save(figure, args.out / "identification.png"))
     rows = [(k, f"{v:.4g}") for k, v in dataclasses.asdict(result.params).items()]
@@ -400,6 +412,31 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _run_options(p, "out/run")
     p.set_defaults(func=_cmd_run)
+
+    p = command(
+        "envelope",
+        "measure an aircraft's sustained climb and descent on JSBSim and write them into its "
+        "profile",
+        "  dnfsim envelope --aircraft c172p --out out/envelope-c172p\n"
+        "  dnfsim envelope --aircraft my-c172p.toml --no-write",
+    )
+    p.add_argument(
+        "--aircraft",
+        default="c172p",
+        help=f"a bundled profile ({aircraft}) or the path of your own .toml",
+    )
+    p.add_argument("--out", type=Path, default=Path("out/envelope"), help="figures folder")
+    p.add_argument(
+        "--no-write",
+        action="store_true",
+        help="measure and draw only: leave the profile file as it is",
+    )
+    p.add_argument(
+        "--no-checks",
+        action="store_true",
+        help="skip the step responses and the climbing turn flown with the table",
+    )
+    p.set_defaults(func=_cmd_envelope)
 
     p = command(
         "identify",

@@ -32,6 +32,7 @@ from dnfsim.log.writer import RunLog
 from fdm_bridge import AircraftProfile, FlightModelError, load_profile
 from fdm_bridge.flight import (
     aircraft_finish_line,
+    autopilot_of,
     fly,
     geo_reference,
     initial_condition,
@@ -287,7 +288,7 @@ class _Plan:
                 "aircraft": self.profile.name,
                 "metres_per_unit": self.mpu,
                 "geo_reference": [ref.lat_rad, ref.lon_rad, ref.h_m],  # the workspace centre
-                "autopilot": {"jsbsim": self.scenario.flight.autopilot or "classic"},
+                "autopilot": {"jsbsim": autopilot_of(self.scenario, self.profile)},
             }
         return params
 
@@ -375,13 +376,13 @@ class _Plan:
         if kind == "reduced":
             from dnfsim.ladder.identify import identify  # scipy.optimize: only when needed
 
-            identified, flown = identify(profile, s.flight.autopilot)
+            identified, flown = identify(profile, autopilot_of(s, profile))
             if flown is not None:
                 self.warn(
                     f"identified the reduced model of the {profile.name} from JSBSim "
                     "(cached for the next runs)"
                 )
-            return fly_reduced(s, profile, law, identified.params)
+            return fly_reduced(s, profile, law, identified.params, identified.autopilot)
         observer = self._flight_observer(run_log, "jsbsim")
         try:
             flight = fly(s, profile, observer=observer, law=law)
@@ -403,7 +404,9 @@ def preflight_warnings(
 
     * the law's speed at the start is negligible: the vehicle will not move in the
       duration (the rule: ``|u(start)| * duration`` below 1e-6 of the distance to the target);
-    * the bottom of the workspace, scaled, lies below the terrain (sea level).
+    * the bottom of the workspace, scaled, lies below the terrain (sea level);
+    * the start or the target lies outside the altitude band of the profile's climb table
+      (its limits are clamped at the band's edge there).
 
     Each is ``FIELD: problem`` (the scenario file is named where it is shown).
     """
@@ -428,4 +431,16 @@ def preflight_warnings(
                 f"km up, the radius {radius_km:.3g} km): a path through the lower part ends on "
                 "the ground"
             )
+        table = profile.climb_table
+        if table is not None:
+            lo, hi = table.altitude_band_m
+            for field, z in (("start.position", scenario.start_ned[2]),
+                             ("target.position", scenario.target_ned[2])):  # fmt: skip
+                h = ref.h_m - z * mpu
+                if not lo <= h <= hi:
+                    out.append(
+                        f"{field}: at {h / 1000:.3g} km it lies outside the {lo / 1000:.3g} .. "
+                        f"{hi / 1000:.3g} km the {profile.name}'s climb table was measured in "
+                        "(its limits are taken at the nearest edge)"
+                    )
     return out

@@ -24,8 +24,15 @@ import numpy as np
 from fdm_bridge.aircraft import RECORD_FIELDS, RECORD_TO_SI, Aircraft, InitialCondition
 from fdm_bridge.flight_result import LOOP_FLAGS, FlightResult
 from fdm_bridge.frames import GeoReference
-from fdm_bridge.guidance import AirState, Guidance, GuidanceLimits, GuidanceSettings, Reference
-from fdm_bridge.profile import AircraftProfile
+from fdm_bridge.guidance import (
+    AirState,
+    ClimbLimits,
+    Guidance,
+    GuidanceLimits,
+    GuidanceSettings,
+    Reference,
+)
+from fdm_bridge.profile import AircraftProfile, gamma_tolerance
 from nav import Command, Scenario, ScenarioError, wrap_angle
 from nav.control import clamp
 from nav.environment import GUST_FRAMES, derive_seed
@@ -95,18 +102,24 @@ def geo_reference(scenario: Scenario, profile: AircraftProfile, mpu: float) -> G
 
 def initial_condition(scenario: Scenario, profile: AircraftProfile) -> InitialCondition:
     """Where :func:`fly` starts ``scenario``: its start position, scaled, its azimuth as the
-    course over ground, its elevation and bank clipped into the profile's sustained
-    flight-path range and bank limit (:meth:`FlightResult.start_summary` says what was
-    clipped), in the scenario's steady wind."""
+    course over ground, its bank clipped into the bank limit and its elevation into the
+    sustained flight-path range at the trim airspeed, that bank and the start's altitude
+    (:func:`climb_limits_of`; :meth:`FlightResult.start_summary` says what was clipped), in
+    the scenario's steady wind."""
     mpu = metres_per_unit(scenario, profile)
     env = profile.envelope
     bank, gamma, course = scenario.start_attitude
+    bank = clamp(wrap_angle(bank), -env.max_bank_rad, env.max_bank_rad)
+    ref = geo_reference(scenario, profile, mpu)
+    cas = profile.trim.calibrated_airspeed_kts * 1852.0 / 3600.0
+    limits = climb_limits_of(profile, autopilot_of(scenario, profile))
+    descent, climb = limits(cas, bank, ref.h_m - scenario.start_ned[2] * mpu)
     return InitialCondition(
-        ref=geo_reference(scenario, profile, mpu),
+        ref=ref,
         p_ned_m=tuple(c * mpu for c in scenario.start_ned),
         course_rad=course,
-        gamma_rad=clamp(gamma, -env.max_descent_gamma_rad, env.max_climb_gamma_rad),
-        bank_rad=clamp(wrap_angle(bank), -env.max_bank_rad, env.max_bank_rad),
+        gamma_rad=clamp(gamma, -descent, climb),
+        bank_rad=bank,
         wind_ned_mps=scenario.environment.wind_ned_mps,
     )
 
@@ -115,7 +128,7 @@ def aircraft_finish_line(scenario: Scenario, profile: AircraftProfile) -> Finish
     """The finish line of every model flown for ``profile``: the scenario's ``[flight]``
     keys, else the profile's ``[capture]`` table."""
     cap = profile.capture
-    return finish_line(scenario, cap.radius, cap.heading_tolerance_rad, cap.gamma_tolerance_rad)
+    return finish_line(scenario, cap.radius, cap.heading_tolerance_rad, gamma_tolerance(profile))
 
 
 def vehicle_limits(profile: AircraftProfile, mpu: float) -> VehicleLimits:
@@ -123,14 +136,45 @@ def vehicle_limits(profile: AircraftProfile, mpu: float) -> VehicleLimits:
     lim = limits_of(profile)
     cruise = lim.cruise_airspeed_mps
     rate = min(lim.g_tan_max_bank / cruise, lim.max_turn_rate_rps)
+    descent, climb = climb_limits_of(profile, profile.autopilot_settings.kind)(
+        cruise, 0.0, profile.trim.altitude_m
+    )  # at cruise, wings level, at the trim altitude
     return VehicleLimits(
         floor_speed=lim.floor_airspeed_mps / mpu,
         cruise_speed=cruise / mpu,
         max_turn_rate=rate,
         min_turn_radius=cruise / rate / mpu,
-        max_climb=lim.max_climb_gamma_rad,
-        max_descent=lim.max_descent_gamma_rad,
+        max_climb=climb,
+        max_descent=descent,
     )
+
+
+def autopilot_of(scenario: Scenario, profile: AircraftProfile) -> str:
+    """The inner loop that flies ``scenario`` on ``profile``: the scenario's, else the
+    profile's default."""
+    return scenario.flight.autopilot or profile.autopilot_settings.kind
+
+
+def climb_limits_of(profile: AircraftProfile, autopilot: str) -> ClimbLimits:
+    """The sustained flight-path range at (calibrated airspeed, bank, altitude) that the
+    guidance adapter clips to, and the inner loop itself: for TECS on a profile with a
+    measured climb table, the table's climb less the autopilot's ``climb_margin`` (the
+    throttle keeps some authority) and its descent, within the envelope's constants; else
+    the envelope's constants (the classic loop's clip)."""
+    env = profile.envelope
+    climb, descent = env.max_climb_gamma_rad, env.max_descent_gamma_rad
+    table = profile.climb_table
+    if table is None or autopilot != "tecs":
+        return lambda cas, bank, h: (descent, climb)
+    margin = profile.autopilot_settings.climb_margin_rad
+    lookup = table.limits
+
+    def limits(cas: float, bank: float, h: float) -> tuple[float, float]:
+        down, up = lookup(cas, bank, h)
+        down = min(down, descent)
+        return down, max(min(up - margin, climb), -down)
+
+    return limits
 
 
 def guidance_settings(
@@ -144,6 +188,7 @@ def guidance_settings(
         dt_s,
         scenario.flight.bank,
         scenario.flight.lateral,
+        climb_limits_of(profile, autopilot_of(scenario, profile)),
     )
 
 

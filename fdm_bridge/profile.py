@@ -95,11 +95,13 @@ class Actuators:
 class Capture:
     """When a flight counts as at the target: the first entry into a sphere of ``radius``
     (workspace units) is ``arrived`` with heading and flight-path-angle errors inside the
-    tolerances, ``captured`` otherwise. A scenario's ``[flight]`` values override these."""
+    tolerances, ``captured`` otherwise. A scenario's ``[flight]`` values override these.
+    ``gamma_tolerance_rad`` ``None`` takes the envelope's: the smaller of the sustained
+    climb and descent (a flight-path angle the aircraft holds is no misalignment)."""
 
     radius: float = 5.0
     heading_tolerance_rad: float = math.radians(15.0)
-    gamma_tolerance_rad: float = math.radians(10.0)
+    gamma_tolerance_rad: float | None = None
 
 
 @dataclass(frozen=True)
@@ -599,3 +601,12 @@ def _capture(table: Any, src: str) -> Capture:
         if "gamma_tolerance_deg" in v
         else default.gamma_tolerance_rad,
     )
+
+
+def gamma_tolerance(profile: AircraftProfile) -> float:
+    """The flight-path-angle tolerance of ``arrived``: the ``[capture]`` table's, else the
+    smaller of the envelope's sustained climb and descent."""
+    if profile.capture.gamma_tolerance_rad is not None:
+        return profile.capture.gamma_tolerance_rad
+    env = profile.envelope
+    return min(env.max_climb_gamma_rad, env.max_descent_gamma_rad)

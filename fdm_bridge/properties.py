@@ -75,7 +75,10 @@ class StateNames:
     thetadot_rad_sec: str = "velocities/thetadot-rad_sec"
     qbar_psf: str = "aero/qbar-psf"
     pressure_psf: str = "atmosphere/P-psf"
-    nz_g: str = "accelerations/Nz"
+    nx_g: str = "accelerations/Nx"  # specific force along body x / g0 (the accelerometer)
+    ny_g: str = "accelerations/Ny"  # ... along body y
+    nz_g: str = "accelerations/Nz"  # ... along body -z (the normal load factor)
+    gravity_fps2: str = "accelerations/gravity-ft_sec2"
     wow: str = "gear/wow"
     fbz_gear_lbs: str = "forces/fbz-gear-lbs"
     total_wind_north_fps: str = "atmosphere/total-wind-north-fps"  # steady + gusts +
@@ -170,7 +173,8 @@ class TecsNames:
 
     airspeed_ref_mps: str = "dnf/tecs/airspeed-ref-mps"  # slewed at max_acceleration
     airspeed_error_mps: str = "dnf/tecs/airspeed-error-mps"  # the slewed reference - TAS
-    vdot_fps2: str = "dnf/tecs/vdot-fps2"  # the measured airspeed rate, low-passed
+    vdot_fps2: str = "dnf/tecs/vdot-fps2"  # the airspeed rate, complementary filtered
+    airspeed_change_fps: str = "dnf/tecs/airspeed-estimate-change-fps"  # its integral
     vdot_demand_g: str = "dnf/tecs/vdot-demand-g"  # the demanded one, in g
     energy_rate_error: str = "dnf/tecs/energy-rate-error"  # rad: the throttle's input
     speed_weight: str = "dnf/tecs/speed-weight"  # 0..2; 2: the elevator holds the speed

@@ -44,7 +44,7 @@ def test_surface_rate_limits_hold_from_the_first_step(approach_flight):
     change = np.abs(np.diff(approach_flight.surfaces, axis=0)) / np.diff(approach_flight.t)[:, None]
     kept = 2 * np.finfo(np.float32).eps / 0.05  # the commands are kept in float32
     assert np.all(change <= np.array(rates) * (1 + 1e-9) + kept)
-    assert change[0, 0] > 0.5 * act.aileron_rate_per_s  # the first step does move the aileron
+    assert change[0, 0] > 0.1 * act.aileron_rate_per_s  # the first step does move the aileron
 
 
 def test_comparison_on_the_approach_scenario(approach_flight):

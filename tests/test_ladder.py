@@ -13,7 +13,13 @@ import nav
 from dnfsim.ladder import RUNGS
 from dnfsim.ladder.envelope import EnvelopeVehicle, fly_envelope, helix_step
 from dnfsim.ladder.identify import identify, simulate_all
-from dnfsim.ladder.reduced import ReducedParams, ReducedVehicle, fly_reduced
+from dnfsim.ladder.reduced import (
+    ReducedLimits,
+    ReducedParams,
+    ReducedVehicle,
+    fly_reduced,
+    reduced_limits,
+)
 from dnfsim.runner import run_case
 from fdm_bridge import load_profile
 from fdm_bridge.flight import vehicle_limits
@@ -80,8 +86,6 @@ def _params(**kw):
         airspeed_tau_s=3.0,
         climb_max_rad=0.1,
         descent_max_rad=0.12,
-        gamma_cmd_min_rad=-0.12,
-        gamma_cmd_max_rad=0.1,
     )
     return ReducedParams(**(base | kw))
 
@@ -92,7 +96,7 @@ def test_reduced_rung_step_responses_follow_its_parameters():
     first order after the slew; an airspeed step beyond the excess power: the acceleration
     g (sin(gamma_max) - sin(gamma))."""
     p = _params(roll_rate_max_rps=10.0)
-    v = ReducedVehicle(p, p.limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, 0.0)
+    v = ReducedVehicle(p, ReducedLimits(p.limits, p.limits), [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, 0.0)
     peak, dt = 0.0, 0.05
     bank = math.radians(5.0)
     for _ in range(400):
@@ -104,11 +108,11 @@ def test_reduced_rung_step_responses_follow_its_parameters():
     before = v.heading
     v.advance(_ref(bank=bank, airspeed=50.0), dt, (0.0, 0.0, 0.0), 1000.0)
     assert (v.heading - before) / dt == pytest.approx(G0_MPS2 * math.tan(bank) / 50.0, rel=1e-6)
-    g = ReducedVehicle(p, p.limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, 0.0)
+    g = ReducedVehicle(p, ReducedLimits(p.limits, p.limits), [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, 0.0)
     for _ in range(200):
         g.advance(_ref(gamma=0.05, airspeed=50.0), dt, (0.0, 0.0, 0.0), 1000.0)
     assert g.gamma_air == pytest.approx(0.05, rel=1e-6) and not g.saturated
-    s = ReducedVehicle(p, p.limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, 0.0)
+    s = ReducedVehicle(p, ReducedLimits(p.limits, p.limits), [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, 0.0)
     s.advance(_ref(gamma=0.0, airspeed=80.0), dt, (0.0, 0.0, 0.0), 1000.0)
     assert s.saturated
     assert (s.airspeed - 50.0) / dt == pytest.approx(G0_MPS2 * math.sin(0.1), rel=1e-9)
@@ -127,7 +131,7 @@ def test_identification_reproduces_the_jsbsim_step_responses(identified):
     p = result.params
     assert 0.5 < p.bank_omega_rps < 5 and 0.3 < p.bank_zeta < 1.5
     # the figure's curves are the model on the manoeuvres that were flown
-    model = simulate_all(p, responses)
+    model = simulate_all(p, responses, reduced_limits(load_profile("c172p"), result.autopilot, p))
     bank = responses["bank"]
     assert math.degrees(np.sqrt(np.mean((model["bank"][:, 0] - bank.bank) ** 2))) == (
         pytest.approx(res["bank"]["bank_deg"])
@@ -154,7 +158,7 @@ def test_reduced_rung_with_the_law_off_flies_straight_and_trimmed(c172p, identif
         s.target_ned,
         s.target_azimuth,
     )
-    flight = fly_reduced(s, c172p, law, identified[0].params)
+    flight = fly_reduced(s, c172p, law, identified[0].params, identified[0].autopilot)
     assert flight.status == "timeout"
     np.testing.assert_allclose(flight.course_rad, math.pi / 2, atol=1e-9)
     np.testing.assert_allclose(flight.gamma_rad, 0.0, atol=1e-9)
@@ -168,8 +172,8 @@ def test_rungs_are_deterministic_and_the_same_law_flies_every_rung(c172p, identi
     law = make_law("dnf", s, vehicle_limits(c172p, c172p.metres_per_unit))
     a, b = fly_envelope(s, c172p, law), fly_envelope(s, c172p, law)
     assert np.array_equal(a.p_ned_m, b.p_ned_m) and a.summary() == b.summary()
-    r1 = fly_reduced(s, c172p, law, identified[0].params)
-    r2 = fly_reduced(s, c172p, law, identified[0].params)
+    r1 = fly_reduced(s, c172p, law, identified[0].params, identified[0].autopilot)
+    r2 = fly_reduced(s, c172p, law, identified[0].params, identified[0].autopilot)
     assert np.array_equal(r1.p_ned_m, r2.p_ned_m)
     assert a.model == "envelope:c172p" and r1.model == "reduced:c172p"
     assert a.status == r1.status == "arrived"

@@ -31,9 +31,16 @@ def _flown_start(profile_name, attitude_deg):
     return profile, initial, state, note
 
 
-def _sustained(profile):
-    env = profile.envelope
-    return -env.max_descent_gamma_rad, env.max_climb_gamma_rad
+def _sustained(profile, scenario):
+    """The start's sustained range: the climb table at the trim airspeed, wings level and
+    the start altitude (what the adapter and TECS clip to)."""
+    from fdm_bridge.flight import autopilot_of, climb_limits_of, geo_reference
+
+    mpu = profile.metres_per_unit
+    h = geo_reference(scenario, profile, mpu).h_m - scenario.start_ned[2] * mpu
+    cas = profile.trim.calibrated_airspeed_kts * 1852 / 3600
+    descent, climb = climb_limits_of(profile, autopilot_of(scenario, profile))(cas, 0.0, h)
+    return -descent, climb
 
 
 @pytest.mark.parametrize("name", PROFILES)
@@ -44,7 +51,7 @@ def _sustained(profile):
 )
 def test_start_flight_path_angle_and_course(name, attitude_deg):
     profile, initial, state, note = _flown_start(name, attitude_deg)
-    lo, hi = _sustained(profile)
+    lo, hi = _sustained(profile, _scenario(attitude_deg))
     asked = math.radians(attitude_deg[1])
     expected = min(max(asked, lo), hi)
     assert initial.gamma_rad == pytest.approx(expected, abs=1e-12)

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from fdm_bridge import Aircraft, GeoReference, InitialCondition, ProfileError, load_profile
+from fdm_bridge.aircraft import KT_TO_MPS
 from fdm_bridge.autopilot import AUTOPILOTS, checks
 from fdm_bridge.build import inner_loop_fingerprint
 from fdm_bridge.climb_table import remove_section
@@ -178,6 +179,35 @@ def test_classic_climbing_turn_stalls_the_c172p():
 
 
 # -- envelope protection ---------------------------------------------------------------
+# -- turbulence ---------------------------------------------------------------------------
+MODERATE = 4  # JSBSim's Milspec severity
+
+
+@pytest.mark.parametrize("name", PROFILES)
+def test_tecs_in_moderate_turbulence_adds_little_to_what_the_air_does(name):
+    """A minute of level flight in moderate turbulence (two seeds): the TECS loop stays
+    inside the envelope and spreads the load factor at most twice as far as the classic loop
+    (an energy loop flies the airspeed's gusts too: 1.2 .. 1.8 times measured; its airspeed
+    rate, once differentiated from the gusty airspeed, pitched the c172p through -0.5 ..
+    3.4 g, and a Dutch roll of the J3Cub's sideslip loop stalled it)."""
+    profile = _profile(name)
+    env = profile.envelope
+    cas = profile.trim.calibrated_airspeed_kts * KT_TO_MPS
+    for seed in (102, 103):
+        tecs = checks.turbulent_hold(profile, "tecs", MODERATE, seed, cas)
+        classic = checks.turbulent_hold(profile, "classic", MODERATE, seed, cas)
+        spread = [float(np.abs(r.load_factor - 1.0).max()) for r in (tecs, classic)]
+        print(f"{name} seed {seed}: max |n_z - 1| tecs {spread[0]:.2f}, classic {spread[1]:.2f}")
+        assert tecs.stalled_at_s is None
+        assert (
+            env.min_load_factor
+            < tecs.load_factor.min()
+            <= tecs.load_factor.max()
+            < env.max_load_factor
+        )
+        assert spread[0] <= 2.0 * spread[1]
+
+
 def _fly(profile, autopilot, refs_of, seconds):
     """Fly ``refs_of(s0)`` references from the trim point; (max alpha, min n_z, max n_z)."""
     with Aircraft(profile, autopilot=autopilot) as aircraft:

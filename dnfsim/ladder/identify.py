@@ -32,9 +32,14 @@ import orjson
 import platformdirs
 from scipy.optimize import least_squares
 
-from dnfsim.ladder.reduced import ReducedParams, simulate_response
+from dnfsim.ladder.reduced import (
+    ReducedLimits,
+    ReducedParams,
+    reduced_limits,
+    simulate_response,
+)
+from fdm_bridge.build import inner_loop_fingerprint
 from fdm_bridge.guidance import G0_MPS2
-from fdm_bridge.inner_loop import system_xml
 from fdm_bridge.profile import AircraftProfile
 from fdm_bridge.step_responses import StepResponse, fly_step_responses
 
@@ -80,7 +85,7 @@ def cache_key(profile: AircraftProfile, autopilot: str) -> str:
         jsbsim.__version__,
         autopilot,
         profile.text,
-        system_xml(profile, 1.0 / 120.0),
+        inner_loop_fingerprint(profile, autopilot),
     ):
         digest.update(part.encode() + b"\0")
     return digest.hexdigest()[:32]
@@ -95,24 +100,22 @@ def _start(response: StepResponse) -> tuple[float, float, float]:
     return response.bank[0], response.gamma[0], response.airspeed[0]
 
 
-def _residual(
-    params: ReducedParams, response: StepResponse, column: int, scale: float, limits=None
-) -> np.ndarray:
-    model = simulate_response(
+def _model(params: ReducedParams, limits: ReducedLimits, response: StepResponse) -> np.ndarray:
+    return simulate_response(
         params,
-        limits or params.limits,
+        limits,
         response.t,
         response.reference,
         _start(response),
         float(response.altitude[0]),
     )
-    flown = np.column_stack([response.bank, response.gamma, response.airspeed])
-    return (model[:, column] - flown[:, column]) / scale
 
 
-def fit(responses: dict[str, StepResponse], profile: AircraftProfile) -> tuple[ReducedParams, dict]:
-    """The reduced parameters fitted to the manoeuvres, and the residuals (see the module
-    docstring)."""
+def fit(
+    responses: dict[str, StepResponse], profile: AircraftProfile, autopilot: str
+) -> tuple[ReducedParams, dict]:
+    """The reduced parameters fitted to the manoeuvres flown by ``autopilot``, and the
+    residuals (see the module docstring)."""
     env = profile.envelope
     p = ReducedParams(
         bank_omega_rps=2.0,
@@ -123,20 +126,20 @@ def fit(responses: dict[str, StepResponse], profile: AircraftProfile) -> tuple[R
         airspeed_tau_s=5.0,
         climb_max_rad=env.max_climb_gamma_rad,
         descent_max_rad=env.max_descent_gamma_rad,
-        gamma_cmd_min_rad=-env.max_descent_gamma_rad,
-        gamma_cmd_max_rad=env.max_climb_gamma_rad,
     )
 
     def solve(names, x0, lo, hi, response, column, scale):
+        flown = (response.bank, response.gamma, response.airspeed)[column]
+
         def f(x):
-            return _residual(
-                dataclasses.replace(p, **dict(zip(names, x, strict=True))), response, column, scale
-            )
+            q = dataclasses.replace(p, **dict(zip(names, x, strict=True)))
+            return (
+                _model(q, reduced_limits(profile, autopilot, q), response)[:, column] - flown
+            ) / scale
 
         sol = least_squares(f, x0, bounds=(lo, hi), x_scale="jac")
         return dict(zip(names, (float(v) for v in sol.x), strict=True))
 
-    bank = responses["bank"]
     p = dataclasses.replace(
         p,
         **solve(
@@ -144,12 +147,11 @@ def fit(responses: dict[str, StepResponse], profile: AircraftProfile) -> tuple[R
             (2.0, 0.7, math.radians(30)),
             (0.2, 0.1, math.radians(2)),
             (20.0, 3.0, math.radians(300)),
-            bank,
+            responses["bank"],
             0,
             math.radians(1),
         ),
     )
-    gamma = responses["gamma"]
     p = dataclasses.replace(
         p,
         **solve(
@@ -157,7 +159,7 @@ def fit(responses: dict[str, StepResponse], profile: AircraftProfile) -> tuple[R
             (1.0, p.gamma_rate_max_rps),
             (0.05, math.radians(0.2)),
             (20.0, math.radians(60)),
-            gamma,
+            responses["gamma"],
             1,
             math.radians(0.1),
         ),
@@ -168,20 +170,12 @@ def fit(responses: dict[str, StepResponse], profile: AircraftProfile) -> tuple[R
     late = climb.t >= climb.t[-1] - 25.0
     excess = np.mean(v[late] * (np.sin(g[late]) + v_dot[late] / G0_MPS2))
     p = dataclasses.replace(p, climb_max_rad=float(math.asin(excess / np.mean(v[late]))))
-    speed = responses["airspeed"]
     p = dataclasses.replace(
-        p, **solve(("airspeed_tau_s",), (5.0,), (0.2,), (120.0,), speed, 2, 1.0)
+        p, **solve(("airspeed_tau_s",), (5.0,), (0.2,), (120.0,), responses["airspeed"], 2, 1.0)
     )
     residuals = {}
-    for name, response in responses.items():
-        model = simulate_response(
-            p,
-            p.limits,
-            response.t,
-            response.reference,
-            _start(response),
-            float(response.altitude[0]),
-        )
+    for name, model in simulate_all(p, responses, reduced_limits(profile, autopilot, p)).items():
+        response = responses[name]
         residuals[name] = {
             "bank_deg": _rms(np.degrees(model[:, 0] - response.bank)),
             "gamma_deg": _rms(np.degrees(model[:, 1] - response.gamma)),
@@ -213,7 +207,7 @@ def identify(
         except (orjson.JSONDecodeError, KeyError, TypeError):
             pass  # a damaged cache entry: identify again
     responses = fly_step_responses(profile, autopilot)
-    params, residuals = fit(responses, profile)
+    params, residuals = fit(responses, profile, autopilot)
     result = Identification(params, residuals, profile.name, autopilot, key)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")  # batch workers may race
@@ -223,12 +217,7 @@ def identify(
 
 
 def simulate_all(
-    params: ReducedParams, responses: dict[str, StepResponse]
+    params: ReducedParams, responses: dict[str, StepResponse], limits: ReducedLimits
 ) -> dict[str, np.ndarray]:
     """The model's [bank, gamma, airspeed] on each manoeuvre (what the figure draws)."""
-    return {
-        name: simulate_response(
-            params, params.limits, r.t, r.reference, _start(r), float(r.altitude[0])
-        )
-        for name, r in responses.items()
-    }
+    return {name: _model(params, limits, r) for name, r in responses.items()}

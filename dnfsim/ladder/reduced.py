@@ -59,12 +59,34 @@ class ReducedParams:
     airspeed_tau_s: float
     climb_max_rad: float  # sustained climb at full throttle (without a climb table)
     descent_max_rad: float  # sustained descent at idle (the profile's envelope)
-    gamma_cmd_min_rad: float  # the inner loop's clip of its gamma command (the profile's)
-    gamma_cmd_max_rad: float
 
     def limits(self, cas_mps: float, bank_rad: float, altitude_m: float) -> tuple[float, float]:
         """The constant climb limits (the signature of a climb table's lookup)."""
         return self.descent_max_rad, self.climb_max_rad
+
+
+@dataclass(frozen=True)
+class ReducedLimits:
+    """What bounds the model's flight-path angle at (calibrated airspeed, bank, altitude):
+    ``command``, what the inner loop clips its gamma command to, and ``energy``, the
+    sustained climb and descent at the throttle's stops, which bound the airspeed change."""
+
+    command: ClimbLimits
+    energy: ClimbLimits
+
+
+def reduced_limits(
+    profile: AircraftProfile, autopilot: str, params: ReducedParams
+) -> ReducedLimits:
+    """The limits of ``profile`` flown by ``autopilot``: the command clip of
+    :func:`fdm_bridge.flight.climb_limits_of`; the energy limits of its measured climb
+    table, else the identified constant climb."""
+    from fdm_bridge.flight import climb_limits_of
+
+    table = profile.climb_table
+    return ReducedLimits(
+        climb_limits_of(profile, autopilot), table.limits if table else params.limits
+    )
 
 
 class ReducedVehicle:
@@ -73,14 +95,14 @@ class ReducedVehicle:
     def __init__(
         self,
         params: ReducedParams,
-        climb_limits: ClimbLimits,
+        limits: ReducedLimits,
         p_ned_m: list[float],
         heading: float,
         gamma_air: float,
         airspeed: float,
         bank: float,
     ):
-        self.params, self.climb_limits = params, climb_limits
+        self.params, self.limits = params, limits
         self.p_ned_m = list(p_ned_m)
         self.heading, self.gamma_air, self.airspeed, self.bank = heading, gamma_air, airspeed, bank
         self.bank_rate = 0.0
@@ -123,11 +145,13 @@ def step_response(
         rate = v.bank_rate + accel * dt
         v.bank_rate = max(-p.roll_rate_max_rps, min(p.roll_rate_max_rps, rate))
         v.bank += v.bank_rate * dt
+        cas = v.airspeed * cas_per_tas
         slew = p.gamma_rate_max_rps * dt
-        wanted = max(p.gamma_cmd_min_rad, min(p.gamma_cmd_max_rad, gamma_ref))
+        down, up = v.limits.command(cas, v.bank, altitude_m)
+        wanted = max(-down, min(up, gamma_ref))
         v.gamma_cmd += max(-slew, min(slew, wanted - v.gamma_cmd))
         v.gamma_air += (v.gamma_cmd - v.gamma_air) * dt / p.gamma_tau_s
-        descent, climb = v.climb_limits(v.airspeed * cas_per_tas, v.bank, altitude_m)
+        descent, climb = v.limits.energy(cas, v.bank, altitude_m)
         sin_g = math.sin(v.gamma_air)
         lo, hi = G0_MPS2 * (-math.sin(descent) - sin_g), G0_MPS2 * (math.sin(climb) - sin_g)
         v_dot = (airspeed_ref - v.airspeed) / p.airspeed_tau_s
@@ -148,7 +172,7 @@ def step_response(
 
 def simulate_response(
     params: ReducedParams,
-    climb_limits: ClimbLimits,
+    limits: ReducedLimits,
     t: np.ndarray,
     reference: np.ndarray,
     start: tuple[float, float, float],
@@ -158,7 +182,7 @@ def simulate_response(
     (N, >=3) references [gamma, bank, airspeed] are held from each sample to the next,
     starting at ``start`` = (bank, gamma, airspeed) (what identification fits)."""
     bank, gamma, airspeed = start
-    v = ReducedVehicle(params, climb_limits, [0.0, 0.0, 0.0], 0.0, gamma, airspeed, bank)
+    v = ReducedVehicle(params, limits, [0.0, 0.0, 0.0], 0.0, gamma, airspeed, bank)
     cas_per_tas = 1.0 / tas_per_cas(altitude_m)
     out = np.empty((len(t), 3))
     for i in range(len(t)):
@@ -181,11 +205,11 @@ def fly_reduced(
     profile: AircraftProfile,
     law: Law,
     params: ReducedParams,
-    climb_limits: ClimbLimits | None = None,
+    autopilot: str,
     observer=None,
 ) -> FlightResult:
-    """Fly ``scenario`` on the reduced rung of ``profile`` with the identified ``params``."""
-    vehicle = ReducedVehicle(
-        params, climb_limits or params.limits, **start_state(scenario, profile)
-    )
+    """Fly ``scenario`` on the reduced rung of ``profile`` with the parameters identified
+    for ``autopilot``."""
+    limits = reduced_limits(profile, autopilot, params)
+    vehicle = ReducedVehicle(params, limits, **start_state(scenario, profile))
     return fly_point_mass(scenario, profile, vehicle, "reduced", law, observer)

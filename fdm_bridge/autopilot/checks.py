@@ -1,4 +1,5 @@
-"""Checks of an inner loop on JSBSim: step responses, bank reversals and the climbing turn.
+"""Checks of an inner loop on JSBSim: step responses, bank reversals, the climbing turn and
+level flight held in turbulence.
 
 Each check starts the aircraft trimmed in level flight at a calibrated airspeed (the
 floor speed of the guidance or the cruise speed), writes references the way the closed
@@ -30,6 +31,7 @@ AIRSPEED_STEP_MPS = 10.0 * KT_TO_MPS  # calibrated
 REVERSAL_BANK_RAD = math.radians(35.0)
 STEP_WINDOW_S = {"bank": 20.0, "gamma": 20.0, "airspeed": 30.0, "reversal": 20.0}
 STEPS = tuple(STEP_WINDOW_S)
+TURBULENCE_HOLD_S = 60.0
 
 
 def floor_airspeed_mps(profile: AircraftProfile) -> float:
@@ -149,7 +151,7 @@ def _fly(aircraft: Aircraft, s0, kind: str, seconds: float, refs, changes, cas_m
     }
     stalled = None
     key = {"bank": "bank_rad", "reversal": "bank_rad", "climbing_turn": "bank_rad"}.get(
-        kind, "gamma_rad" if kind == "gamma" else "airspeed_mps"
+        kind, "gamma_rad" if kind in ("gamma", "turbulence") else "airspeed_mps"
     )
     count = n
     for k in range(n):
@@ -249,3 +251,28 @@ def climbing_turn(
             "course_gain_enabled": False,
         }
         return _fly(aircraft, s0, "climbing_turn", seconds, refs, {}, calibrated_airspeed_mps, True)
+
+
+def turbulent_hold(
+    profile: AircraftProfile,
+    autopilot: str,
+    severity: int,
+    seed: int,
+    calibrated_airspeed_mps: float,
+    seconds: float = TURBULENCE_HOLD_S,
+) -> Response:
+    """Hold trimmed level flight (the start's course, gamma 0, bank 0, the trim airspeed)
+    in Milspec Dryden turbulence of ``severity`` (JSBSim's 3 light, 4 moderate) with this
+    ``seed``: what the loop does with air it cannot predict (``value``: gamma; the load
+    factor's spread is the measure, an inner loop should not add to what the air does)."""
+    aircraft, s0 = _start(profile, autopilot, calibrated_airspeed_mps)
+    with aircraft:
+        aircraft.start_turbulence(severity, 0.0, seed)
+        refs = {
+            "course_rad": s0.course_rad,
+            "gamma_rad": 0.0,
+            "bank_rad": 0.0,
+            "airspeed_mps": s0.airspeed_mps,
+            "course_gain_enabled": False,
+        }
+        return _fly(aircraft, s0, "turbulence", seconds, refs, {}, calibrated_airspeed_mps, True)

@@ -87,13 +87,19 @@ def washout(name: str, signed_input: str, corner_rps: float) -> str:
     )
 
 
-def derivative(name: str, signed_input: str, time_constant_s: float) -> str:
-    """A ``<lead_lag_filter>`` s / (tau s + 1): the derivative of the input, low-passed
-    (same first-run caveat as :func:`washout`)."""
+def lag(name: str, signed_input: str, corner_rps: float) -> str:
+    """A ``<lag_filter>`` corner / (s + corner): a first-order low pass (same first-run
+    caveat as :func:`washout`)."""
     return (
-        f'<lead_lag_filter name="{name}"><input>{signed_input}</input><c1>1.0</c1>'
-        f"<c2>0.0</c2><c3>{time_constant_s!r}</c3><c4>1.0</c4></lead_lag_filter>"
+        f'<lag_filter name="{name}"><input>{signed_input}</input>'
+        f"<c1>{corner_rps!r}</c1></lag_filter>"
     )
+
+
+def integrator(name: str, signed_input: str, gain: float) -> str:
+    """An ``<integrator>``: ``gain`` times the integral of the input from 0 at the first
+    run (trapezoidal, over the channel's own time step)."""
+    return f'<integrator name="{name}"><input>{signed_input}</input><c1>{gain!r}</c1></integrator>'
 
 
 def table(

@@ -27,7 +27,15 @@ fixed-wing TECS), in specific energy rates normalised by the airspeed (rad):
   (through the integrator: a limiter, steady at ``balance_limit / gain`` beyond its
   start), before the ``stall`` / ``upset`` statuses.
 
-The airspeed rate is the true airspeed's derivative, low-passed (``VDOT_FILTER_S``).
+The airspeed and its rate are complementary filtered (the second-order filter of
+ArduPilot's TECS speed estimate): the rate is the inertial acceleration along the air
+velocity (the accelerometer and gravity, projected with alpha and beta) plus
+``sqrt(2) w (V - V_hat)`` plus ``w**2`` times its integral, and ``V_hat`` the rate's
+integral (``w``: ``AIRSPEED_FILTER_RPS``). Below ``w`` the true airspeed rules (the
+integral removes a bias of the projection), above it the aircraft's own acceleration: turbulence
+moves the measured airspeed by metres per second within tenths of a second, which the
+aircraft's mass does not follow; its derivative (4 m/s^2 RMS in light turbulence on the
+c172p) fed to the elevator pitched the aircraft through -0.5 .. 3 g.
 
 Lateral: the bank command slewed at ``max_roll_rate``; PI on the bank error with
 roll-rate damping; rudder: PI on the sideslip, an aileron-to-rudder interconnect and a
@@ -53,8 +61,9 @@ import math
 from fdm_bridge.autopilot.components import (
     actuator,
     clamp,
-    derivative,
     function,
+    integrator,
+    lag,
     operand,
     pid,
     positive_part,
@@ -79,11 +88,13 @@ from fdm_bridge.properties import (
 
 FPS_TO_MPS = 0.3048
 G0_MPS2 = 9.80665
+G0_FPS2 = G0_MPS2 / FPS_TO_MPS  # JSBSim's standard gravity: Nx, Nz are specific force / g0
 KT_TO_MPS = 1852.0 / 3600.0
 PA_PER_PSF = 47.880259
 RHO0_KGPM3 = 1.225
 MIN_COS_BANK = 0.3
-VDOT_FILTER_S = 0.2
+AIRSPEED_FILTER_S = 4.0  # time constant of the airspeed rate's complementary filter
+ACCEL_FILTER_S = 0.25  # lag of its acceleration (a direct path to the elevator at 15 Hz)
 SCHEDULE_HZ = 5.0
 SCHEDULE_LIMITS = (0.5, 2.0)  # clip of f = sqrt(qbar_ref / qbar)
 MIN_ENERGY_RANGE_RAD = math.radians(1.0)  # floor of (climb + descent) in the feed-forward
@@ -93,6 +104,7 @@ DECLARED = (TECS_START.vt_fps, TECS_START.q_rad_sec, TECS_START.r_rad_sec)
 """Properties the TECS system declares (the starts its filters subtract)."""
 
 _SCHED = "dnf/sched/"
+_ALONG = "dnf/tecs/accel-along-fps2"  # the inertial acceleration along the air velocity
 
 
 def _pid_name(surface: str) -> str:
@@ -266,11 +278,60 @@ def _lateral(profile: AircraftProfile, k: dict[str, str | float]) -> str:
     return "".join(parts)
 
 
+def _airspeed_estimate() -> list[str]:
+    """The second-order complementary filter of the airspeed: ``TECS.vdot_fps2`` (the
+    rate), ``TECS.airspeed_change_fps`` (the estimate less the trimmed start's airspeed) and
+    ``TECS.accel_bias_fps2`` (its integral term: the estimate meets the airspeed in the
+    steady state whatever the bias of the projected acceleration)."""
+    theta, phi = prop(STATE.theta_rad), prop(STATE.phi_rad)
+    alpha, beta = prop(STATE.alpha_rad), prop(STATE.beta_rad)
+    g0, g = v(G0_FPS2), prop(STATE.gravity_fps2)
+    # inertial acceleration in body axes: the specific force plus gravity
+    a_x = (
+        f"<difference><product>{g0}{prop(STATE.nx_g)}</product>"
+        f"<product>{g}<sin>{theta}</sin></product></difference>"
+    )
+    a_y = (
+        f"<sum><product>{g0}{prop(STATE.ny_g)}</product>"
+        f"<product>{g}<sin>{phi}</sin><cos>{theta}</cos></product></sum>"
+    )
+    a_z = (
+        f"<difference><product>{g}<cos>{phi}</cos><cos>{theta}</cos></product>"
+        f"<product>{g0}{prop(STATE.nz_g)}</product></difference>"
+    )
+    # along the air velocity (cos a cos b, sin b, sin a cos b)
+    along = (
+        f"<sum><product>{a_x}<cos>{alpha}</cos><cos>{beta}</cos></product>"
+        f"<product>{a_y}<sin>{beta}</sin></product>"
+        f"<product>{a_z}<sin>{alpha}</sin><cos>{beta}</cos></product></sum>"
+    )
+    k = 1.0 / AIRSPEED_FILTER_S
+    error = "dnf/tecs/airspeed-estimate-error-fps"
+    return [
+        # reads the estimate's last value: the filter's loop closes across one step
+        function(
+            error,
+            f"<difference><difference>{prop(STATE.vt_fps)}{prop(TECS_START.vt_fps)}"
+            f"</difference>{prop(TECS.airspeed_change_fps)}</difference>",
+        ),
+        function(f"{_ALONG}-raw", along),
+        lag(_ALONG, f"{_ALONG}-raw", 1.0 / ACCEL_FILTER_S),
+        function(
+            TECS.vdot_fps2, f"<sum>{prop(_ALONG)}<product>{v(k)}{prop(error)}</product></sum>"
+        ),
+        integrator(TECS.airspeed_change_fps, TECS.vdot_fps2, 1.0),
+    ]
+
+
 def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: str) -> str:
     """Demands, throttle on the total energy rate, elevator on the balance, protection."""
     env, act, ap = profile.envelope, profile.actuators, profile.autopilot_settings
     climb, descent = TECS.max_climb_rad, TECS.max_descent_rad
-    mps = f"<product>{v(FPS_TO_MPS)}{prop(STATE.vt_fps)}</product>"
+    # the complementary-filtered true airspeed
+    mps = (
+        f"<product>{v(FPS_TO_MPS)}<sum>{prop(TECS_START.vt_fps)}"
+        f"{prop(TECS.airspeed_change_fps)}</sum></product>"
+    )
     airspeed_error = prop(TECS.airspeed_error_mps)
     vdot_g = f"<product>{v(FPS_TO_MPS / G0_MPS2)}{prop(TECS.vdot_fps2)}</product>"
     gamma_d = prop(LOOP.gamma_cmd_rad)
@@ -333,11 +394,7 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
             function("dnf/lon/gamma-clipped-rad", prop(REF.gamma_rad), clip=(f"-{descent}", climb)),
             slew(LOOP.gamma_cmd_rad, "dnf/lon/gamma-clipped-rad", act.gamma_ref_rate_rps),
             slew(TECS.airspeed_ref_mps, REF.airspeed_mps, ap.max_acceleration_mps2),
-            function(
-                "dnf/tecs/airspeed-change-fps",
-                f"<difference>{prop(STATE.vt_fps)}{prop(TECS_START.vt_fps)}</difference>",
-            ),
-            derivative(TECS.vdot_fps2, "dnf/tecs/airspeed-change-fps", VDOT_FILTER_S),
+            *_airspeed_estimate(),
             function(
                 TECS.airspeed_error_mps,
                 f"<difference>{prop(TECS.airspeed_ref_mps)}{mps}</difference>",
