@@ -37,8 +37,8 @@ from pathlib import Path
 
 import nav
 from dnfsim.batch import run_batch
+from dnfsim.batch.cases import prepare_cases
 from dnfsim.batch.file import load_batch
-from dnfsim.batch.run import prepare_cases
 from dnfsim.runner import run_case
 
 BASE = Path(__file__).resolve().parents[1] / "scenarios" / "batch" / "base.toml"

@@ -16,7 +16,8 @@ import pytest
 
 import nav
 from dnfsim.batch import WORKER_PID, generator, run_batch
-from dnfsim.batch import report as batch_report
+from dnfsim.batch import rows as batch_rows
+from dnfsim.batch.cases import prepare_cases
 from dnfsim.batch.file import BatchError, load_batch
 from dnfsim.jsonio import read_json
 
@@ -58,7 +59,7 @@ def scenario_file(folder: Path, name: str, **tables: dict) -> Path:
 
 
 def statuses(out: Path) -> dict[tuple[str, str], str]:
-    _, rows = batch_report.load_rows(out)
+    _, rows = batch_rows.load_rows(out)
     return {(r["case"], r["model"]): r["status"] for r in rows}
 
 
@@ -72,7 +73,11 @@ def statuses(out: Path) -> dict[tuple[str, str], str]:
             'name = "x"\nseed = 1\nmodels = ["kinematic"]\nscenarios = ["*.toml"]\nmodles = 1\n',
             "modles: unknown key",
         ),
-        ('name = "x"\nmodels = ["kinematic"]\nscenarios = ["*.toml"]\n', "seed: missing"),
+        (
+            f'name = "x"\nmodels = ["kinematic"]\n[generator]\ncount = 2\nbase = "{BASE}"\n'
+            f"obstacles = 3\nobstacle_radius = [1, 2]\n",
+            "seed: missing (a [generator] draws",
+        ),
         (
             'name = "x"\nseed = 1.5\nmodels = ["kinematic"]\nscenarios = ["a.toml"]\n',
             "seed: expected an integer",
@@ -119,7 +124,7 @@ def test_malformed_batch_files(tmp_path, text, message):
     write(tmp_path, "a.toml", "")
     path = write(tmp_path, "batch.toml", text)
     with pytest.raises(BatchError, match=r"batch\.toml: .*") as err:
-        load_batch(path)
+        prepare_cases(load_batch(path))
     assert message in str(err.value)
     assert "\n" not in str(err.value)
 
@@ -166,7 +171,7 @@ def test_same_results_for_1_and_2_workers_and_dask(tmp_path):
                       dashboard_address=None) as cluster:  # fmt: skip
         run_batch(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False,
                   report=False)  # fmt: skip
-    batch_report.write_results(tmp_path / "dask")
+    batch_rows.write_results(tmp_path / "dask")
     reference = (tmp_path / "w1" / "results.csv").read_bytes()
     assert one.total == one.ran == 8 and one.failed == 0
     assert (tmp_path / "w2" / "results.csv").read_bytes() == reference
@@ -215,7 +220,7 @@ def test_failing_cases_are_errors_and_the_rest_completes(tmp_path):
         ("0001-b-bad", "jsbsim:c172p"): "error",
     }
     assert summary.failed == 2
-    _, rows = batch_report.load_rows(tmp_path / "out")
+    _, rows = batch_rows.load_rows(tmp_path / "out")
     assert "radius: must be > 0" in rows[2]["error"] and "b-bad.toml" in rows[2]["error"]
     assert "error" in (tmp_path / "out" / "report.md").read_text()
     # errors are finished runs: skipped on rerun unless retried
@@ -272,7 +277,7 @@ def test_killed_worker_is_an_error_and_the_rest_completes(tmp_path):
     got = statuses(out)
     assert got.pop(("0000-0-long", "kinematic")) == "error"
     assert set(got.values()) == {"timeout"} and len(got) == 4
-    _, rows = batch_report.load_rows(out)
+    _, rows = batch_rows.load_rows(out)
     assert "worker process died" in rows[0]["error"] and "SIGKILL" in rows[0]["error"]
 
 

@@ -4,15 +4,39 @@ A batch file names either scenario files or a seeded generator, the models to ru
 grid of parameter overrides::
 
     name = "robustness"
-    seed = 2024
-    models = ["kinematic", "jsbsim:c172p"]
+    seed = 2024                      # required with a [generator]; optional with scenarios
+    models = ["kinematic", "jsbsim:c172p", "jsbsim:../my-aircraft.toml"]
     scenarios = ["../paper.toml", "fields/*.toml"]   # or a [generator] table
     [sweep]
     "navigation.k" = [3, 4, 5]
     "flight.bank" = ["coordinated", "paper"]
+    "environment.wind_ned_mps" = [[0, 0, 0], [-5, 0, 0]]
+    "obstacles.0.radius" = [10, 20]
+    "aircraft.gains.bank_kp" = [1.2, 1.5]
 
-Cases are scenarios x sweep points; each case runs every model. Every problem raises
-:class:`BatchError` with one line naming the file, the field and the problem.
+Models are ``"kinematic"`` or ``"KIND:AIRCRAFT"`` with any flown kind the runner knows
+(:class:`dnfsim.runner.ModelName`; ``jsbsim:c172p``); AIRCRAFT is a bundled profile name
+or a profile file, relative to the batch file (as ``--aircraft`` takes it relative to the
+working folder).
+
+Sweep keys:
+
+* ``TABLE.KEY`` sets a scenario key, exactly as ``--set TABLE.KEY=VALUE`` does: it replaces
+  whichever spelling of that setting the scenario used (``target.azimuth_deg`` replaces
+  ``azimuth``, ``environment.wind_ned_mps`` replaces ``wind_speed_mps`` / ``wind_from_deg``),
+  and indexes arrays of tables (``obstacles.0.radius``, ``environment.gusts.0.start_s``).
+  TABLE is one of :data:`SWEEP_TABLES`.
+* ``aircraft.KEY`` (:data:`PROFILE_PREFIX`) sets a key of the aircraft profile of every
+  flown model, as written in the profile file: ``aircraft.metres_per_unit``,
+  ``aircraft.gains.bank_kp``, ``aircraft.envelope.max_bank_deg``. The kinematic model has no
+  aircraft: it ignores these keys (:mod:`dnfsim.batch.cases` runs it once for all their
+  values).
+
+Values are arrays of numbers, strings, booleans or arrays (a vector value such as a wind or a
+position). Cases are scenarios x sweep points; each case runs every model. Every key and
+value is checked before any case runs: here each profile key against each aircraft, in
+:func:`dnfsim.batch.cases.prepare_cases` each scenario key against each scenario. Every
+problem raises :class:`BatchError` with one line naming the file, the field and the problem.
 """
 
 from __future__ import annotations
@@ -21,15 +45,21 @@ import glob
 import itertools
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import nav
-from fdm_bridge import BridgeError, load_profile
+from dnfsim.runner import ModelName
+from fdm_bridge import AircraftProfile, BridgeError, load_profile
 from nav.scenario import read_toml
 
-SWEEP_TABLES = ("workspace", "target", "navigation", "control", "simulation", "flight")
+SWEEP_TABLES = (
+    "workspace", "obstacles", "start", "target", "navigation", "control", "simulation",
+    "flight", "environment", "sensors",
+)  # fmt: skip
+PROFILE_PREFIX = "aircraft."
+"""Sweep keys starting with this set a key of the aircraft profile of every flown model."""
 _TOP_KEYS = ("name", "description", "seed", "models", "scenarios", "generator", "sweep")
 _GENERATOR_KEYS = (
     "count", "base", "obstacles", "obstacle_radius", "min_gap", "start_region",
@@ -37,9 +67,11 @@ _GENERATOR_KEYS = (
 )  # fmt: skip
 _AXES = ("x", "y", "z")
 _ATTITUDE_KEYS = ("bank", "elevation", "azimuth")
-_MODEL_RE = re.compile(r"^(kinematic|jsbsim:[A-Za-z0-9_.-]+)$")
+_KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)+$")
 
 Scalar = int | float | str | bool
+Value = Scalar | list
+"""A sweep value: what the scenario or profile key takes (a vector is a list)."""
 Range = tuple[float, float]
 
 
@@ -80,37 +112,71 @@ class BatchSpec:
     ----------
     path : the batch file.
     text : its contents (hashed to recognise an output folder of the same batch).
-    name, description, seed : top-level keys.
-    models : model names, in file order.
+    name, description : top-level keys.
+    seed : the generator's seed (``None``: a batch of scenario files without one).
+    models : model names, in file order, as written.
     scenario_files : resolved scenario paths (empty when a generator is used).
     generator : the generator, or ``None``.
     sweep : ``"table.key"`` -> values, in file order (empty: one point, no overrides).
+    profiles : the aircraft profile of each flown model (paths resolved against the batch
+        file), before any ``aircraft.*`` sweep key is applied.
     """
 
     path: Path
     text: str
     name: str
     description: str
-    seed: int
+    seed: int | None
     models: tuple[str, ...]
     scenario_files: tuple[Path, ...]
     generator: GeneratorSpec | None
-    sweep: dict[str, tuple[Scalar, ...]]
+    sweep: dict[str, tuple[Value, ...]]
+    profiles: dict[str, AircraftProfile] = field(default_factory=dict)
 
-    def sweep_points(self) -> list[dict[str, Scalar]]:
+    def sweep_points(self) -> list[dict[str, Value]]:
         """The sweep grid as a list of ``{"table.key": value}`` (last key varies fastest)."""
         keys = list(self.sweep)
         return [dict(zip(keys, values, strict=True)) for values in
                 itertools.product(*self.sweep.values())]  # fmt: skip
 
 
-def overrides(point: dict[str, Scalar]) -> dict[str, dict[str, Scalar]]:
-    """``{"navigation.k": 4}`` -> ``{"navigation": {"k": 4}}`` for ``Scenario.with_overrides``."""
-    tables: dict[str, dict[str, Scalar]] = {}
+def is_profile_key(key: str) -> bool:
+    """A sweep key of the aircraft profile (``aircraft.gains.bank_kp``)."""
+    return key.startswith(PROFILE_PREFIX)
+
+
+def overrides(point: dict[str, Value]) -> dict[str, dict[str, Value]]:
+    """The scenario keys of a sweep point as ``Scenario.with_overrides`` takes them:
+    ``{"navigation.k": 4, "obstacles.0.radius": 9}`` -> ``{"navigation": {"k": 4},
+    "obstacles": {"0.radius": 9}}`` (profile keys left out)."""
+    tables: dict[str, dict[str, Value]] = {}
     for key, value in point.items():
-        table, name = key.split(".", 1)
-        tables.setdefault(table, {})[name] = value
+        if not is_profile_key(key):
+            table, name = key.split(".", 1)
+            tables.setdefault(table, {})[name] = value
     return tables
+
+
+def profile_overrides(point: dict[str, Value]) -> dict[str, Value]:
+    """The profile keys of a sweep point as ``AircraftProfile.with_overrides`` takes them:
+    ``{"aircraft.gains.bank_kp": 1.2}`` -> ``{"gains.bank_kp": 1.2}``."""
+    return {k.removeprefix(PROFILE_PREFIX): v for k, v in point.items() if is_profile_key(k)}
+
+
+def sweep_field(key: str) -> str:
+    """How errors name a sweep key: ``sweep.'navigation.k'``."""
+    return f"sweep.{key!r}"
+
+
+def value_text(value: Value) -> str:
+    """A sweep value as TOML writes it (``-4``, ``"paper"``, ``[0, 5, 0]``)."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, list):
+        return "[" + ", ".join(value_text(v) for v in value) + "]"
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
 class _Table:
@@ -184,10 +250,11 @@ def _is_number(value: Any) -> bool:
 
 
 def load_batch(path: str | Path) -> BatchSpec:
-    """Read and validate a batch file.
+    """Read and validate a batch file (and every profile key of its sweep on every aircraft).
 
-    Scenario files are only located here (globs resolved); they are loaded per case, so a
-    scenario that fails validation is reported as that case's error.
+    Scenario files are only located here (globs resolved); they are loaded when the cases are
+    prepared, where a scenario that fails validation becomes that case's error and a sweep
+    value that makes a valid scenario invalid is a :class:`BatchError`.
     """
     path = Path(path)
     where = str(path)
@@ -197,8 +264,10 @@ def load_batch(path: str | Path) -> BatchSpec:
     description = top.data.get("description", "")
     if not isinstance(description, str):
         raise top.error("description", f"expected a string, got {description!r}")
-    seed = top.integer("seed", lo=0)
-    models = _models(top)
+    if "generator" in data and "seed" not in data:
+        raise top.error("seed", "missing (a [generator] draws its scenarios from it)")
+    seed = top.integer("seed", lo=0) if "seed" in data else None
+    models, profiles = _models(top, path.parent)
     if ("scenarios" in data) == ("generator" in data):
         raise top.error("scenarios", "give exactly one of scenarios = [...] and [generator]")
     files: tuple[Path, ...] = ()
@@ -208,35 +277,45 @@ def load_batch(path: str | Path) -> BatchSpec:
     else:
         generator = _generator(_Table(where, "generator", data["generator"], _GENERATOR_KEYS),
                                path.parent)  # fmt: skip
-    sweep = _sweep(top)
-    spec = BatchSpec(path, text, name, description, seed, models, files, generator, sweep)
-    if generator is not None:
-        for point in spec.sweep_points():
-            try:
-                generator.base.with_overrides(**overrides(point))
-            except nav.InputError as err:
-                raise BatchError(f"{where}: sweep: {point}: {err}") from None
-    return spec
+    sweep = _sweep(top, profiles)
+    return BatchSpec(path, text, name, description, seed, models, files, generator, sweep,
+                     profiles)  # fmt: skip
 
 
-def _models(top: _Table) -> tuple[str, ...]:
+def _models(top: _Table, folder: Path) -> tuple[tuple[str, ...], dict[str, AircraftProfile]]:
     models = top.require("models")
     if not isinstance(models, list) or not models:
         raise top.error("models", f"expected a non-empty array of model names, got {models!r}")
+    profiles: dict[str, AircraftProfile] = {}
     for model in models:
-        if not isinstance(model, str) or not _MODEL_RE.match(model):
+        try:
+            if not isinstance(model, str):
+                raise nav.InputError("not a string")
+            aircraft = ModelName.parse(model).aircraft
+        except nav.InputError:
             raise top.error(
-                "models", f'{model!r}: expected "kinematic" or "jsbsim:AIRCRAFT" (jsbsim:c172p)'
-            )
+                "models", f'{model!r}: expected "kinematic" or "KIND:AIRCRAFT" (jsbsim:c172p)'
+            ) from None
+        if aircraft is None:
+            continue
+        if aircraft.endswith(".toml") or "/" in aircraft or "\\" in aircraft:
+            aircraft = str(folder / aircraft)  # a profile file, relative to the batch file
+        try:
+            profiles[model] = load_profile(aircraft)
+        except BridgeError as err:
+            raise top.error("models", f"{model!r}: {err}") from None
     if len(set(models)) != len(models):
         raise top.error("models", f"duplicate model in {models}")
-    for model in models:
-        if model.startswith("jsbsim:"):
-            try:
-                load_profile(model.removeprefix("jsbsim:"))
-            except BridgeError as err:
-                raise top.error("models", f"{model!r}: {err}") from None
-    return tuple(models)
+    dirs = [model_dir(m) for m in models]
+    if len(set(dirs)) != len(dirs):
+        raise top.error("models", f"two models share an output folder name: {dirs}")
+    return tuple(models), profiles
+
+
+def model_dir(model: str) -> str:
+    """Folder name of a model's outputs inside a case folder: ``jsbsim-c172p``, and for a
+    profile file ``jsbsim-.._my-aircraft.toml`` (``:`` -> ``-``, path separators -> ``_``)."""
+    return re.sub(r"[^A-Za-z0-9.+-]+", "_", model.replace(":", "-", 1)).strip("_")
 
 
 def _scenario_files(top: _Table, folder: Path) -> tuple[Path, ...]:
@@ -300,35 +379,69 @@ def _generator(gen: _Table, folder: Path) -> GeneratorSpec:
     )
 
 
-def _sweep(top: _Table) -> dict[str, tuple[Scalar, ...]]:
+def _sweep(top: _Table, profiles: dict[str, AircraftProfile]) -> dict[str, tuple[Value, ...]]:
     raw = top.data.get("sweep", {})
     if not isinstance(raw, dict):
         raise top.error("sweep", "must be a table")
-    flat: dict[str, Any] = {}
-    for table, value in raw.items():  # both "navigation.k" = [...] and navigation.k = [...]
-        if isinstance(value, dict):
-            flat |= {f"{table}.{key}": v for key, v in value.items()}
-        else:
-            flat[table] = value
-    sweep: dict[str, tuple[Scalar, ...]] = {}
-    for key, values in flat.items():
-        field = f"sweep.{key!r}"
-        table, _, name = key.partition(".")
-        if table not in SWEEP_TABLES or not name or "." in name:
+    sweep: dict[str, tuple[Value, ...]] = {}
+    for key, values in _flat_sweep(raw).items():
+        field_ = f"{top.where}: {sweep_field(key)}"
+        table = key.partition(".")[0]
+        if not _KEY_RE.match(key) or (table not in SWEEP_TABLES and not is_profile_key(key)):
             raise BatchError(
-                f"{top.where}: {field}: expected a scenario key TABLE.KEY with TABLE one of "
-                f"{', '.join(SWEEP_TABLES)}"
+                f"{field_}: expected a scenario key TABLE.KEY with TABLE one of "
+                f"{', '.join(SWEEP_TABLES)}, or an aircraft profile key {PROFILE_PREFIX}KEY"
             )
-        if (
-            not isinstance(values, list)
-            or not values
-            or not all(isinstance(v, Scalar) and not isinstance(v, bool) for v in values)
-        ):
+        if not isinstance(values, list) or not values or not all(map(_is_value, values)):
             raise BatchError(
-                f"{top.where}: {field}: expected a non-empty array of numbers or strings, "
-                f"got {values!r}"
+                f"{field_}: expected a non-empty array of values (numbers, strings, "
+                f"booleans or arrays of numbers), got {values!r}"
             )
-        if len({(type(v), v) for v in values}) != len(values):
-            raise BatchError(f"{top.where}: {field}: duplicate values in {values}")
+        texts = [value_text(v) for v in values]
+        if len(set(texts)) != len(texts):
+            raise BatchError(f"{field_}: duplicate values in {values}")
+        if is_profile_key(key) and not profiles:
+            raise BatchError(f"{field_}: no model flies an aircraft (models are all kinematic)")
         sweep[key] = tuple(values)
+    _check_profile_keys(top.where, sweep, profiles)
     return sweep
+
+
+def _flat_sweep(raw: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Both ``"navigation.k" = [...]`` and ``navigation.k = [...]`` (a nested table)."""
+    flat: dict[str, Any] = {}
+    for key, value in raw.items():
+        name = f"{prefix}.{key}" if prefix else key
+        flat |= _flat_sweep(value, name) if isinstance(value, dict) else {name: value}
+    return flat
+
+
+def _is_value(value: Any) -> bool:
+    if isinstance(value, list):
+        return bool(value) and all(_is_number(v) for v in value)
+    if isinstance(value, float):
+        return math.isfinite(value)
+    return isinstance(value, int | str | bool)
+
+
+def _check_profile_keys(where: str, sweep: dict[str, tuple[Value, ...]],
+                        profiles: dict[str, AircraftProfile]) -> None:  # fmt: skip
+    """Every profile key and value on every aircraft, then every combination of them."""
+    keys = [k for k in sweep if is_profile_key(k)]
+    for model, profile in profiles.items():
+        for key in keys:
+            for value in sweep[key]:
+                _profile_with(profile, {key: value}, f"{where}: {sweep_field(key)} = "
+                              f"{value_text(value)} on {model}")  # fmt: skip
+        if len(keys) > 1:
+            for values in itertools.product(*(sweep[k] for k in keys)):
+                point = dict(zip(keys, values, strict=True))
+                text = ", ".join(f"{k} = {value_text(v)}" for k, v in point.items())
+                _profile_with(profile, point, f"{where}: sweep: {text} on {model}")
+
+
+def _profile_with(profile: AircraftProfile, point: dict[str, Value], where: str) -> None:
+    try:
+        profile.with_overrides(profile_overrides(point), where=where)
+    except BridgeError as err:
+        raise BatchError(str(err)) from None

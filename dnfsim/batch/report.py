@@ -1,188 +1,120 @@
-"""Batch results: ``results.csv`` / ``.parquet``, ``report.md`` and figures, from ``DIR`` alone.
+"""The batch report: ``report.md`` and ``report.html`` (the same document; the HTML file is
+self-contained, figures embedded) and ``figures/``, rebuilt from ``DIR`` alone.
 
-Rows come from ``DIR/batch.json`` (case order) and each run's ``result.json``; one row per
-case x model, columns ``case, model, status, error, scenario`` then the sweep parameters
-then every summary metric flattened (``min_clearance.boundary``,
-``final_attitude_error_deg.0``). A JSBSim run's row holds its ``jsbsim`` section plus its
-``comparison`` section prefixed ``cmp_``. Wall-clock times are never written, so the same
-batch gives the same file byte for byte wherever it ran.
+What it holds, per model (and per value of every parameter the sweep varies):
+
+* outcome counts with 95 % Wilson intervals on their rates, and a chart of the rates
+  against each varied parameter (none for a single-valued sweep key, and no kinematic panel
+  against a parameter the kinematic model ignores);
+* for flown models: median / 90th percentile of the cross-track deviation from the kinematic
+  twin (units and m), closest approach, heading error at capture, capture-time ratio, the
+  share of the kinematic path the aircraft cannot fly, and the time in each translation;
+* for the kinematic model: final position and attitude errors and the paper's convergence;
+* paired comparisons of the same cases under two models (each flown model against its own
+  kinematic twin, and flown models against each other): McNemar's test on ``arrived``,
+  medians and 95th percentiles of the miss distance (closest approach) and the capture time
+  with bootstrap intervals, and paired bootstrap intervals on their differences;
+* with two or more flown models, the ladder: the rung at which each case first loses
+  ``arrived`` and the cross-track deviation each rung adds;
+* the worst runs of every model with a gallery of their paths (from ``track.json``),
+  pre-flight warnings and errors.
 """
 
 from __future__ import annotations
 
-import csv
+import itertools
 import math
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from dnfsim.batch.file import BatchError
+import nav
+from dnfsim.batch import figures, labels
+from dnfsim.batch import stats as st
+from dnfsim.batch.document import Document
+from dnfsim.batch.file import model_dir
+from dnfsim.batch.rows import Row, load_rows, write_results
 from dnfsim.jsonio import read_json
+from dnfsim.runner import ModelName
 
-TIMING_KEYS = frozenset({"elapsed_s", "wall_time", "wall_time_s", "real_time_factor"})
-ARRIVED = ("arrived", "captured")
-SEVERITY = {"collision": 0, "diverged": 0, "ground": 0, "lost": 0, "timeout": 1}
+STATUS_ORDER = ("arrived", "captured", "timeout", "collision", "ground", "stall", "upset",
+                "diverged", "lost")  # fmt: skip
+FAILURES = frozenset({"collision", "ground", "stall", "upset", "diverged", "lost"})
+SUCCESS = "arrived"
 GALLERY_SIZE = 6
-
-Row = dict[str, Any]
-
-
-# --- rows ---------------------------------------------------------------------------------
+TWIN = "kinematic twin"
+Get = Callable[[Row], Any]
 
 
-def outcome(summary: dict[str, Any]) -> str:
-    """The status of a run: its ``jsbsim`` section's for a JSBSim run."""
-    return str(summary["jsbsim"]["status"] if "jsbsim" in summary else summary["status"])
+def _get(key: str) -> Get:
+    return lambda row: _num(row.get(key))
 
 
-def flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
-    """Nested dicts and lists as ``{"a.b.0": value}``; timing keys are left out."""
-    if isinstance(obj, dict):
-        items = [(k, v) for k, v in obj.items() if k not in TIMING_KEYS]
-    elif isinstance(obj, list):
-        items = list(enumerate(obj))
-    else:
-        return {prefix: obj}
-    flat: dict[str, Any] = {}
-    for key, value in items:
-        flat |= flatten(value, f"{prefix}.{key}" if prefix else str(key))
-    return flat
+def _abs(key: str) -> Get:
+    return lambda row: None if _num(row.get(key)) is None else abs(row[key])
 
 
-def row_metrics(summary: dict[str, Any]) -> dict[str, Any]:
-    """The flattened metrics of one run's summary."""
-    if "jsbsim" in summary:
-        comparison = flatten(summary.get("comparison", {}))
-        return flatten(summary["jsbsim"]) | {f"cmp_{k}": v for k, v in comparison.items()}
-    return flatten(summary)
+def _num(value: Any) -> float | None:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        return None
+    return float(value)
 
 
-def load_rows(out: str | Path) -> tuple[dict[str, Any], list[Row]]:
-    """``(manifest, rows)`` of the finished runs, in case x model order."""
-    out = Path(out)
-    manifest_path = out / "batch.json"
-    if not manifest_path.exists():
-        raise BatchError(f"{out}: not a batch output folder (no batch.json)")
-    manifest = read_json(manifest_path)
-    rows = []
-    for case in manifest["cases"]:
-        for model in manifest["models"]:
-            path = out / "cases" / case["id"] / model.replace(":", "-") / "result.json"
-            if not path.exists():
-                continue
-            result = read_json(path)
-            row: Row = {"case": case["id"], "model": model, "status": result["status"],
-                        "error": result.get("error"), "scenario": case["scenario"]}  # fmt: skip
-            row |= case["params"]
-            metrics = row_metrics(result["summary"]) if result.get("summary") else {}
-            rows.append(row | {k: v for k, v in metrics.items() if k not in row})
-    return manifest, rows
+def min_clearance(row: Row, prefix: str = "") -> float | None:
+    """Smallest of the row's ``min_clearance.*`` values (units), ``None`` if none."""
+    start = f"{prefix}min_clearance."
+    values = [v for k, v in row.items() if k.startswith(start) and _num(v) is not None]
+    return float(min(values)) if values else None
 
 
-def columns(rows: list[Row]) -> list[str]:
-    """Union of the rows' keys; a new key goes right after its predecessor in its row."""
-    cols: list[str] = []
-    seen: set[str] = set()
-    for row in rows:
-        after = -1
-        for key in row:
-            if key in seen:
-                after = cols.index(key)
-                continue
-            after += 1
-            cols.insert(after, key)
-            seen.add(key)
-    return cols
+class Study:
+    """The batch's rows, grouped the ways the report reads them."""
 
+    def __init__(self, out: Path, manifest: dict[str, Any], rows: list[Row]):
+        self.out, self.manifest, self.rows = out, manifest, rows
+        self.models: list[str] = manifest["models"]
+        self.flown = [m for m in self.models if ModelName.parse(m).kind != "kinematic"]
+        self.by_model = {m: [r for r in rows if r["model"] == m] for m in self.models}
+        self.sweep: dict[str, list] = manifest["sweep"]
+        self.varied = [k for k, v in self.sweep.items() if len(v) > 1]
+        self.ignored = set(manifest.get("kinematic_ignores", []))
+        self.seed = manifest.get("seed")
+        present = {r["status"] for r in rows}
+        self.statuses = [s for s in STATUS_ORDER if s in present] + sorted(
+            present - {*STATUS_ORDER, "error"}
+        ) + (["error"] if "error" in present else [])  # fmt: skip
+        self.figures: list[Path] = []
 
-def outcome_counts(out: str | Path) -> dict[str, dict[str, int]]:
-    """``{model: {status: count}}`` over the finished runs of ``DIR``."""
-    manifest, rows = load_rows(out)
-    counts = {m: Counter(r["status"] for r in rows if r["model"] == m) for m in manifest["models"]}
-    return {m: dict(sorted(c.items())) for m, c in counts.items()}
+    def keys_for(self, model: str) -> list[str]:
+        """The varied keys a model's results can depend on."""
+        if model in self.flown:
+            return self.varied
+        return [k for k in self.varied if k not in self.ignored]
 
+    def groups(self, model: str) -> list[tuple[str, list[Row]]]:
+        """``("all runs", rows)``, then one group per value of every varied key."""
+        rows = self.by_model[model]
+        out = [("all runs", rows)]
+        for key in self.keys_for(model):
+            for value in self.sweep[key]:
+                out.append((f"{labels.parameter(key)} = {labels.value(key, value)}",
+                            [r for r in rows if r.get(key) == value]))  # fmt: skip
+        return out
 
-def _cell(value: Any) -> Any:
-    return "" if value is None else value
-
-
-def write_results(out: str | Path) -> tuple[Path, Path | None]:
-    """Write ``DIR/results.csv`` and, if pyarrow imports, ``DIR/results.parquet``."""
-    out = Path(out)
-    _, rows = load_rows(out)
-    cols = columns(rows)
-    csv_path = out / "results.csv"
-    tmp = csv_path.with_name("results.csv.tmp")
-    with tmp.open("w", newline="") as f:
-        writer = csv.writer(f, lineterminator="\n")
-        writer.writerow(cols)
-        writer.writerows([_cell(row.get(c)) for c in cols] for row in rows)
-    tmp.replace(csv_path)
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-    except ImportError:
-        return csv_path, None
-    arrays = {}
-    for c in cols:
-        values = [row.get(c) for row in rows]
-        try:
-            arrays[c] = pa.array(values)
-        except (pa.ArrowInvalid, pa.ArrowTypeError):
-            arrays[c] = pa.array([None if v is None else str(v) for v in values])
-    parquet_path = out / "results.parquet"
-    pq.write_table(pa.table(arrays), parquet_path)
-    return csv_path, parquet_path
-
-
-# --- report -------------------------------------------------------------------------------
-
-
-def min_clearance(row: Row) -> float:
-    """Smallest of the row's ``min_clearance.*`` values (``nan`` if none)."""
-    values = [v for k, v in row.items() if k.startswith("min_clearance.") and v is not None]
-    return float(min(values)) if values else math.nan
-
-
-def _table(header: list[str], body: list[list[Any]]) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in line) + " |" for line in body]
-    return lines + [""]
-
-
-def _count_table(rows: list[Row], keys: list[str], statuses: list[str]) -> list[str]:
-    groups: dict[tuple, Counter] = {}
-    for row in rows:
-        groups.setdefault(tuple(row.get(k) for k in keys), Counter())[row["status"]] += 1
-    body = [[*group, *(c[s] for s in statuses), sum(c.values())] for group, c in groups.items()]
-    return _table([*keys, *statuses, "total"], body)
-
-
-def _statuses(rows: list[Row]) -> list[str]:
-    present = {r["status"] for r in rows}
-    order = ["arrived", "captured", "timeout", "collision", "diverged"]
-    return (
-        [s for s in order if s in present]
-        + sorted(present - {*order, "error"})
-        + (["error"] if "error" in present else [])
-    )
-
-
-def worst_rows(rows: list[Row], n: int = GALLERY_SIZE) -> list[Row]:
-    """The ``n`` worst kinematic runs: collisions first, then timeouts, by min clearance."""
-    kin = [r for r in rows if r["model"] == "kinematic" and r["status"] != "error"]
-
-    def key(row: Row) -> tuple[int, float]:
-        clearance = min_clearance(row)
-        return SEVERITY.get(row["status"], 2), math.inf if math.isnan(clearance) else clearance
-
-    return sorted(kin, key=key)[:n]
+    def save(self, figure: Any, name: str) -> Path | None:
+        if figure is None:
+            return None
+        path = figures.save(figure, self.out / "figures" / f"{name}.png")
+        self.figures.append(path)
+        return path
 
 
 def build_report(out: str | Path) -> Path:
-    """Regenerate ``results.csv`` (+ parquet), ``report.md`` and ``figures/`` from ``DIR``.
+    """Regenerate ``results.csv`` (+ parquet), ``report.md``, ``report.html`` and
+    ``figures/`` from ``DIR``.
 
     Returns
     -------
@@ -191,194 +123,426 @@ def build_report(out: str | Path) -> Path:
     out = Path(out)
     write_results(out)
     manifest, rows = load_rows(out)
-    figures = draw_figures(out, manifest, rows)
-    statuses = _statuses(rows)
-    sweep = list(manifest["sweep"])
-    total = len(manifest["cases"]) * len(manifest["models"])
-    lines = [
-        f"# Batch {manifest['name']}",
-        "",
-        manifest.get("description", ""),
-        "",
-        f"Batch file `{manifest['batch_file']}`, seed {manifest['seed']}, "
-        f"models {', '.join(manifest['models'])}; {len(manifest['cases'])} cases, "
-        f"{len(rows)} of {total} runs finished. Results: `results.csv`.",
-        "",
-        "## Outcomes per model",
-        "",
-        *_count_table(rows, ["model"], statuses),
-    ]
-    for key in sweep:
-        lines += [f"## Outcomes per model and {key}", "", *_count_table(rows, ["model", key],
-                                                                         statuses)]  # fmt: skip
-    if len(sweep) > 1:
-        lines += ["## Outcomes per parameter set", "", *_count_table(rows, ["model", *sweep],
-                                                                     statuses)]  # fmt: skip
-    worst = worst_rows(rows)
-    if worst:
-        body = [[r["case"], r["status"], f"{min_clearance(r):.3g}", f"{float(r['t_end']):.4g}"]
-                for r in worst]  # fmt: skip
-        lines += ["## Worst kinematic cases", "",
-                  *_table(["case", "status", "min clearance", "t_end"], body)]  # fmt: skip
-    errors = [r for r in rows if r["status"] == "error"]
-    if errors:
-        lines += [
-            "## Errors",
-            "",
-            *_table(
-                ["case", "model", "error"], [[r["case"], r["model"], r["error"]] for r in errors]
-            ),
-        ]
-    lines += ["## Figures", ""]
-    lines += [f"![{p.stem}](figures/{p.name})" for p in figures] or ["(no figures)"]
-    if any(r["model"] != "kinematic" for r in rows):
-        lines += ["", "The gallery shows kinematic trajectories (re-simulated from each case's "
-                  "scenario.toml); flown trajectories are in each run's run.mcap."]  # fmt: skip
-    path = out / "report.md"
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    for old in (out / "figures").glob("*.png"):
+        old.unlink()
+    study = Study(out, manifest, rows)
+    doc = Document(f"Batch {manifest['name']}")
+    for section in (_introduction, _outcomes, _flight_metrics, _kinematic_metrics, _paired,
+                    _ladder, _distributions, _worst, _warnings, _errors):  # fmt: skip
+        section(doc, study)
+    (out / "report.md").write_text(doc.markdown(out) + "\n")
+    (out / "report.html").write_text(doc.html())
+    return out / "report.md"
 
 
-# --- figures ------------------------------------------------------------------------------
+# --- cells ----------------------------------------------------------------------------------
 
 
-def _finite(values: list[Any]) -> np.ndarray:
-    arr = np.array([v for v in values if isinstance(v, int | float)], dtype=float)
-    return arr[np.isfinite(arr)]
+def _rate(k: int, n: int) -> str:
+    """``k (rate [95 % Wilson interval])``."""
+    if n == 0:
+        return "0"
+    lo, hi = st.wilson(k, n)
+    return f"{k} ({100 * k / n:.0f} % [{100 * lo:.0f}–{100 * hi:.0f}])"
 
 
-def draw_figures(out: Path, manifest: dict[str, Any], rows: list[Row]) -> list[Path]:
-    """Draw every figure into ``DIR/figures`` (matplotlib, Agg); returns their paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    folder = out / "figures"
-    folder.mkdir(exist_ok=True)
-    paths: list[Path] = []
-    for figure, name in [
-        *((_outcome_rates(plt, rows, manifest["models"], key), f"outcomes_vs_{key}")
-          for key in manifest["sweep"]),
-        (_distributions(plt, rows, manifest["models"]), "distributions"),
-        *((_kinematic_vs(plt, rows, model), f"kinematic_vs_{model.replace(':', '-')}")
-          for model in manifest["models"] if model != "kinematic"
-          and "kinematic" in manifest["models"]),
-        (_gallery(plt, out, worst_rows(rows)), "worst_cases"),
-    ]:  # fmt: skip
-        if figure is None:
-            continue
-        path = folder / f"{name}.png"
-        figure.savefig(path, dpi=90)
-        plt.close(figure)
-        paths.append(path)
-    return paths
+def _spread(values: list[Any]) -> str:
+    """``median / 90th percentile`` of the finite values."""
+    finite = [v for v in values if v is not None]
+    if not finite:
+        return "-"
+    return f"{labels.number(st.quantile(finite, 0.5))} / {labels.number(st.quantile(finite, 0.9))}"
 
 
-def _outcome_rates(plt: Any, rows: list[Row], models: list[str], key: str) -> Any:
-    """Stacked outcome fractions per value of one swept parameter, one panel per model."""
-    statuses = _statuses(rows)
-    values = list(dict.fromkeys(r[key] for r in rows))
-    if not rows:
-        return None
-    fig, axes = plt.subplots(1, len(models), figsize=(4 + 2.5 * len(models), 3.5), squeeze=False)
-    for ax, model in zip(axes[0], models, strict=True):
-        mine = [r for r in rows if r["model"] == model]
-        bottom = np.zeros(len(values))
-        for status in statuses:
-            frac = np.array([
-                np.mean([r["status"] == status for r in mine if r[key] == v] or [0.0])
-                for v in values
-            ])  # fmt: skip
-            ax.bar([str(v) for v in values], frac, bottom=bottom, label=status)
-            bottom += frac
-        ax.set(title=model, xlabel=key, ylabel="fraction of cases", ylim=(0, 1))
-    axes[0, -1].legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.0, 1.0))
-    fig.tight_layout()
-    return fig
+def _spread_m(rows: list[Row], units: Get, metres: Get) -> str:
+    """``median / p90`` in units, with metres in brackets when the rows have them."""
+    text = _spread([units(r) for r in rows])
+    in_m = [metres(r) for r in rows]
+    if text != "-" and any(v is not None for v in in_m):
+        text += f" ({_spread(in_m)} m)"
+    return text
 
 
-def _distributions(plt: Any, rows: list[Row], models: list[str]) -> Any:
-    """Histograms of min clearance, arrival time and the deviation (cross-track), per model."""
-    deviation = next((c for c in columns(rows) if "deviation" in c or "cross_track_max" in c
-                      and not c.endswith("_m")), None)  # fmt: skip
-    panels = [
-        ("min clearance (units)", lambda r: min_clearance(r)),
-        ("arrival time (s)", _arrival_time),
-    ]
-    if deviation:
-        panels.append((deviation, lambda r: r.get(deviation)))
-    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.2), squeeze=False)
-    for ax, (label, get) in zip(axes[0], panels, strict=True):
-        for model in models:
-            data = _finite([get(r) for r in rows if r["model"] == model])
-            if data.size:
-                ax.hist(data, bins=30, alpha=0.6, label=f"{model} ({data.size})")
-        ax.set(xlabel=label, ylabel="runs")
-        if ax.has_data():
-            ax.legend(fontsize="small")
-        else:
-            ax.text(0.5, 0.5, "no data", ha="center", transform=ax.transAxes)
-    fig.tight_layout()
-    return fig
+def _estimate(e: st.Estimate) -> str:
+    if e.n == 0:
+        return "-"
+    if math.isnan(e.low):
+        return labels.number(e.value)
+    return f"{labels.number(e.value)} [{labels.number(e.low)}, {labels.number(e.high)}]"
 
 
-def _arrival_time(row: Row) -> float:
-    return float(row["t_end"]) if row["status"] in ARRIVED else math.nan
+# --- sections -------------------------------------------------------------------------------
 
 
-def _kinematic_vs(plt: Any, rows: list[Row], model: str) -> Any:
-    """Kinematic vs flown arrival time (and min clearance) for the cases both finished."""
-    kin = {r["case"]: r for r in rows if r["model"] == "kinematic"}
-    pairs = [(kin[r["case"]], r) for r in rows if r["model"] == model and r["case"] in kin]
-    if not pairs:
-        return None
-    fig, axes = plt.subplots(1, 2, figsize=(9, 4))
-    for ax, (label, get) in zip(
-        axes,
-        [("arrival time (s)", _arrival_time), ("min clearance (units)", min_clearance)],
-        strict=True,
-    ):
-        for status in sorted({flown["status"] for _, flown in pairs}):
-            xy = np.array([(get(k), get(f)) for k, f in pairs if f["status"] == status],
-                          dtype=float)  # fmt: skip
-            ax.scatter(xy[:, 0], xy[:, 1], s=14, label=status)
-        ax.axline((0, 0), slope=1, color="grey", lw=0.8)
-        ax.set(xlabel=f"kinematic {label}", ylabel=f"{model} {label}")
-    axes[1].legend(fontsize="small", title=f"{model} status")
-    fig.tight_layout()
-    return fig
-
-
-def _gallery(plt: Any, out: Path, worst: list[Row]) -> Any:
-    """Top views (east vs north) of the worst kinematic cases, re-simulated from their files."""
-    if not worst:
-        return None
-    import nav
-
-    cols = min(3, len(worst))
-    n_rows = math.ceil(len(worst) / cols)
-    fig, axes = plt.subplots(n_rows, cols, figsize=(4 * cols, 4 * n_rows), squeeze=False)
-    for ax in axes.flat[len(worst) :]:
-        ax.set_axis_off()
-    for ax, row in zip(axes.flat, worst, strict=False):
-        scenario = nav.load_scenario(out / "cases" / row["case"] / "scenario.toml")
-        result = nav.simulate(scenario)
-        ws = scenario.workspace
-        ax.add_patch(plt.Circle((0, 0), ws.radius, fill=False, color="k", lw=0.8))
-        for ob in ws.obstacles:
-            ax.add_patch(plt.Circle(ob.center_ned[1::-1], ob.radius, color="tab:grey", alpha=0.5))
-        ax.plot(result.state[:, 1], result.state[:, 0], lw=1.0)
-        ax.plot(*scenario.start_ned[1::-1], "go", ms=4)
-        ax.plot(*scenario.target_ned[1::-1], "r*", ms=8)
-        ax.set(
-            title=f"{row['case']}: {row['status']}",
-            xlabel="east",
-            ylabel="north",
-            aspect="equal",
-            xlim=(-ws.radius, ws.radius),
-            ylim=(-ws.radius, ws.radius),
+def _introduction(doc: Document, s: Study) -> None:
+    m = s.manifest
+    doc.paragraph(m.get("description", ""))
+    cases = m["cases"]
+    kinematic_runs = len({c.get("kinematic", c["id"]) for c in cases})
+    seed = "no seed" if m.get("seed") is None else f"seed {m['seed']}"
+    text = (
+        f"Batch file `{m['batch_file']}`, {seed}, models {', '.join(m['models'])}; "
+        f"{len(cases)} cases, {len(s.rows)} runs finished. Results: `results.csv`, one row "
+        "per run."
+    )
+    if "kinematic" in s.models and kinematic_runs < len(cases):
+        text += (
+            f" The kinematic model ran {kinematic_runs} times for the {len(cases)} cases: cases "
+            "whose scenarios differ only in keys it ignores share one run"
+            + (f" ({', '.join(labels.parameter(k) for k in s.ignored)})" if s.ignored else "")
+            + "."
         )
-        ax.title.set_fontsize("small")
-    fig.tight_layout()
-    return fig
+    doc.paragraph(text)
+    sweep = [f"{labels.parameter(k)} (`{k}`): {', '.join(labels.value(k, v) for v in vals)}"
+             for k, vals in s.sweep.items()]  # fmt: skip
+    if sweep:
+        doc.paragraph("Swept: " + "; ".join(sweep) + ".")
+    doc.paragraph(
+        "Statuses: `arrived` = entered the capture sphere aligned with the target's heading "
+        "and flight-path tolerances; `captured` = entered it misaligned; `timeout` = never "
+        "entered it; `collision`, `ground`, `stall`, `upset`, `diverged` end a run early; "
+        "`error` = the run failed (see Errors). Success in the paired tests is `arrived`. "
+        "Counts read `k (rate [95 % Wilson interval])`; spreads read `median / 90th "
+        "percentile`; bootstrap intervals are 95 % percentile intervals, seeded by the batch "
+        "seed. Distances are in workspace units, with metres in brackets at the model's "
+        "scale."
+    )
+    doc.paragraph(
+        "Rebuild this report with `dnfsim report DIR`; rerun one case with "
+        "`dnfsim run DIR/cases/CASE/scenario.toml` (add `--aircraft` as in its model)."
+    )
+
+
+def _status_cells(rows: list[Row], statuses: list[str]) -> list[str]:
+    counts = Counter(r["status"] for r in rows)
+    return [_rate(counts[x], len(rows)) for x in statuses]
+
+
+def _outcomes(doc: Document, s: Study) -> None:
+    doc.heading("Outcomes per model")
+    doc.table(["model", "runs", *s.statuses],
+              [[m, len(rows), *_status_cells(rows, s.statuses)]
+               for m, rows in s.by_model.items()])  # fmt: skip
+    for key in s.varied:
+        name = labels.parameter(key)
+        doc.heading(f"Outcomes against {name}")
+        models = [m for m in s.models if key in s.keys_for(m)]
+        body = []
+        for model in models:
+            for value in s.sweep[key]:
+                rows = [r for r in s.by_model[model] if r.get(key) == value]
+                body.append([model, labels.value(key, value), len(rows),
+                             *_status_cells(rows, s.statuses)])  # fmt: skip
+        doc.table(["model", name, "runs", *s.statuses], body)
+        if "kinematic" in s.models and "kinematic" not in models:
+            doc.paragraph(
+                f"The kinematic model ignores {name}: one kinematic run serves every value "
+                "(its outcomes are in the first table)."
+            )
+        panels = {m: s.by_model[m] for m in models}
+        path = s.save(figures.outcome_rates(panels, key, s.sweep[key], s.statuses),
+                      f"outcomes_vs_{key.replace('.', '_')}")  # fmt: skip
+        if path:
+            doc.figure(path, f"Share of runs ending in each status against {name}, with 95 % "
+                             "Wilson intervals.")  # fmt: skip
+    if len(s.varied) > 1:
+        doc.heading("Outcomes per parameter set")
+        body = []
+        for model in s.models:
+            keys = s.keys_for(model)
+            groups: dict[tuple, list[Row]] = {}
+            for r in s.by_model[model]:
+                groups.setdefault(tuple(labels.value(k, r.get(k)) for k in s.varied), []).append(r)
+            for values, rows in groups.items():
+                shown = [v if k in keys else "any" for k, v in zip(s.varied, values, strict=True)]
+                body.append([model, *shown, len(rows), *_status_cells(rows, s.statuses)])
+        doc.table(["model", *(labels.parameter(k) for k in s.varied), "runs", *s.statuses], body)
+
+
+def _flight_metrics(doc: Document, s: Study) -> None:
+    columns: list[tuple[str, Get, Get | None]] = [
+        ("cross-track deviation from the kinematic path, RMS (units)",
+         _get("cmp_cross_track_rms"), _get("cmp_cross_track_rms_m")),
+        ("cross-track deviation, max (units)", _get("cmp_cross_track_max"),
+         _get("cmp_cross_track_max_m")),
+        ("closest approach (units)", _get("closest_approach.distance"),
+         _get("closest_approach.distance_m")),
+        ("heading error at capture (deg, absolute)", _abs("capture.heading_error_deg"), None),
+        ("capture-time ratio (flown / kinematic)", _get("cmp_capture_time_ratio"), None),
+        ("share of the kinematic path the aircraft cannot fly",
+         _get("cmp_reference_feasibility.unflyable_fraction"), None),
+    ]  # fmt: skip
+    for model in s.flown:
+        groups = s.groups(model)
+        doc.heading(f"{model}: deviation and capture")
+        body = []
+        for name, rows in groups:
+            cells = [_spread_m(rows, u, m) if m else _spread([u(r) for r in rows])
+                     for _, u, m in columns]  # fmt: skip
+            body.append([name, len(rows), *cells])
+        doc.table(["runs of", "runs", *(c[0] for c in columns)], body)
+        keys = list(dict.fromkeys(k for r in s.by_model[model] for k in r
+                                  if k.startswith("translation_time.")))  # fmt: skip
+        if keys:
+            doc.heading(f"{model}: time in each translation (s, median / 90th percentile)", 3)
+            body = [[name, len(rows), *(_spread([_num(r.get(k)) for r in rows]) for k in keys)]
+                    for name, rows in groups]  # fmt: skip
+            doc.table(["runs of", "runs", *(k.split(".", 1)[1].replace("_", " ") for k in keys)],
+                      body)  # fmt: skip
+
+
+def _kinematic_metrics(doc: Document, s: Study) -> None:
+    if "kinematic" not in s.models or not s.by_model["kinematic"]:
+        return
+    doc.heading("kinematic: final errors and convergence")
+    doc.paragraph(
+        "The paper's own result: `converged` = position and every angle within the "
+        "[simulation] tolerances at the end. Final errors are at the last sample (the run "
+        "stops at convergence or at its duration); angles are absolute, in degrees."
+    )
+    columns: list[tuple[str, Get]] = [
+        ("closest approach (units)", _get("closest_approach.distance")),
+        ("heading error at capture (deg)", _abs("capture.heading_error_deg")),
+        ("capture time (s)", _get("capture.t")),
+        ("final position error (units)", _get("final_position_error")),
+        ("final bank error (deg)", _abs("final_attitude_error_deg.0")),
+        ("final elevation error (deg)", _abs("final_attitude_error_deg.1")),
+        ("final azimuth error (deg)", _abs("final_attitude_error_deg.2")),
+    ]
+    body = []
+    for name, rows in s.groups("kinematic"):
+        converged = sum(r.get("converged.converged") is True for r in rows)
+        body.append([name, len(rows), _rate(converged, len(rows)),
+                     *(_spread([get(r) for r in rows]) for _, get in columns)])  # fmt: skip
+    doc.table(["runs of", "runs", "converged", *(c[0] for c in columns)], body)
+
+
+class _Side:
+    """One model of a paired comparison: where its values are in a row."""
+
+    def __init__(self, name: str, prefix: str = ""):
+        self.name, self.prefix = name, prefix
+
+    def status(self, row: Row) -> str | None:
+        return row.get(f"{self.prefix}status")
+
+    def get(self, row: Row, key: str) -> float | None:
+        value = _num(row.get(f"{self.prefix}{key}"))
+        return None if value is None else (abs(value) if key.endswith("_deg") else value)
+
+
+def _pairs(s: Study) -> list[tuple[_Side, _Side, list[tuple[Row, Row]]]]:
+    """Each flown model against its own kinematic twin, then flown models pairwise."""
+    out = []
+    for model in s.flown:
+        rows = [r for r in s.by_model[model] if r["status"] != "error"]
+        out.append((_Side(f"{TWIN} of {model}", "twin_"), _Side(model), [(r, r) for r in rows]))
+    for a, b in itertools.combinations(s.flown, 2):
+        rows_b = {r["case"]: r for r in s.by_model[b] if r["status"] != "error"}
+        matched = [(r, rows_b[r["case"]]) for r in s.by_model[a]
+                   if r["status"] != "error" and r["case"] in rows_b]  # fmt: skip
+        out.append((_Side(a), _Side(b), matched))
+    return out
+
+
+def _paired(doc: Document, s: Study) -> None:
+    pairs = [p for p in _pairs(s) if p[2]]
+    if not pairs:
+        return
+    doc.heading("Paired comparisons")
+    doc.paragraph(
+        "The same cases under two models. A flown model is compared with its own kinematic "
+        "twin (the kinematic model on the same case, judged by the aircraft's finish line). "
+        "McNemar's test asks whether the two models' `arrived` rates differ, from the cases "
+        f"where exactly one arrived (exact binomial below {st.EXACT_BELOW} such cases, else "
+        "chi-squared with continuity correction). Miss distance = closest approach to the "
+        "target; capture time only where both models entered the capture sphere; "
+        "differences are second minus first, with paired bootstrap intervals (cases "
+        "resampled)."
+    )
+    quantities = [
+        ("miss distance, closest approach (units)", "closest_approach.distance"),
+        ("capture time (s)", "capture.t"),
+        ("heading error at capture (deg, absolute)", "capture.heading_error_deg"),
+    ]
+    for a, b, matched in pairs:
+        doc.heading(f"{a.name} vs {b.name}", 3)
+        ok_a = [a.status(ra) == SUCCESS for ra, _ in matched]
+        ok_b = [b.status(rb) == SUCCESS for _, rb in matched]
+        table = Counter(zip(ok_a, ok_b, strict=True))
+        n = len(matched)
+        doc.table(["", f"{b.name} arrived", f"{b.name} did not"],
+                  [[f"{a.name} arrived", table[True, True], table[True, False]],
+                   [f"{a.name} did not", table[False, True], table[False, False]]])  # fmt: skip
+        test = st.mcnemar(table[True, False], table[False, True])
+        method = "exact binomial" if test.method == "exact" else "chi-squared, 1 dof"
+        doc.paragraph(
+            f"{n} paired cases; arrived: {a.name} {_rate(sum(ok_a), n)}, {b.name} "
+            f"{_rate(sum(ok_b), n)}. McNemar ({method}; only {a.name}: {test.b}, only "
+            f"{b.name}: {test.c}): p = {test.p_value:.3g}."
+        )
+        body = []
+        for label, key in quantities:
+            values = [(a.get(ra, key), b.get(rb, key)) for ra, rb in matched]
+            values = [(x, y) for x, y in values if x is not None and y is not None]
+            xs, ys = [x for x, _ in values], [y for _, y in values]
+            tag = f"{a.name}|{b.name}|{key}"
+            body.append([
+                label, len(values),
+                _estimate(st.quantile_ci(xs, 0.5, s.seed, tag + "|a50")),
+                _estimate(st.quantile_ci(ys, 0.5, s.seed, tag + "|b50")),
+                _estimate(st.quantile_ci(xs, 0.95, s.seed, tag + "|a95")),
+                _estimate(st.quantile_ci(ys, 0.95, s.seed, tag + "|b95")),
+                _estimate(st.paired_difference(xs, ys, s.seed, tag + "|d50")),
+            ])  # fmt: skip
+        doc.table(["quantity", "pairs", f"median, {a.name}", f"median, {b.name}",
+                   f"95th pct, {a.name}", f"95th pct, {b.name}",
+                   "median of the differences"], body)  # fmt: skip
+        panels = [(label, [(a.get(ra, key), b.get(rb, key), str(b.status(rb)))
+                           for ra, rb in matched]) for label, key in quantities[:2]]  # fmt: skip
+        name = f"paired_{model_dir(a.name.replace(' ', '_'))}_vs_{model_dir(b.name)}"
+        figure = figures.paired_scatter(f"{a.name} vs {b.name}", (a.name, b.name), panels)
+        path = s.save(figure, name)
+        if path:
+            doc.figure(path, f"The same cases under {a.name} (x) and {b.name} (y); the line is "
+                             "y = x.")  # fmt: skip
+
+
+def _ladder(doc: Document, s: Study) -> None:
+    if len(s.flown) < 2:
+        return
+    rungs = [TWIN, *s.flown]
+    by_case = {m: {r["case"]: r for r in s.by_model[m] if r["status"] != "error"}
+               for m in s.flown}  # fmt: skip
+    cases = [c for c in by_case[s.flown[0]] if all(c in by_case[m] for m in s.flown)]
+    if not cases:
+        return
+    doc.heading("Ladder: where the outcome changes")
+    doc.paragraph(
+        f"Rungs in the batch file's order, from the {TWIN} of {s.flown[0]} (same finish line); "
+        f"{len(cases)} cases flown by every rung. The added deviation of a rung is its "
+        "cross-track RMS from the kinematic path minus the previous rung's."
+    )
+    first_loss: Counter = Counter()
+    statuses: dict[str, Counter] = {r: Counter() for r in rungs}
+    added: dict[str, list[float]] = {m: [] for m in s.flown}
+    added_m: dict[str, list[float]] = {m: [] for m in s.flown}
+    for case in cases:
+        first = by_case[s.flown[0]][case]
+        chain = [first.get("twin_status")] + [by_case[m][case]["status"] for m in s.flown]
+        for rung, status in zip(rungs, chain, strict=True):
+            statuses[rung][status] += 1
+        lost = next((rung for rung, st_ in zip(rungs, chain, strict=True) if st_ != SUCCESS),
+                    "never")  # fmt: skip
+        first_loss[lost] += 1
+        prev, prev_m = 0.0, 0.0
+        for m in s.flown:
+            row = by_case[m][case]
+            rms = _num(row.get("cmp_cross_track_rms"))
+            rms_m = _num(row.get("cmp_cross_track_rms_m"))
+            if rms is not None:
+                added[m].append(rms - prev)
+                prev = rms
+            if rms_m is not None:
+                added_m[m].append(rms_m - prev_m)
+                prev_m = rms_m
+    body = [[rung, *_status_cells([{"status": x} for x in statuses[rung].elements()],
+                                  s.statuses), first_loss[rung],
+             "-" if rung == TWIN else f"{_spread(added[rung])} ({_spread(added_m[rung])} m)"]
+            for rung in rungs]  # fmt: skip
+    doc.table(["rung", *s.statuses, "cases first losing arrived here",
+               "added cross-track RMS, units (m)"], body)  # fmt: skip
+    doc.paragraph(f"Cases arriving on every rung: {first_loss['never']} of {len(cases)}.")
+    path = s.save(figures.increments(s.flown, [np.asarray(added[m]) for m in s.flown], "units"),
+                  "ladder_increments")  # fmt: skip
+    if path:
+        doc.figure(path, "Cross-track RMS each rung adds to the previous rung's (units).")
+
+
+def _distributions(doc: Document, s: Study) -> None:
+    panels: list[tuple[str, Get]] = [
+        ("closest approach to the target (units)", _get("closest_approach.distance")),
+        ("heading error at capture (deg, absolute)", _abs("capture.heading_error_deg")),
+        ("capture time (s)", _get("capture.t")),
+    ]
+    if s.flown:
+        panels.append(("cross-track deviation from the kinematic path, RMS (units)",
+                       _get("cmp_cross_track_rms")))  # fmt: skip
+    if len(s.rows) < 2:
+        return
+    path = s.save(figures.distributions(panels, s.by_model), "distributions")
+    if path:
+        doc.heading("Distributions")
+        doc.figure(path, "Histograms over the runs of each model (runs without the quantity, "
+                         "e.g. no capture, left out).")  # fmt: skip
+
+
+def worst_rows(rows: list[Row], n: int = GALLERY_SIZE) -> list[Row]:
+    """The ``n`` worst runs: failures (collision, ground, ...) first, then timeouts, then
+    misaligned captures; within each, the farthest closest approach, then the largest
+    heading error at capture."""
+
+    def key(row: Row) -> tuple[int, float, float]:
+        status = row["status"]
+        rank = 0 if status in FAILURES else {"timeout": 1, "captured": 2}.get(status, 3)
+        miss = _num(row.get("closest_approach.distance"))
+        heading = _num(row.get("capture.heading_error_deg"))
+        return rank, -(miss if miss is not None else math.inf), -abs(heading or 0.0)
+
+    return sorted((r for r in rows if r["status"] != "error"), key=key)[:n]
+
+
+def _worst(doc: Document, s: Study) -> None:
+    for model in s.models:
+        worst = worst_rows(s.by_model[model])
+        if not worst:
+            continue
+        doc.heading(f"{model}: worst runs")
+        body = [[r["case"], r["status"], labels.number(_num(r.get("closest_approach.distance"))),
+                 labels.number(_abs("capture.heading_error_deg")(r)),
+                 labels.number(min_clearance(r)), str(r.get("detail", ""))[:160]]
+                for r in worst]  # fmt: skip
+        doc.table(["case", "status", "closest approach (units)", "heading error at capture (deg)",
+                   "min clearance (units)", "detail"], body)  # fmt: skip
+        items = []
+        flown = model if model in s.flown else None
+        for r in worst:
+            folder = s.out / "cases" / r["case"]
+            track = folder / model_dir(model) / "track.json"
+            if not track.exists():
+                continue
+            tracks = read_json(track)
+            key = next((k for k in tracks if k not in ("kinematic", "kinematic-drift")), None)
+            scenario = nav.load_scenario(folder / "scenario.toml")
+            title = f"{r['case']}: {r['status']}"
+            items.append((title, scenario, tracks, key if flown else None))
+        path = s.save(figures.gallery(items), f"worst_{model_dir(model)}")
+        if path:
+            what = "flown (solid) and kinematic twin (dashed)" if flown else "kinematic"
+            doc.figure(path, f"Top views of the worst {model} runs: {what} paths. Obstacles: "
+                             "dashed, their full extent; filled, their cross-section at the "
+                             "altitude where the drawn path passes closest.")  # fmt: skip
+
+
+def _warnings(doc: Document, s: Study) -> None:
+    fields: dict[str, list] = {}
+    for row in s.rows:
+        for warning in filter(None, str(row.get("warnings") or "").split(" | ")):
+            field = warning.split(":", 1)[0]
+            fields.setdefault(field, [0, set(), warning])
+            fields[field][0] += 1
+            fields[field][1].add(row["model"])
+    if fields:
+        doc.heading("Pre-flight warnings")
+        doc.table(["field", "runs", "models", "example"],
+                  [[f, n, ", ".join(sorted(models)), example[:200]]
+                   for f, (n, models, example) in fields.items()])  # fmt: skip
+
+
+def _errors(doc: Document, s: Study) -> None:
+    errors = [r for r in s.rows if r["status"] == "error"]
+    if errors:
+        doc.heading("Errors")
+        doc.paragraph(f"{len(errors)} runs ended in an error (the batch exits with status 1).")
+        doc.table(["case", "model", "error"],
+                  [[r["case"], r["model"], str(r["error"])[:300]] for r in errors])  # fmt: skip

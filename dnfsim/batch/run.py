@@ -4,16 +4,24 @@ Output folder ``DIR``::
 
     DIR/batch.json                        the expanded case list (written first)
     DIR/cases/<case>/scenario.toml        the case's scenario (sweep point applied)
-    DIR/cases/<case>/<model>/summary.json run_case outputs (and run.mcap unless no logs)
+    DIR/cases/<case>/aircraft/<model>/<profile>.toml
+                                          the profile a flown model flies on this case, when
+                                          the sweep has aircraft.* keys (rerun it with
+                                          ``dnfsim run scenario.toml --aircraft FILE``)
+    DIR/cases/<case>/<model>/summary.json run_case outputs (track.json, and run.mcap unless
+                                          no logs)
     DIR/cases/<case>/<model>/result.json  status, error, summary: written atomically by the
                                           parent as each run finishes (the results index)
-    DIR/results.csv, results.parquet, report.md, figures/   (:mod:`dnfsim.batch.report`)
+    DIR/results.csv, results.parquet, report.md, report.html, figures/
+                                          (:mod:`dnfsim.batch.report`)
 
 A run is finished when its ``result.json`` exists; rerunning into the same ``DIR`` skips
 finished runs, errors included unless ``retry_errors``. Each worker receives the scenario
-file's text and parses it itself, so a case runs exactly what its ``scenario.toml`` holds
-and its result does not depend on where it ran. ``<model>`` is the model name with ``:``
-replaced by ``-`` (``jsbsim-c172p``).
+file's text (and the profile's) and parses it itself, so a case runs exactly what its
+files hold and its result does not depend on where it ran. ``<model>`` is
+:func:`dnfsim.batch.file.model_dir` (``jsbsim-c172p``). The kinematic model runs only in the
+cases that own a kinematic run (:mod:`dnfsim.batch.cases`): ``batch.json`` names, for every
+case, the case whose ``kinematic/`` folder holds its kinematic run.
 """
 
 from __future__ import annotations
@@ -21,7 +29,6 @@ from __future__ import annotations
 import hashlib
 import multiprocessing
 import os
-import re
 import signal
 import time
 import tomllib
@@ -33,16 +40,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import tomli_w
 from tqdm import tqdm
 
 import nav
-from dnfsim.batch import generator
 from dnfsim.batch import report as batch_report
-from dnfsim.batch.file import BatchError, BatchSpec, Scalar, load_batch, overrides
+from dnfsim.batch import rows as batch_rows
+from dnfsim.batch.cases import Case, case_profile, kinematic_ignores, prepare_cases
+from dnfsim.batch.file import BatchError, BatchSpec, load_batch, model_dir
 from dnfsim.jsonio import read_json, write_json
 from dnfsim.runner import run_case
-from fdm_bridge import load_profile
+from fdm_bridge.profile import profile_from_text
 
 MANIFEST = "batch.json"
 RESULT = "result.json"
@@ -51,20 +58,12 @@ WORKER_PID = ".worker-pid"  # in a run's folder while a worker runs it
 
 
 @dataclass(frozen=True)
-class Case:
-    """One scenario at one sweep point; ``error`` is set when its scenario is invalid."""
-
-    id: str
-    scenario_index: int
-    scenario: str
-    params: dict[str, Scalar]
-    text: str
-    error: str | None = None
-
-
-@dataclass(frozen=True)
 class Task:
-    """One model on one case, as shipped to a worker (plain data, picklable)."""
+    """One model on one case, as shipped to a worker (plain data, picklable).
+
+    ``profile_text`` / ``profile_path``: the aircraft profile a flown model flies (``None``
+    for the kinematic model); the path names it (its stem is the profile's name).
+    """
 
     case: str
     model: str
@@ -72,11 +71,18 @@ class Task:
     scenario_path: str
     out: str
     logs: bool
+    profile_text: str | None = None
+    profile_path: str | None = None
 
 
 @dataclass
 class BatchSummary:
-    """What :func:`run_batch` did: run counts and the outcome counts of the whole folder."""
+    """What :func:`run_batch` did: run counts and the outcome counts of the whole folder.
+
+    ``counts`` is ``{model: {status: count}}`` over every finished run of ``DIR`` (the
+    kinematic model's shared runs counted once); ``errors`` the runs among them whose
+    status is ``error``. Outcomes such as ``collision`` are results, not errors.
+    """
 
     out_dir: Path
     total: int
@@ -85,101 +91,42 @@ class BatchSummary:
     failed: int = 0
     counts: dict[str, dict[str, int]] = field(default_factory=dict)
 
+    @property
+    def errors(self) -> int:
+        """Runs of the whole folder that ended in an ``error``."""
+        return sum(c.get("error", 0) for c in self.counts.values())
+
     def __str__(self) -> str:
         outcomes = "; ".join(
             f"{model}: " + ", ".join(f"{n} {status}" for status, n in sorted(c.items()))
             for model, c in self.counts.items()
         )
+        errors = f" {self.errors} of {self.total} runs ended in an error." if self.errors else ""
         return (
             f"{self.out_dir}: {self.total} runs ({self.skipped} already done, {self.ran} run "
-            f"now, {self.failed} of them errors). {outcomes}"
+            f"now, {self.failed} of them errors).{errors} {outcomes}"
         )
 
 
-def model_dir(model: str) -> str:
-    """Folder name of a model's outputs inside a case folder."""
-    return model.replace(":", "-")
-
-
-# --- cases ------------------------------------------------------------------------------
-
-
-def _slug(value: Any) -> str:
-    return re.sub(r"[^A-Za-z0-9.+-]+", "_", str(value)).strip("_")
-
-
-def case_ids(spec: BatchSpec, names: Sequence[str]) -> list[str]:
-    """Stable readable ids: ``<scenario index>[-<file stem>][-<key><value>...]``.
-
-    e.g. ``0007-k4-bank_coordinated``; ``names`` are the scenario file stems (empty strings
-    for generated scenarios). Sweep keys with a single value are left out.
-    """
-    short = [key.split(".", 1)[1] for key in spec.sweep]
-    labels = [
-        None if len(values) == 1 else name if short.count(name) == 1 else key.replace(".", "_")
-        for name, (key, values) in zip(short, spec.sweep.items(), strict=True)
-    ]
-    width = max(4, len(str(len(names) - 1)))
-    ids = []
-    for i, name in enumerate(names):
-        for point in spec.sweep_points():
-            parts = [f"{i:0{width}d}", _slug(name)]
-            parts += [
-                f"{label}{'_' if isinstance(v, str) else ''}{_slug(v)}"
-                for label, v in zip(labels, point.values(), strict=True)
-                if label is not None
-            ]
-            ids.append("-".join(p for p in parts if p))
-    return ids
-
-
-def prepare_cases(spec: BatchSpec) -> list[Case]:
-    """Expand scenarios x sweep points (generating or loading the scenarios)."""
-    points = spec.sweep_points()
-    if spec.generator is not None:
-        scenarios = generator.generate(spec.generator, spec.seed, spec.name, str(spec.path))
-        bases = [(s, "", "", None) for s in scenarios]
-    else:
-        bases = [_load(path) for path in spec.scenario_files]
-    ids = iter(case_ids(spec, [stem for _, stem, _, _ in bases]))
-    cases = []
-    for index, (base, stem, text, error) in enumerate(bases):
-        for point in points:
-            case_id = next(ids)
-            if base is None:
-                cases.append(Case(case_id, index, stem, point, text, error))
-                continue
-            try:
-                scenario = base.with_overrides(**overrides(point))
-            except nav.InputError as err:
-                cases.append(Case(case_id, index, base.name, point, base.text, str(err)))
-                continue
-            text = tomli_w.dumps(scenario.to_dict())
-            cases.append(Case(case_id, index, scenario.name, point, text))
-    return cases
-
-
-def _load(path: Path) -> tuple[nav.Scenario | None, str, str, str | None]:
-    """``(scenario, stem, text, error)``: scenario ``None`` with the error if it does not load."""
-    try:
-        return nav.load_scenario(path), path.stem, "", None
-    except nav.InputError as err:
-        try:
-            text = path.read_text()
-        except OSError:
-            text = ""
-        return None, path.stem, text, str(err)
-
-
 def _fingerprint(spec: BatchSpec, cases: Sequence[Case]) -> str:
-    """What the results depend on: models, aircraft profile texts, every case's scenario."""
+    """What the results depend on: models, aircraft profile texts, every case's scenario
+    and sweep point."""
     digest = hashlib.sha256(repr(spec.models).encode())
-    for model in spec.models:
-        if model.startswith("jsbsim:"):  # an edited profile invalidates the results
-            digest.update(load_profile(model.removeprefix("jsbsim:")).source.read_bytes())
+    for model in spec.models:  # an edited profile invalidates the results
+        if model in spec.profiles:
+            digest.update(spec.profiles[model].text.encode())
     for case in cases:
-        digest.update(f"\0{case.id}\0{case.text}".encode())
+        digest.update(f"\0{case.id}\0{case.params!r}\0{case.text}".encode())
     return digest.hexdigest()
+
+
+def _write_text(path: Path, text: str) -> None:
+    """Write ``text`` atomically unless ``path`` already holds it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not path.exists() or path.read_text() != text:
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(text)
+        tmp.replace(path)
 
 
 def write_manifest(spec: BatchSpec, cases: Sequence[Case], out: Path) -> None:
@@ -200,26 +147,22 @@ def write_manifest(spec: BatchSpec, cases: Sequence[Case], out: Path) -> None:
                 f"use a new --out folder"
             )
     for case in cases:
-        path = out / "cases" / case.id / SCENARIO
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if not path.exists() or path.read_text() != case.text:
-            tmp = path.with_name(SCENARIO + ".tmp")
-            tmp.write_text(case.text)
-            tmp.replace(path)
+        _write_text(out / "cases" / case.id / SCENARIO, case.text)
     write_json(
         manifest_path,
         {
-            "format": 1,
+            "format": 2,
             "name": spec.name,
             "description": spec.description,
             "batch_file": str(spec.path),
             "seed": spec.seed,
             "models": list(spec.models),
             "sweep": {key: list(values) for key, values in spec.sweep.items()},
+            "kinematic_ignores": kinematic_ignores(spec, cases),
             "fingerprint": fingerprint,
             "cases": [
                 {"id": c.id, "scenario_index": c.scenario_index, "scenario": c.scenario,
-                 "params": c.params}
+                 "params": c.params, "kinematic": c.kinematic}
                 for c in cases
             ],
         },
@@ -254,9 +197,13 @@ def run_task(task: Task) -> dict[str, Any]:
     try:
         data = tomllib.loads(task.scenario_text)
         scenario = nav.scenario_from_dict(data, task.scenario_path, task.scenario_text)
-        summary = run_case(scenario, task.model, out, log=task.logs, force=True)
-        record = {"status": batch_report.outcome(summary), "error": None, "traceback": None,
-                  "summary": summary}  # fmt: skip
+        profile = None
+        if task.profile_text is not None:
+            profile = profile_from_text(task.profile_text, Path(task.profile_path or "aircraft"))
+        summary = run_case(scenario, task.model, out, log=task.logs, profile=profile,
+                           force=True)  # fmt: skip
+        record = {"status": batch_rows.outcome(summary, task.model), "error": None,
+                  "traceback": None, "summary": summary}  # fmt: skip
     except nav.InputError as err:
         record = _error(str(err))
     except Exception as err:
@@ -372,6 +319,11 @@ def run_batch(
 ) -> BatchSummary:
     """Run every case x model of a batch file into ``out_dir`` (resumably).
 
+    Every sweep key and value is checked on every scenario and aircraft before any run
+    starts. The kinematic model runs once per distinct kinematic scenario
+    (:mod:`dnfsim.batch.cases`). A run that fails is recorded as ``error`` and the batch
+    goes on; the summary's ``errors`` counts them (the CLI then exits 1).
+
     Parameters
     ----------
     batch_path : the batch TOML file.
@@ -382,7 +334,8 @@ def run_batch(
     logs : write each run's ``run.mcap``.
     progress : show a progress bar (done / failed / ETA) on stderr.
     retry_errors : rerun runs whose recorded status is ``error``.
-    report : write ``results.csv`` and the report at the end (:func:`build_report`).
+    report : write ``results.csv``, ``report.md`` and ``report.html`` at the end
+        (:func:`dnfsim.batch.report.build_report`).
 
     Returns
     -------
@@ -391,7 +344,8 @@ def run_batch(
     Raises
     ------
     BatchError
-        Malformed batch file, or ``out_dir`` holds another batch.
+        Malformed batch file, a sweep value no scenario or aircraft takes, or ``out_dir``
+        holds another batch.
     KeyboardInterrupt
         On Ctrl-C, after cancelling pending runs; finished runs are kept (exit with 130).
     """
@@ -400,7 +354,8 @@ def run_batch(
     cases = prepare_cases(spec)
     out.mkdir(parents=True, exist_ok=True)
     write_manifest(spec, cases, out)
-    summary = BatchSummary(out, total=len(cases) * len(spec.models), skipped=0)
+    tasks = [task for case in cases for task in _case_tasks(spec, case, out, logs)]
+    summary = BatchSummary(out, total=len(tasks), skipped=0)
     bar = tqdm(total=summary.total, desc=spec.name, unit="run", disable=not progress,
                dynamic_ncols=True)  # fmt: skip
 
@@ -411,21 +366,19 @@ def run_batch(
         bar.set_postfix(failed=summary.failed, refresh=False)
         bar.update()
 
-    tasks = []
-    for case in cases:
-        case_dir = out / "cases" / case.id
-        for model in spec.models:
-            task = Task(case.id, model, case.text, str(case_dir / SCENARIO),
-                        str(case_dir / model_dir(model)), logs)  # fmt: skip
-            if _finished(Path(task.out) / RESULT, retry_errors):
-                summary.skipped += 1
-                continue
-            (Path(task.out) / WORKER_PID).unlink(missing_ok=True)
-            if case.error is not None:
-                Path(task.out).mkdir(parents=True, exist_ok=True)
-                record(task, _error(case.error))
-            else:
-                tasks.append(task)
+    errors = {case.id: case.error for case in cases if case.error is not None}
+    todo = []
+    for task in tasks:
+        if _finished(Path(task.out) / RESULT, retry_errors):
+            summary.skipped += 1
+            continue
+        (Path(task.out) / WORKER_PID).unlink(missing_ok=True)
+        if task.case in errors:
+            Path(task.out).mkdir(parents=True, exist_ok=True)
+            record(task, _error(errors[task.case]))
+        else:
+            todo.append(task)
+    tasks = todo
     bar.update(summary.skipped)
     try:
         if not tasks:
@@ -436,10 +389,35 @@ def run_batch(
             _run_local(tasks, workers or os.cpu_count() or 1, record)
     finally:
         bar.close()
-    summary.counts = batch_report.outcome_counts(out)
+    summary.counts = batch_rows.outcome_counts(out)
     if report:
         batch_report.build_report(out)
     return summary
+
+
+def _case_tasks(spec: BatchSpec, case: Case, out: Path, logs: bool) -> list[Task]:
+    """The runs of one case: every flown model, and the kinematic model if the case owns
+    its kinematic run. Writes the profiles the case's ``aircraft.*`` keys change."""
+    case_dir = out / "cases" / case.id
+    tasks = []
+    for model in spec.models:
+        if model not in spec.profiles:
+            if case.runs_kinematic:
+                tasks.append(Task(case.id, model, case.text, str(case_dir / SCENARIO),
+                                  str(case_dir / model_dir(model)), logs))  # fmt: skip
+            continue
+        profile_text = profile_path = None
+        if case.error is None:
+            profile = case_profile(spec, model, case)
+            profile_text, profile_path = profile.text, str(profile.source)
+            if profile is not spec.profiles[model]:
+                path = case_dir / "aircraft" / model_dir(model) / f"{profile.name}.toml"
+                _write_text(path, profile.text)
+                profile_path = str(path)
+        tasks.append(Task(case.id, model, case.text, str(case_dir / SCENARIO),
+                          str(case_dir / model_dir(model)), logs, profile_text,
+                          profile_path))  # fmt: skip
+    return tasks
 
 
 def _finished(result_path: Path, retry_errors: bool) -> bool:

@@ -1,0 +1,190 @@
+"""The batch report's figures (matplotlib, no pyplot state): outcome rates against a swept
+parameter, distributions, paired scatter plots, the ladder's increments and galleries of
+the worst cases drawn from each run's ``track.json`` (so they exist under ``--no-logs``).
+
+Top views show each obstacle honestly for a path that passes above or below it: its full
+extent seen from above as a dashed outline, and filled, its cross-section at the altitude
+of the drawn path where the path passes closest to it (nothing filled when the path passes
+wholly above or below).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+import nav
+from dnfsim.batch import labels
+from dnfsim.batch.stats import wilson
+
+DPI = 90
+Row = dict[str, Any]
+
+
+def save(figure: Figure, path: Path) -> Path:
+    """Write ``figure`` as PNG (the folder is created)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=DPI)
+    return path
+
+
+def outcome_rates(
+    panels: dict[str, list[Row]], key: str, values: Sequence[Any], statuses: list[str]
+) -> Figure:
+    """Share of runs ending in each status against one swept parameter, one panel per model
+    (``panels``: model -> its rows), with 95 % Wilson intervals."""
+    fig = Figure(figsize=(2.5 + 3.2 * len(panels), 3.6), layout="constrained")
+    axes = fig.subplots(1, len(panels), squeeze=False)[0]
+    x = np.arange(len(values))
+    names = [labels.value(key, v) for v in values]
+    for ax, (model, rows) in zip(axes, panels.items(), strict=True):
+        width = 0.6 / max(1, len(statuses))
+        for j, status in enumerate(statuses):
+            k = np.array([sum(r["status"] == status for r in rows if r.get(key) == v)
+                          for v in values])  # fmt: skip
+            n = np.array([sum(r.get(key) == v for r in rows) for v in values])
+            if not k.any():
+                continue
+            rate = np.where(n > 0, k / np.maximum(n, 1), np.nan)
+            lo, hi = np.array([wilson(int(a), int(b)) for a, b in zip(k, n, strict=True)]).T
+            offset = (j - (len(statuses) - 1) / 2) * width
+            ax.errorbar(x + offset, rate, yerr=[rate - lo, hi - rate], fmt="o-", ms=4,
+                        capsize=2, lw=1, label=status)  # fmt: skip
+        ax.set_xticks(x, names, rotation=30 if len(values) > 4 else 0, ha="right"
+                      if len(values) > 4 else "center")  # fmt: skip
+        ax.set(title=model, xlabel=labels.parameter(key), ylim=(-0.03, 1.03),
+               ylabel="share of runs (95 % Wilson interval)")  # fmt: skip
+        ax.grid(alpha=0.3)
+    axes[-1].legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    return fig
+
+
+def distributions(
+    panels: list[tuple[str, Callable[[Row], Any]]], by_model: dict[str, list[Row]]
+) -> Figure | None:
+    """Histograms per model of each ``(label with unit, value of a row)`` panel."""
+    fig = Figure(figsize=(3.8 * len(panels), 3.3), layout="constrained")
+    axes = fig.subplots(1, len(panels), squeeze=False)[0]
+    drawn = False
+    for ax, (label, get) in zip(axes, panels, strict=True):
+        data = {m: _finite([get(r) for r in rows]) for m, rows in by_model.items()}
+        everything = np.concatenate([d for d in data.values()] or [np.zeros(0)])
+        if everything.size == 0:
+            ax.text(0.5, 0.5, "no data", ha="center", transform=ax.transAxes)
+            ax.set(xlabel=label)
+            continue
+        bins = np.histogram_bin_edges(everything, bins=min(30, max(5, everything.size // 3)))
+        for model, values in data.items():
+            if values.size:
+                ax.hist(values, bins=bins, alpha=0.55, label=f"{model} ({values.size})")
+                drawn = True
+        ax.set(xlabel=label, ylabel="runs")
+        ax.legend(fontsize="small")
+    return fig if drawn else None
+
+
+def paired_scatter(
+    title: str,
+    names: tuple[str, str],
+    panels: list[tuple[str, list[tuple[Any, Any, str]]]],
+) -> Figure | None:
+    """Scatter plots of the same case under two models: each panel ``(label with unit,
+    [(value of the first, value of the second, status of the second)])``."""
+    if not any(points for _, points in panels):
+        return None
+    fig = Figure(figsize=(4.3 * len(panels), 4.0), layout="constrained")
+    axes = fig.subplots(1, len(panels), squeeze=False)[0]
+    for ax, (label, points) in zip(axes, panels, strict=True):
+        for status in sorted({p[2] for p in points}):
+            pairs = [(a, b) for a, b, s in points if s == status and None not in (a, b)]
+            xy = np.array(pairs, dtype=float).reshape(-1, 2)
+            if len(xy):
+                ax.scatter(xy[:, 0], xy[:, 1], s=14, label=status)
+        if ax.has_data():
+            ax.axline((0, 0), slope=1, color="grey", lw=0.8)
+            ax.legend(fontsize="small", title=f"{names[1]} status")
+        ax.set(xlabel=f"{names[0]}: {label}", ylabel=f"{names[1]}: {label}")
+        ax.grid(alpha=0.3)
+    fig.suptitle(title, fontsize="medium")
+    return fig
+
+
+def increments(rungs: list[str], values: list[np.ndarray], unit: str) -> Figure | None:
+    """Box plots of the cross-track deviation each rung of a ladder adds."""
+    if not any(v.size for v in values):
+        return None
+    fig = Figure(figsize=(1.8 + 1.6 * len(rungs), 3.6), layout="constrained")
+    ax = fig.subplots()
+    ax.boxplot([v if v.size else [np.nan] for v in values], tick_labels=rungs)
+    ax.axhline(0, color="grey", lw=0.8)
+    ax.set(ylabel=f"cross-track RMS added by the rung ({unit})", xlabel="rung (batch order)")
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def gallery(items: list[tuple[str, nav.Scenario, dict[str, list], str | None]]) -> Figure | None:
+    """Top views of cases: ``(title, scenario, track.json contents, flown model or None)``."""
+    if not items:
+        return None
+    cols = min(3, len(items))
+    n_rows = math.ceil(len(items) / cols)
+    fig = Figure(figsize=(4.2 * cols, 4.3 * n_rows), layout="constrained")
+    axes = fig.subplots(n_rows, cols, squeeze=False)
+    for ax in axes.flat[len(items) :]:
+        ax.set_axis_off()
+    for ax, (title, scenario, tracks, flown) in zip(axes.flat, items, strict=False):
+        top_view(ax, scenario, tracks, flown)
+        ax.set_title(title, fontsize="small")
+    handles, names = axes.flat[0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, names, loc="outside lower center", ncols=len(names),
+                   fontsize="small")  # fmt: skip
+    return fig
+
+
+def top_view(ax: Any, scenario: nav.Scenario, tracks: dict[str, list], flown: str | None) -> None:
+    """East-north view of one case: the paths of ``tracks`` (units), the world and the
+    obstacles (outline: full extent; filled: the cross-section at the drawn path's altitude
+    where it passes closest)."""
+    from matplotlib.patches import Circle
+
+    ws = scenario.workspace
+    paths = {name: np.asarray(p, dtype=float).reshape(-1, 3) for name, p in tracks.items()}
+    main = paths.get(flown) if flown else paths.get("kinematic")
+    ax.add_patch(Circle((0, 0), ws.radius, fill=False, color="k", lw=0.8))
+    for ob in ws.obstacles:
+        c = np.asarray(ob.center_ned)
+        ax.add_patch(Circle((c[1], c[0]), ob.radius, fill=False, ls="--", lw=0.7,
+                            color="tab:grey"))  # fmt: skip
+        if main is not None and len(main):
+            nearest = main[np.argmin(np.linalg.norm(main - c, axis=1))]
+            dz = nearest[2] - c[2]
+            if abs(dz) < ob.radius:
+                ax.add_patch(Circle((c[1], c[0]), math.sqrt(ob.radius**2 - dz**2),
+                                    color="tab:grey", alpha=0.55, lw=0))  # fmt: skip
+    styles = {"kinematic": dict(color="0.35", ls="--", lw=1.0),
+              "kinematic-drift": dict(color="0.55", ls=":", lw=1.0)}  # fmt: skip
+    for name, p in paths.items():
+        if len(p):
+            style = styles.get(name, dict(color="tab:blue", lw=1.3))
+            ax.plot(p[:, 1], p[:, 0], label=name, **style)
+    ax.plot(scenario.start_ned[1], scenario.start_ned[0], "o", color="tab:green", ms=4)
+    ty, tx = scenario.target_ned[1], scenario.target_ned[0]
+    ax.plot(ty, tx, "*", color="tab:red", ms=9)
+    arrow = 0.12 * ws.radius
+    ax.annotate("", xy=(ty + arrow * math.sin(scenario.target_azimuth),
+                        tx + arrow * math.cos(scenario.target_azimuth)), xytext=(ty, tx),
+                arrowprops=dict(arrowstyle="->", color="tab:red"))  # fmt: skip
+    ax.set(xlabel="east (units)", ylabel="north (units)", aspect="equal",
+           xlim=(-ws.radius, ws.radius), ylim=(-ws.radius, ws.radius))  # fmt: skip
+
+
+def _finite(values: list[Any]) -> np.ndarray:
+    arr = np.array([v for v in values if isinstance(v, int | float) and not isinstance(v, bool)],
+                   dtype=float)  # fmt: skip
+    return arr[np.isfinite(arr)]
