@@ -23,6 +23,7 @@ from dnfsim.jsonio import read_json
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ROOT / "scenarios" / "batch" / "base.toml"
+BASE_C172P = ROOT / "scenarios" / "batch" / "base-c172p.toml"
 PYTHON = sys.executable
 
 FAMILY = f"""
@@ -43,6 +44,34 @@ attitude_deg = {{ elevation = [-20.0, 20.0], azimuth = [-180.0, 180.0] }}
 [sweep]
 "navigation.k" = [4, 5]
 "simulation.duration" = [20.0]
+"""
+
+
+# moderate turbulence, a steady wind and noisy, late position fixes, on two fields
+TURBULENT = f"""
+name = "turbulent"
+seed = 21
+models = ["kinematic", "jsbsim:c172p"]
+
+[generator]
+count = 2
+base = "{BASE_C172P}"
+obstacles = [2, 3]
+obstacle_radius = [5.0, 10.0]
+min_gap = 10.0
+start_min_distance = 80.0
+start_region = {{ x = [-140.0, -60.0], y = [-60.0, 60.0], z = [-5.0, 5.0] }}
+obstacle_region = {{ x = [-120.0, 0.0], y = [-100.0, 100.0], z = [-30.0, 30.0] }}
+attitude_deg = {{ bank = 0.0, elevation = 0.0, azimuth = [-30.0, 30.0] }}
+target = {{ position = [0.0, 0.0, 0.0], azimuth_deg = 0.0 }}
+
+[sweep]
+"environment.turbulence" = ["moderate"]
+"environment.wind_ned_mps" = [[-5.0, 0.0, 0.0]]
+"sensors.position_sigma_m" = [5.0]
+"sensors.latency_s" = [0.1]
+"flight.duration" = [30.0]
+"simulation.duration" = [30.0]
 """
 
 
@@ -183,6 +212,35 @@ def test_same_results_for_1_and_2_workers_and_dask(tmp_path):
     stored = read_json(case / "kinematic" / "summary.json")
     assert read_json(case / "kinematic" / "result.json")["summary"] == stored
     assert rerun == {k: v for k, v in stored.items() if k != "warnings"}
+
+
+def test_turbulent_batch_with_sensor_errors_same_on_1_and_2_workers_and_dask(tmp_path):
+    from dask.distributed import LocalCluster
+
+    path = write(tmp_path, "t.toml", TURBULENT)
+    one = run_batch(path, tmp_path / "w1", workers=1, progress=False, logs=False)
+    run_batch(path, tmp_path / "w2", workers=2, progress=False, logs=False, report=False)
+    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                      dashboard_address=None) as cluster:  # fmt: skip
+        run_batch(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False,
+                  logs=False, report=False)  # fmt: skip
+    for folder in ("w2", "dask"):
+        batch_rows.write_results(tmp_path / folder)
+    reference = (tmp_path / "w1" / "results.csv").read_bytes()
+    assert one.total == one.ran == 4 and one.errors == 0
+    assert (tmp_path / "w2" / "results.csv").read_bytes() == reference
+    assert (tmp_path / "dask" / "results.csv").read_bytes() == reference
+    _, rows = batch_rows.load_rows(tmp_path / "w1")
+    flights = [r for r in rows if r["model"] == "jsbsim:c172p"]
+    kinematic = [r for r in rows if r["model"] == "kinematic"]
+    # the air and the sensors were really on, and each field flew its own turbulence
+    assert all(r["environment.turbulence_rms_mps.north"] > 0.1 for r in flights)
+    assert all(r["sensors.rms_error.position_m"] > 1.0 for r in flights)
+    assert (
+        flights[0]["environment.turbulence_rms_mps.north"]
+        != (flights[1]["environment.turbulence_rms_mps.north"])
+    )
+    assert len(kinematic) == 2 and all(r["status"] != "error" for r in kinematic)
 
 
 def test_results_parquet_holds_the_csv_rows(tmp_path):

@@ -55,8 +55,14 @@ from dnfsim.batch.file import (
 from fdm_bridge import AircraftProfile
 from nav.environment import EnvironmentParams
 
-KINEMATIC_IGNORES_FLIGHT = ("bank", "duration", "guidance_rate_hz", "autopilot", "twin_start",
-                            "lateral")  # fmt: skip
+KINEMATIC_IGNORES_FLIGHT = (
+    "bank",
+    "duration",
+    "guidance_rate_hz",
+    "autopilot",
+    "twin_start",
+    "lateral",
+)
 """``[flight]`` keys that only a flight reads."""
 
 
@@ -106,8 +112,7 @@ def case_ids(spec: BatchSpec, names: Sequence[str]) -> list[str]:
         for point in spec.sweep_points():
             parts = [f"{i:0{width}d}", _slug(name)]
             parts += [
-                f"{label}{'_' if isinstance(v, str) else '-' if isinstance(v, list) else ''}"
-                f"{_slug(v)}"
+                f"{label}{'_' if isinstance(v, str | list) else ''}{_slug(v)}"
                 for label, v in zip(labels, point.values(), strict=True)
                 if label is not None
             ]

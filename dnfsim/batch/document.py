@@ -58,8 +58,10 @@ class Document:
                 lines += [data, ""]
             elif kind == "table":
                 header, rows = data
-                lines += ["| " + " | ".join(_md_cell(c) for c in header) + " |",
-                          "|" + "---|" * len(header)]  # fmt: skip
+                lines += [
+                    "| " + " | ".join(_md_cell(c) for c in header) + " |",
+                    "|" + "---|" * len(header),
+                ]
                 lines += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in rows]
                 lines.append("")
             else:

@@ -45,20 +45,37 @@ def outcome_rates(
     for ax, (model, rows) in zip(axes, panels.items(), strict=True):
         width = 0.6 / max(1, len(statuses))
         for j, status in enumerate(statuses):
-            k = np.array([sum(r["status"] == status for r in rows if r.get(key) == v)
-                          for v in values])  # fmt: skip
+            k = np.array(
+                [sum(r["status"] == status for r in rows if r.get(key) == v) for v in values]
+            )
             n = np.array([sum(r.get(key) == v for r in rows) for v in values])
             if not k.any():
                 continue
             rate = np.where(n > 0, k / np.maximum(n, 1), np.nan)
             lo, hi = np.array([wilson(int(a), int(b)) for a, b in zip(k, n, strict=True)]).T
             offset = (j - (len(statuses) - 1) / 2) * width
-            ax.errorbar(x + offset, rate, yerr=[rate - lo, hi - rate], fmt="o-", ms=4,
-                        capsize=2, lw=1, label=status)  # fmt: skip
-        ax.set_xticks(x, names, rotation=30 if len(values) > 4 else 0, ha="right"
-                      if len(values) > 4 else "center")  # fmt: skip
-        ax.set(title=model, xlabel=labels.parameter(key), ylim=(-0.03, 1.03),
-               ylabel="share of runs (95 % Wilson interval)")  # fmt: skip
+            ax.errorbar(
+                x + offset,
+                rate,
+                yerr=[rate - lo, hi - rate],
+                fmt="o-",
+                ms=4,
+                capsize=2,
+                lw=1,
+                label=status,
+            )
+        ax.set_xticks(
+            x,
+            names,
+            rotation=30 if len(values) > 4 else 0,
+            ha="right" if len(values) > 4 else "center",
+        )
+        ax.set(
+            title=model,
+            xlabel=labels.parameter(key),
+            ylim=(-0.03, 1.03),
+            ylabel="share of runs (95 % Wilson interval)",
+        )
         ax.grid(alpha=0.3)
     axes[-1].legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return fig
@@ -142,8 +159,7 @@ def gallery(items: list[tuple[str, nav.Scenario, dict[str, list], str | None]]) 
         ax.set_title(title, fontsize="small")
     handles, names = axes.flat[0].get_legend_handles_labels()
     if handles:
-        fig.legend(handles, names, loc="outside lower center", ncols=len(names),
-                   fontsize="small")  # fmt: skip
+        fig.legend(handles, names, loc="outside lower center", ncols=len(names), fontsize="small")
     return fig
 
 
@@ -159,16 +175,24 @@ def top_view(ax: Any, scenario: nav.Scenario, tracks: dict[str, list], flown: st
     ax.add_patch(Circle((0, 0), ws.radius, fill=False, color="k", lw=0.8))
     for ob in ws.obstacles:
         c = np.asarray(ob.center_ned)
-        ax.add_patch(Circle((c[1], c[0]), ob.radius, fill=False, ls="--", lw=0.7,
-                            color="tab:grey"))  # fmt: skip
+        ax.add_patch(Circle((c[1], c[0]), ob.radius, fill=False, ls="--", lw=0.7, color="tab:grey"))
         if main is not None and len(main):
             nearest = main[np.argmin(np.linalg.norm(main - c, axis=1))]
             dz = nearest[2] - c[2]
             if abs(dz) < ob.radius:
-                ax.add_patch(Circle((c[1], c[0]), math.sqrt(ob.radius**2 - dz**2),
-                                    color="tab:grey", alpha=0.55, lw=0))  # fmt: skip
-    styles = {"kinematic": dict(color="0.35", ls="--", lw=1.0),
-              "kinematic-drift": dict(color="0.55", ls=":", lw=1.0)}  # fmt: skip
+                ax.add_patch(
+                    Circle(
+                        (c[1], c[0]),
+                        math.sqrt(ob.radius**2 - dz**2),
+                        color="tab:grey",
+                        alpha=0.55,
+                        lw=0,
+                    )
+                )
+    styles = {
+        "kinematic": dict(color="0.35", ls="--", lw=1.0),
+        "kinematic-drift": dict(color="0.55", ls=":", lw=1.0),
+    }
     for name, p in paths.items():
         if len(p):
             style = styles.get(name, dict(color="tab:blue", lw=1.3))
@@ -177,14 +201,26 @@ def top_view(ax: Any, scenario: nav.Scenario, tracks: dict[str, list], flown: st
     ty, tx = scenario.target_ned[1], scenario.target_ned[0]
     ax.plot(ty, tx, "*", color="tab:red", ms=9)
     arrow = 0.12 * ws.radius
-    ax.annotate("", xy=(ty + arrow * math.sin(scenario.target_azimuth),
-                        tx + arrow * math.cos(scenario.target_azimuth)), xytext=(ty, tx),
-                arrowprops=dict(arrowstyle="->", color="tab:red"))  # fmt: skip
-    ax.set(xlabel="east (units)", ylabel="north (units)", aspect="equal",
-           xlim=(-ws.radius, ws.radius), ylim=(-ws.radius, ws.radius))  # fmt: skip
+    ax.annotate(
+        "",
+        xy=(
+            ty + arrow * math.sin(scenario.target_azimuth),
+            tx + arrow * math.cos(scenario.target_azimuth),
+        ),
+        xytext=(ty, tx),
+        arrowprops=dict(arrowstyle="->", color="tab:red"),
+    )
+    ax.set(
+        xlabel="east (units)",
+        ylabel="north (units)",
+        aspect="equal",
+        xlim=(-ws.radius, ws.radius),
+        ylim=(-ws.radius, ws.radius),
+    )
 
 
 def _finite(values: list[Any]) -> np.ndarray:
-    arr = np.array([v for v in values if isinstance(v, int | float) and not isinstance(v, bool)],
-                   dtype=float)  # fmt: skip
+    arr = np.array(
+        [v for v in values if isinstance(v, int | float) and not isinstance(v, bool)], dtype=float
+    )
     return arr[np.isfinite(arr)]

@@ -30,12 +30,28 @@ PARAMETERS = {
     "sensors.update_rate_hz": "position fix rate (Hz)",
     "aircraft.metres_per_unit": "aircraft scale (m per unit)",
 }
-_UNITS = (("_deg_s", "deg/s"), ("_mps2", "m/s^2"), ("_mps", "m/s"), ("_kts", "kt"),
-          ("_deg", "deg"), ("_hz", "Hz"), ("_m", "m"), ("_s", "s"))  # fmt: skip
-_TABLES = {"navigation": "navigation", "control": "control", "simulation": "simulation",
-           "flight": "flight", "environment": "air", "sensors": "sensors",
-           "workspace": "workspace", "obstacles": "obstacle", "start": "start",
-           "target": "target"}  # fmt: skip
+_UNITS = (
+    ("_deg_s", "deg/s"),
+    ("_mps2", "m/s^2"),
+    ("_mps", "m/s"),
+    ("_kts", "kt"),
+    ("_deg", "deg"),
+    ("_hz", "Hz"),
+    ("_m", "m"),
+    ("_s", "s"),
+)
+_TABLES = {
+    "navigation": "navigation",
+    "control": "control",
+    "simulation": "simulation",
+    "flight": "flight",
+    "environment": "air",
+    "sensors": "sensors",
+    "workspace": "workspace",
+    "obstacles": "obstacle",
+    "start": "start",
+    "target": "target",
+}
 
 
 def parameter(key: str) -> str:

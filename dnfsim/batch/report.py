@@ -40,8 +40,17 @@ from dnfsim.batch.rows import Row, load_rows, write_results
 from dnfsim.jsonio import read_json
 from dnfsim.runner import ModelName
 
-STATUS_ORDER = ("arrived", "captured", "timeout", "collision", "ground", "stall", "upset",
-                "diverged", "lost")  # fmt: skip
+STATUS_ORDER = (
+    "arrived",
+    "captured",
+    "timeout",
+    "collision",
+    "ground",
+    "stall",
+    "upset",
+    "diverged",
+    "lost",
+)
 FAILURES = frozenset({"collision", "ground", "stall", "upset", "diverged", "lost"})
 SUCCESS = "arrived"
 GALLERY_SIZE = 6
@@ -83,9 +92,11 @@ class Study:
         self.ignored = set(manifest.get("kinematic_ignores", []))
         self.seed = manifest.get("seed")
         present = {r["status"] for r in rows}
-        self.statuses = [s for s in STATUS_ORDER if s in present] + sorted(
-            present - {*STATUS_ORDER, "error"}
-        ) + (["error"] if "error" in present else [])  # fmt: skip
+        self.statuses = (
+            [s for s in STATUS_ORDER if s in present]
+            + sorted(present - {*STATUS_ORDER, "error"})
+            + (["error"] if "error" in present else [])
+        )
         self.figures: list[Path] = []
 
     def keys_for(self, model: str) -> list[str]:
@@ -100,8 +111,12 @@ class Study:
         out = [("all runs", rows)]
         for key in self.keys_for(model):
             for value in self.sweep[key]:
-                out.append((f"{labels.parameter(key)} = {labels.value(key, value)}",
-                            [r for r in rows if r.get(key) == value]))  # fmt: skip
+                out.append(
+                    (
+                        f"{labels.parameter(key)} = {labels.value(key, value)}",
+                        [r for r in rows if r.get(key) == value],
+                    )
+                )
         return out
 
     def save(self, figure: Any, name: str) -> Path | None:
@@ -127,8 +142,18 @@ def build_report(out: str | Path) -> Path:
         old.unlink()
     study = Study(out, manifest, rows)
     doc = Document(f"Batch {manifest['name']}")
-    for section in (_introduction, _outcomes, _flight_metrics, _kinematic_metrics, _paired,
-                    _ladder, _distributions, _worst, _warnings, _errors):  # fmt: skip
+    for section in (
+        _introduction,
+        _outcomes,
+        _flight_metrics,
+        _kinematic_metrics,
+        _paired,
+        _ladder,
+        _distributions,
+        _worst,
+        _warnings,
+        _errors,
+    ):
         section(doc, study)
     (out / "report.md").write_text(doc.markdown(out) + "\n")
     (out / "report.html").write_text(doc.html())
@@ -163,12 +188,15 @@ def _spread_m(rows: list[Row], units: Get, metres: Get) -> str:
     return text
 
 
-def _estimate(e: st.Estimate) -> str:
+def _estimate(e: st.Estimate, percent: bool = False) -> str:
+    """``value [low, high]`` (the interval left out when there are too few values)."""
     if e.n == 0:
         return "-"
-    if math.isnan(e.low):
-        return labels.number(e.value)
-    return f"{labels.number(e.value)} [{labels.number(e.low)}, {labels.number(e.high)}]"
+    scale, unit = (100, " %") if percent else (1, "")
+    text = f"{labels.number(scale * e.value)}{unit}"
+    if not math.isnan(e.low):
+        text += f" [{labels.number(scale * e.low)}, {labels.number(scale * e.high)}]{unit}"
+    return text
 
 
 # --- sections -------------------------------------------------------------------------------
@@ -193,8 +221,10 @@ def _introduction(doc: Document, s: Study) -> None:
             + "."
         )
     doc.paragraph(text)
-    sweep = [f"{labels.parameter(k)} (`{k}`): {', '.join(labels.value(k, v) for v in vals)}"
-             for k, vals in s.sweep.items()]  # fmt: skip
+    sweep = [
+        f"{labels.parameter(k)} (`{k}`): {', '.join(labels.value(k, v) for v in vals)}"
+        for k, vals in s.sweep.items()
+    ]
     if sweep:
         doc.paragraph("Swept: " + "; ".join(sweep) + ".")
     doc.paragraph(
@@ -220,9 +250,10 @@ def _status_cells(rows: list[Row], statuses: list[str]) -> list[str]:
 
 def _outcomes(doc: Document, s: Study) -> None:
     doc.heading("Outcomes per model")
-    doc.table(["model", "runs", *s.statuses],
-              [[m, len(rows), *_status_cells(rows, s.statuses)]
-               for m, rows in s.by_model.items()])  # fmt: skip
+    doc.table(
+        ["model", "runs", *s.statuses],
+        [[m, len(rows), *_status_cells(rows, s.statuses)] for m, rows in s.by_model.items()],
+    )
     for key in s.varied:
         name = labels.parameter(key)
         doc.heading(f"Outcomes against {name}")
@@ -231,8 +262,9 @@ def _outcomes(doc: Document, s: Study) -> None:
         for model in models:
             for value in s.sweep[key]:
                 rows = [r for r in s.by_model[model] if r.get(key) == value]
-                body.append([model, labels.value(key, value), len(rows),
-                             *_status_cells(rows, s.statuses)])  # fmt: skip
+                body.append(
+                    [model, labels.value(key, value), len(rows), *_status_cells(rows, s.statuses)]
+                )
         doc.table(["model", name, "runs", *s.statuses], body)
         if "kinematic" in s.models and "kinematic" not in models:
             doc.paragraph(
@@ -240,11 +272,15 @@ def _outcomes(doc: Document, s: Study) -> None:
                 "(its outcomes are in the first table)."
             )
         panels = {m: s.by_model[m] for m in models}
-        path = s.save(figures.outcome_rates(panels, key, s.sweep[key], s.statuses),
-                      f"outcomes_vs_{key.replace('.', '_')}")  # fmt: skip
+        path = s.save(
+            figures.outcome_rates(panels, key, s.sweep[key], s.statuses),
+            f"outcomes_vs_{key.replace('.', '_')}",
+        )
         if path:
-            doc.figure(path, f"Share of runs ending in each status against {name}, with 95 % "
-                             "Wilson intervals.")  # fmt: skip
+            doc.figure(
+                path,
+                f"Share of runs ending in each status against {name}, with 95 % Wilson intervals.",
+            )
     if len(s.varied) > 1:
         doc.heading("Outcomes per parameter set")
         body = []
@@ -261,34 +297,53 @@ def _outcomes(doc: Document, s: Study) -> None:
 
 def _flight_metrics(doc: Document, s: Study) -> None:
     columns: list[tuple[str, Get, Get | None]] = [
-        ("cross-track deviation from the kinematic path, RMS (units)",
-         _get("cmp_cross_track_rms"), _get("cmp_cross_track_rms_m")),
-        ("cross-track deviation, max (units)", _get("cmp_cross_track_max"),
-         _get("cmp_cross_track_max_m")),
-        ("closest approach (units)", _get("closest_approach.distance"),
-         _get("closest_approach.distance_m")),
+        (
+            "cross-track deviation from the kinematic path, RMS (units)",
+            _get("cmp_cross_track_rms"),
+            _get("cmp_cross_track_rms_m"),
+        ),
+        (
+            "cross-track deviation, max (units)",
+            _get("cmp_cross_track_max"),
+            _get("cmp_cross_track_max_m"),
+        ),
+        (
+            "closest approach (units)",
+            _get("closest_approach.distance"),
+            _get("closest_approach.distance_m"),
+        ),
         ("heading error at capture (deg, absolute)", _abs("capture.heading_error_deg"), None),
         ("capture-time ratio (flown / kinematic)", _get("cmp_capture_time_ratio"), None),
-        ("share of the kinematic path the aircraft cannot fly",
-         _get("cmp_reference_feasibility.unflyable_fraction"), None),
-    ]  # fmt: skip
+        (
+            "share of the kinematic path the aircraft cannot fly",
+            _get("cmp_reference_feasibility.unflyable_fraction"),
+            None,
+        ),
+    ]
     for model in s.flown:
         groups = s.groups(model)
         doc.heading(f"{model}: deviation and capture")
         body = []
         for name, rows in groups:
-            cells = [_spread_m(rows, u, m) if m else _spread([u(r) for r in rows])
-                     for _, u, m in columns]  # fmt: skip
+            cells = [
+                _spread_m(rows, u, m) if m else _spread([u(r) for r in rows]) for _, u, m in columns
+            ]
             body.append([name, len(rows), *cells])
         doc.table(["runs of", "runs", *(c[0] for c in columns)], body)
-        keys = list(dict.fromkeys(k for r in s.by_model[model] for k in r
-                                  if k.startswith("translation_time.")))  # fmt: skip
+        keys = list(
+            dict.fromkeys(
+                k for r in s.by_model[model] for k in r if k.startswith("translation_time.")
+            )
+        )
         if keys:
             doc.heading(f"{model}: time in each translation (s, median / 90th percentile)", 3)
-            body = [[name, len(rows), *(_spread([_num(r.get(k)) for r in rows]) for k in keys)]
-                    for name, rows in groups]  # fmt: skip
-            doc.table(["runs of", "runs", *(k.split(".", 1)[1].replace("_", " ") for k in keys)],
-                      body)  # fmt: skip
+            body = [
+                [name, len(rows), *(_spread([_num(r.get(k)) for r in rows]) for k in keys)]
+                for name, rows in groups
+            ]
+            doc.table(
+                ["runs of", "runs", *(k.split(".", 1)[1].replace("_", " ") for k in keys)], body
+            )
 
 
 def _kinematic_metrics(doc: Document, s: Study) -> None:
@@ -312,8 +367,14 @@ def _kinematic_metrics(doc: Document, s: Study) -> None:
     body = []
     for name, rows in s.groups("kinematic"):
         converged = sum(r.get("converged.converged") is True for r in rows)
-        body.append([name, len(rows), _rate(converged, len(rows)),
-                     *(_spread([get(r) for r in rows]) for _, get in columns)])  # fmt: skip
+        body.append(
+            [
+                name,
+                len(rows),
+                _rate(converged, len(rows)),
+                *(_spread([get(r) for r in rows]) for _, get in columns),
+            ]
+        )
     doc.table(["runs of", "runs", "converged", *(c[0] for c in columns)], body)
 
 
@@ -331,89 +392,181 @@ class _Side:
         return None if value is None else (abs(value) if key.endswith("_deg") else value)
 
 
-def _pairs(s: Study) -> list[tuple[_Side, _Side, list[tuple[Row, Row]]]]:
-    """Each flown model against its own kinematic twin, then flown models pairwise."""
+Pair = tuple[_Side, _Side, list[tuple[Row, Row]]]
+QUANTITIES = [
+    ("miss distance, closest approach (units)", "closest_approach.distance"),
+    ("capture time (s)", "capture.t"),
+    ("heading error at capture (deg, absolute)", "capture.heading_error_deg"),
+]
+
+
+def _pairs(s: Study) -> list[Pair]:
+    """Each flown model against its own kinematic twin (and, in wind, its drifting twin),
+    then flown models pairwise."""
     out = []
     for model in s.flown:
         rows = [r for r in s.by_model[model] if r["status"] != "error"]
         out.append((_Side(f"{TWIN} of {model}", "twin_"), _Side(model), [(r, r) for r in rows]))
+        drift = [(r, r) for r in rows if r.get("drift_status") is not None]
+        out.append((_Side(f"drifting {TWIN} of {model}", "drift_"), _Side(model), drift))
     for a, b in itertools.combinations(s.flown, 2):
         rows_b = {r["case"]: r for r in s.by_model[b] if r["status"] != "error"}
-        matched = [(r, rows_b[r["case"]]) for r in s.by_model[a]
-                   if r["status"] != "error" and r["case"] in rows_b]  # fmt: skip
+        matched = [
+            (r, rows_b[r["case"]])
+            for r in s.by_model[a]
+            if r["status"] != "error" and r["case"] in rows_b
+        ]
         out.append((_Side(a), _Side(b), matched))
-    return out
+    return [p for p in out if p[2]]
 
 
 def _paired(doc: Document, s: Study) -> None:
-    pairs = [p for p in _pairs(s) if p[2]]
+    pairs = _pairs(s)
     if not pairs:
         return
     doc.heading("Paired comparisons")
     doc.paragraph(
         "The same cases under two models. A flown model is compared with its own kinematic "
-        "twin (the kinematic model on the same case, judged by the aircraft's finish line). "
+        "twin (the kinematic model on the same case, judged by the aircraft's finish line; "
+        "in steady wind also with the twin drifting with the wind). Success is `arrived`. "
         "McNemar's test asks whether the two models' `arrived` rates differ, from the cases "
         f"where exactly one arrived (exact binomial below {st.EXACT_BELOW} such cases, else "
-        "chi-squared with continuity correction). Miss distance = closest approach to the "
-        "target; capture time only where both models entered the capture sphere; "
-        "differences are second minus first, with paired bootstrap intervals (cases "
-        "resampled)."
+        "chi-squared with continuity correction); it needs independent pairs, so it is "
+        "given per parameter set (one case per scenario) and, pooled, only when the sweep "
+        "has one point. Pooled intervals resample scenarios (all cases of a scenario "
+        "together). Miss distance = closest approach to the target; capture time only where "
+        "both models entered the capture sphere; differences are second minus first."
     )
-    quantities = [
-        ("miss distance, closest approach (units)", "closest_approach.distance"),
-        ("capture time (s)", "capture.t"),
-        ("heading error at capture (deg, absolute)", "capture.heading_error_deg"),
-    ]
     for a, b, matched in pairs:
         doc.heading(f"{a.name} vs {b.name}", 3)
-        ok_a = [a.status(ra) == SUCCESS for ra, _ in matched]
-        ok_b = [b.status(rb) == SUCCESS for _, rb in matched]
-        table = Counter(zip(ok_a, ok_b, strict=True))
-        n = len(matched)
-        doc.table(["", f"{b.name} arrived", f"{b.name} did not"],
-                  [[f"{a.name} arrived", table[True, True], table[True, False]],
-                   [f"{a.name} did not", table[False, True], table[False, False]]])  # fmt: skip
-        test = st.mcnemar(table[True, False], table[False, True])
-        method = "exact binomial" if test.method == "exact" else "chi-squared, 1 dof"
-        doc.paragraph(
-            f"{n} paired cases; arrived: {a.name} {_rate(sum(ok_a), n)}, {b.name} "
-            f"{_rate(sum(ok_b), n)}. McNemar ({method}; only {a.name}: {test.b}, only "
-            f"{b.name}: {test.c}): p = {test.p_value:.3g}."
-        )
-        body = []
-        for label, key in quantities:
-            values = [(a.get(ra, key), b.get(rb, key)) for ra, rb in matched]
-            values = [(x, y) for x, y in values if x is not None and y is not None]
-            xs, ys = [x for x, _ in values], [y for _, y in values]
-            tag = f"{a.name}|{b.name}|{key}"
-            body.append([
-                label, len(values),
-                _estimate(st.quantile_ci(xs, 0.5, s.seed, tag + "|a50")),
-                _estimate(st.quantile_ci(ys, 0.5, s.seed, tag + "|b50")),
-                _estimate(st.quantile_ci(xs, 0.95, s.seed, tag + "|a95")),
-                _estimate(st.quantile_ci(ys, 0.95, s.seed, tag + "|b95")),
-                _estimate(st.paired_difference(xs, ys, s.seed, tag + "|d50")),
-            ])  # fmt: skip
-        doc.table(["quantity", "pairs", f"median, {a.name}", f"median, {b.name}",
-                   f"95th pct, {a.name}", f"95th pct, {b.name}",
-                   "median of the differences"], body)  # fmt: skip
-        panels = [(label, [(a.get(ra, key), b.get(rb, key), str(b.status(rb)))
-                           for ra, rb in matched]) for label, key in quantities[:2]]  # fmt: skip
+        doc.paragraph(f"A = {a.name}, B = {b.name}.")
+        _pair_pooled(doc, s, a, b, matched)
+        if len(s.varied) > 0:
+            _pair_per_set(doc, s, a, b, matched)
+        panels = [
+            (label, [(a.get(ra, key), b.get(rb, key), str(b.status(rb))) for ra, rb in matched])
+            for label, key in QUANTITIES[:2]
+        ]
         name = f"paired_{model_dir(a.name.replace(' ', '_'))}_vs_{model_dir(b.name)}"
         figure = figures.paired_scatter(f"{a.name} vs {b.name}", (a.name, b.name), panels)
         path = s.save(figure, name)
         if path:
-            doc.figure(path, f"The same cases under {a.name} (x) and {b.name} (y); the line is "
-                             "y = x.")  # fmt: skip
+            doc.figure(
+                path, f"The same cases under {a.name} (x) and {b.name} (y); the line is y = x."
+            )
+
+
+def _pair_pooled(doc: Document, s: Study, a: _Side, b: _Side, matched: list) -> None:
+    ok_a = [a.status(ra) == SUCCESS for ra, _ in matched]
+    ok_b = [b.status(rb) == SUCCESS for _, rb in matched]
+    clusters = [rb["scenario_index"] for _, rb in matched]
+    table = Counter(zip(ok_a, ok_b, strict=True))
+    n = len(matched)
+    doc.table(
+        ["all cases", "B arrived", "B did not"],
+        [
+            ["A arrived", table[True, True], table[True, False]],
+            ["A did not", table[False, True], table[False, False]],
+        ],
+    )
+    tag = f"{a.name}|{b.name}"
+    diff = st.rate_difference(ok_a, ok_b, clusters, s.seed, tag + "|rate")
+    text = (
+        f"{n} paired cases from {diff.clusters} scenarios; arrived: A {_rate(sum(ok_a), n)}, "
+        f"B {_rate(sum(ok_b), n)}; B - A {_estimate(diff, percent=True)} (scenario bootstrap)."
+    )
+    if diff.clusters == n:
+        test = st.mcnemar(table[True, False], table[False, True])
+        text += f" McNemar ({_method(test)}; only A: {test.b}, only B: {test.c}): "
+        text += f"p = {test.p_value:.3g}."
+    doc.paragraph(text)
+    body = []
+    for label, key in QUANTITIES:
+        xs = [a.get(ra, key) for ra, _ in matched]
+        ys = [b.get(rb, key) for _, rb in matched]
+        both = [(x, y, c) for x, y, c in zip(xs, ys, clusters, strict=True) if None not in (x, y)]
+        xs, ys, cs = [x for x, _, _ in both], [y for _, y, _ in both], [c for *_, c in both]
+        t = f"{tag}|{key}"
+        body.append(
+            [
+                label,
+                len(both),
+                _estimate(st.quantile_ci(xs, cs, 0.5, s.seed, t + "|a50")),
+                _estimate(st.quantile_ci(ys, cs, 0.5, s.seed, t + "|b50")),
+                _estimate(st.quantile_ci(xs, cs, 0.95, s.seed, t + "|a95")),
+                _estimate(st.quantile_ci(ys, cs, 0.95, s.seed, t + "|b95")),
+                _estimate(st.paired_difference(xs, ys, cs, s.seed, t + "|d50")),
+            ]
+        )
+    doc.table(
+        [
+            "quantity (all cases)",
+            "pairs",
+            "median, A",
+            "median, B",
+            "95th percentile, A",
+            "95th percentile, B",
+            "median of B - A",
+        ],
+        body,
+    )
+
+
+def _pair_per_set(doc: Document, s: Study, a: _Side, b: _Side, matched: list) -> None:
+    sets: dict[tuple, list] = {}
+    for ra, rb in matched:
+        sets.setdefault(tuple(labels.value(k, rb.get(k)) for k in s.varied), []).append((ra, rb))
+    body = []
+    for values, pairs in sets.items():
+        ok = Counter((a.status(ra) == SUCCESS, b.status(rb) == SUCCESS) for ra, rb in pairs)
+        test = st.mcnemar(ok[True, False], ok[False, True])
+        n = len(pairs)
+        cells = []
+        for _, key in QUANTITIES[:2]:
+            both = [(a.get(ra, key), b.get(rb, key)) for ra, rb in pairs]
+            both = [(x, y) for x, y in both if None not in (x, y)]
+            label = f"{a.name}|{b.name}|{values}|{key}"
+            diff = st.paired_difference(
+                [x for x, _ in both], [y for _, y in both], range(len(both)), s.seed, label
+            )
+            cells.append(_estimate(diff))
+        body.append(
+            [
+                *values,
+                n,
+                _rate(ok[True, True] + ok[True, False], n),
+                _rate(ok[True, True] + ok[False, True], n),
+                test.b,
+                test.c,
+                f"{test.p_value:.3g}",
+                *cells,
+            ]
+        )
+    doc.table(
+        [
+            *(labels.parameter(k) for k in s.varied),
+            "pairs",
+            "arrived, A",
+            "arrived, B",
+            "only A arrived",
+            "only B arrived",
+            "McNemar p",
+            "median miss distance, B - A (units)",
+            "median capture time, B - A (s)",
+        ],
+        body,
+    )
+
+
+def _method(test: st.McNemar) -> str:
+    return "exact binomial" if test.method == "exact" else "chi-squared, 1 dof"
 
 
 def _ladder(doc: Document, s: Study) -> None:
     if len(s.flown) < 2:
         return
     rungs = [TWIN, *s.flown]
-    by_case = {m: {r["case"]: r for r in s.by_model[m] if r["status"] != "error"}
-               for m in s.flown}  # fmt: skip
+    by_case = {m: {r["case"]: r for r in s.by_model[m] if r["status"] != "error"} for m in s.flown}
     cases = [c for c in by_case[s.flown[0]] if all(c in by_case[m] for m in s.flown)]
     if not cases:
         return
@@ -421,7 +574,8 @@ def _ladder(doc: Document, s: Study) -> None:
     doc.paragraph(
         f"Rungs in the batch file's order, from the {TWIN} of {s.flown[0]} (same finish line); "
         f"{len(cases)} cases flown by every rung. The added deviation of a rung is its "
-        "cross-track RMS from the kinematic path minus the previous rung's."
+        "cross-track RMS from the kinematic path minus the previous rung's (in metres at the "
+        "rung's scale)."
     )
     first_loss: Counter = Counter()
     statuses: dict[str, Counter] = {r: Counter() for r in rungs}
@@ -432,29 +586,42 @@ def _ladder(doc: Document, s: Study) -> None:
         chain = [first.get("twin_status")] + [by_case[m][case]["status"] for m in s.flown]
         for rung, status in zip(rungs, chain, strict=True):
             statuses[rung][status] += 1
-        lost = next((rung for rung, st_ in zip(rungs, chain, strict=True) if st_ != SUCCESS),
-                    "never")  # fmt: skip
+        lost = next(
+            (rung for rung, st_ in zip(rungs, chain, strict=True) if st_ != SUCCESS), "never"
+        )
         first_loss[lost] += 1
-        prev, prev_m = 0.0, 0.0
+        prev = 0.0
         for m in s.flown:
             row = by_case[m][case]
-            rms = _num(row.get("cmp_cross_track_rms"))
-            rms_m = _num(row.get("cmp_cross_track_rms_m"))
+            rms, mpu = _num(row.get("cmp_cross_track_rms")), _num(row.get("metres_per_unit"))
             if rms is not None:
                 added[m].append(rms - prev)
+                if mpu is not None:
+                    added_m[m].append((rms - prev) * mpu)
                 prev = rms
-            if rms_m is not None:
-                added_m[m].append(rms_m - prev_m)
-                prev_m = rms_m
-    body = [[rung, *_status_cells([{"status": x} for x in statuses[rung].elements()],
-                                  s.statuses), first_loss[rung],
-             "-" if rung == TWIN else f"{_spread(added[rung])} ({_spread(added_m[rung])} m)"]
-            for rung in rungs]  # fmt: skip
-    doc.table(["rung", *s.statuses, "cases first losing arrived here",
-               "added cross-track RMS, units (m)"], body)  # fmt: skip
+    body = [
+        [
+            rung,
+            *_status_cells([{"status": x} for x in statuses[rung].elements()], s.statuses),
+            first_loss[rung],
+            "-" if rung == TWIN else f"{_spread(added[rung])} ({_spread(added_m[rung])} m)",
+        ]
+        for rung in rungs
+    ]
+    doc.table(
+        [
+            "rung",
+            *s.statuses,
+            "cases first losing arrived here",
+            "added cross-track RMS, units (m)",
+        ],
+        body,
+    )
     doc.paragraph(f"Cases arriving on every rung: {first_loss['never']} of {len(cases)}.")
-    path = s.save(figures.increments(s.flown, [np.asarray(added[m]) for m in s.flown], "units"),
-                  "ladder_increments")  # fmt: skip
+    path = s.save(
+        figures.increments(s.flown, [np.asarray(added[m]) for m in s.flown], "units"),
+        "ladder_increments",
+    )
     if path:
         doc.figure(path, "Cross-track RMS each rung adds to the previous rung's (units).")
 
@@ -466,15 +633,22 @@ def _distributions(doc: Document, s: Study) -> None:
         ("capture time (s)", _get("capture.t")),
     ]
     if s.flown:
-        panels.append(("cross-track deviation from the kinematic path, RMS (units)",
-                       _get("cmp_cross_track_rms")))  # fmt: skip
+        panels.append(
+            (
+                "cross-track deviation from the kinematic path, RMS (units)",
+                _get("cmp_cross_track_rms"),
+            )
+        )
     if len(s.rows) < 2:
         return
     path = s.save(figures.distributions(panels, s.by_model), "distributions")
     if path:
         doc.heading("Distributions")
-        doc.figure(path, "Histograms over the runs of each model (runs without the quantity, "
-                         "e.g. no capture, left out).")  # fmt: skip
+        doc.figure(
+            path,
+            "Histograms over the runs of each model (runs without the quantity, "
+            "e.g. no capture, left out).",
+        )
 
 
 def worst_rows(rows: list[Row], n: int = GALLERY_SIZE) -> list[Row]:
@@ -498,12 +672,28 @@ def _worst(doc: Document, s: Study) -> None:
         if not worst:
             continue
         doc.heading(f"{model}: worst runs")
-        body = [[r["case"], r["status"], labels.number(_num(r.get("closest_approach.distance"))),
-                 labels.number(_abs("capture.heading_error_deg")(r)),
-                 labels.number(min_clearance(r)), str(r.get("detail", ""))[:160]]
-                for r in worst]  # fmt: skip
-        doc.table(["case", "status", "closest approach (units)", "heading error at capture (deg)",
-                   "min clearance (units)", "detail"], body)  # fmt: skip
+        body = [
+            [
+                r["case"],
+                r["status"],
+                labels.number(_num(r.get("closest_approach.distance"))),
+                labels.number(_abs("capture.heading_error_deg")(r)),
+                labels.number(min_clearance(r)),
+                str(r.get("detail", ""))[:160],
+            ]
+            for r in worst
+        ]
+        doc.table(
+            [
+                "case",
+                "status",
+                "closest approach (units)",
+                "heading error at capture (deg)",
+                "min clearance (units)",
+                "detail",
+            ],
+            body,
+        )
         items = []
         flown = model if model in s.flown else None
         for r in worst:
@@ -519,9 +709,12 @@ def _worst(doc: Document, s: Study) -> None:
         path = s.save(figures.gallery(items), f"worst_{model_dir(model)}")
         if path:
             what = "flown (solid) and kinematic twin (dashed)" if flown else "kinematic"
-            doc.figure(path, f"Top views of the worst {model} runs: {what} paths. Obstacles: "
-                             "dashed, their full extent; filled, their cross-section at the "
-                             "altitude where the drawn path passes closest.")  # fmt: skip
+            doc.figure(
+                path,
+                f"Top views of the worst {model} runs: {what} paths. Obstacles: "
+                "dashed, their full extent; filled, their cross-section at the "
+                "altitude where the drawn path passes closest.",
+            )
 
 
 def _warnings(doc: Document, s: Study) -> None:
@@ -534,9 +727,13 @@ def _warnings(doc: Document, s: Study) -> None:
             fields[field][1].add(row["model"])
     if fields:
         doc.heading("Pre-flight warnings")
-        doc.table(["field", "runs", "models", "example"],
-                  [[f, n, ", ".join(sorted(models)), example[:200]]
-                   for f, (n, models, example) in fields.items()])  # fmt: skip
+        doc.table(
+            ["field", "runs", "models", "example"],
+            [
+                [f, n, ", ".join(sorted(models)), example[:200]]
+                for f, (n, models, example) in fields.items()
+            ],
+        )
 
 
 def _errors(doc: Document, s: Study) -> None:
@@ -544,5 +741,7 @@ def _errors(doc: Document, s: Study) -> None:
     if errors:
         doc.heading("Errors")
         doc.paragraph(f"{len(errors)} runs ended in an error (the batch exits with status 1).")
-        doc.table(["case", "model", "error"],
-                  [[r["case"], r["model"], str(r["error"])[:300]] for r in errors])  # fmt: skip
+        doc.table(
+            ["case", "model", "error"],
+            [[r["case"], r["model"], str(r["error"])[:300]] for r in errors],
+        )

@@ -1,8 +1,8 @@
 """Batch results as rows: ``results.csv`` / ``.parquet`` and the outcome counts, from ``DIR``.
 
 Rows come from ``DIR/batch.json`` (case order) and each run's ``result.json``; one row per
-run: columns ``case, model, status, error, scenario, kinematic_case`` then the sweep
-parameters then every summary metric flattened (``min_clearance.boundary``,
+run: columns ``case, model, status, error, scenario, scenario_index, kinematic_case`` then
+the sweep parameters then every summary metric flattened (``min_clearance.boundary``,
 ``final_attitude_error_deg.0``) and ``warnings`` (the run's pre-flight warnings, joined by
 `` | ``).
 
@@ -31,8 +31,12 @@ from dnfsim.jsonio import read_json
 from dnfsim.runner import ModelName
 
 TIMING_KEYS = frozenset({"elapsed_s", "wall_time", "wall_time_s", "real_time_factor"})
-SECTIONS = {"comparison": "cmp_", "kinematic": "twin_", "kinematic_drift": "drift_",
-            "comparison_drift": "cmp_drift_"}  # fmt: skip
+SECTIONS = {
+    "comparison": "cmp_",
+    "kinematic": "twin_",
+    "kinematic_drift": "drift_",
+    "comparison_drift": "cmp_drift_",
+}
 """Sections of a flown run's summary beside its own, and their column prefixes."""
 Row = dict[str, Any]
 
@@ -43,8 +47,9 @@ def flown_section(summary: dict[str, Any], model: str) -> dict[str, Any]:
     kind = ModelName.parse(model).kind
     if isinstance(summary.get(kind), dict):
         return summary[kind]
-    own = [v for k, v in summary.items() if k not in SECTIONS and isinstance(v, dict)
-           and "status" in v]  # fmt: skip
+    own = [
+        v for k, v in summary.items() if k not in SECTIONS and isinstance(v, dict) and "status" in v
+    ]
     if len(own) != 1:
         raise BatchError(f"{model}: cannot find the flight's section in its summary")
     return own[0]
@@ -105,9 +110,15 @@ def load_rows(out: str | Path) -> tuple[dict[str, Any], list[Row]]:
             if not path.exists():
                 continue
             result = read_json(path)
-            row: Row = {"case": case["id"], "model": model, "status": result["status"],
-                        "error": result.get("error"), "scenario": case["scenario"],
-                        "kinematic_case": owner}  # fmt: skip
+            row: Row = {
+                "case": case["id"],
+                "model": model,
+                "status": result["status"],
+                "error": result.get("error"),
+                "scenario": case["scenario"],
+                "scenario_index": case["scenario_index"],
+                "kinematic_case": owner,
+            }
             params = case["params"]
             if kinematic:
                 params = {k: None if k in ignored else v for k, v in params.items()}

@@ -1,16 +1,21 @@
 """Statistics of a batch report: rates with Wilson intervals, McNemar's test for paired
-designs, quantiles with bootstrap intervals, paired bootstrap differences.
+designs (``scipy.stats``), quantiles, paired differences and rate differences with
+bootstrap intervals.
 
 Every interval is two-sided at 95 %. Bootstrap intervals are percentile intervals of
-:data:`RESAMPLES` resamples (``scipy.stats.bootstrap``) drawn from a generator seeded by
-the batch seed and the quantity's label (:func:`rng_for`), so a report is the same every
-time it is built, whatever order its tables are built in.
+:data:`RESAMPLES` resamples drawn from a generator seeded by the batch seed and the
+quantity's label (:func:`rng_for`), so a report is the same every time it is built,
+whatever order its tables are built in. They resample *clusters* (the cases of one
+scenario), not cases: a scenario flown at several sweep points gives dependent cases, and
+resampling them one by one would give intervals that are too narrow. (``scipy.stats.bootstrap``
+has no cluster resampling; with one case per scenario this is the ordinary bootstrap.)
 """
 
 from __future__ import annotations
 
 import math
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,66 +69,84 @@ def rng_for(seed: int | None, label: str) -> np.random.Generator:
 
 @dataclass(frozen=True)
 class Estimate:
-    """A statistic with its 95 % interval (``nan`` bounds when there are too few values)."""
+    """A statistic with its 95 % interval (``nan`` bounds when there are too few values);
+    ``n`` values from ``clusters`` independent units."""
 
     value: float
     low: float
     high: float
     n: int
-
-
-def _finite(values) -> np.ndarray:
-    arr = np.asarray([v for v in values if v is not None], dtype=float)
-    return arr[np.isfinite(arr)]
+    clusters: int
 
 
 def quantile(values, q: float) -> float:
     """The ``q`` quantile (linear interpolation) of the finite values; ``nan`` if none."""
-    arr = _finite(values)
+    arr = np.asarray([v for v in values if v is not None], dtype=float)
+    arr = arr[np.isfinite(arr)]
     return float(np.quantile(arr, q)) if arr.size else math.nan
 
 
-def quantile_ci(values, q: float, seed: int | None, label: str) -> Estimate:
-    """The ``q`` quantile of the finite values with a percentile bootstrap interval."""
-    arr = _finite(values)
-    if arr.size == 0:
-        return Estimate(math.nan, math.nan, math.nan, 0)
-    value = float(np.quantile(arr, q))
-    if arr.size < 3:
-        return Estimate(value, math.nan, math.nan, int(arr.size))
-    result = stats.bootstrap(
-        (arr,),
-        lambda x, axis: np.quantile(x, q, axis=axis),
-        vectorized=True,
-        n_resamples=RESAMPLES,
-        confidence_level=CONFIDENCE,
-        method="percentile",
-        random_state=rng_for(seed, label),
-    )
-    ci = result.confidence_interval
-    return Estimate(value, float(ci.low), float(ci.high), int(arr.size))
+Statistic = Callable[[np.ndarray, int], np.ndarray]
+"""``statistic(data, axis)``: reduces ``data`` along ``axis`` (the cases)."""
 
 
-def paired_difference(a, b, seed: int | None, label: str, q: float = 0.5) -> Estimate:
-    """The ``q`` quantile (median) of the paired differences ``b - a``, with a paired
-    bootstrap interval (cases resampled; pairs with a missing value left out)."""
-    pairs = np.array([(x, y) for x, y in zip(a, b, strict=True)
-                      if x is not None and y is not None], dtype=float).reshape(-1, 2)  # fmt: skip
-    pairs = pairs[np.isfinite(pairs).all(axis=1)]
-    if len(pairs) == 0:
-        return Estimate(math.nan, math.nan, math.nan, 0)
-    value = float(np.quantile(pairs[:, 1] - pairs[:, 0], q))
-    if len(pairs) < 3:
-        return Estimate(value, math.nan, math.nan, len(pairs))
-    result = stats.bootstrap(
-        (pairs[:, 0], pairs[:, 1]),
-        lambda x, y, axis: np.quantile(y - x, q, axis=axis),
-        paired=True,
-        vectorized=True,
-        n_resamples=RESAMPLES,
-        confidence_level=CONFIDENCE,
-        method="percentile",
-        random_state=rng_for(seed, label),
-    )
-    ci = result.confidence_interval
-    return Estimate(value, float(ci.low), float(ci.high), len(pairs))
+def bootstrap(
+    data: np.ndarray, clusters: np.ndarray, statistic: Statistic, seed: int | None, label: str
+) -> Estimate:
+    """``statistic(data)`` with a percentile bootstrap interval that resamples whole
+    clusters with replacement (rows of ``data`` with the same ``clusters`` label stay
+    together: the cases of one scenario at different sweep points are not independent).
+    With one row per cluster it is the ordinary bootstrap."""
+    data = np.asarray(data, dtype=float)
+    labels = np.asarray(clusters)
+    if len(data) == 0:
+        return Estimate(math.nan, math.nan, math.nan, 0, 0)
+    value = float(statistic(data, 0))
+    groups = [np.flatnonzero(labels == g) for g in dict.fromkeys(labels.tolist())]
+    if len(groups) < 3:
+        return Estimate(value, math.nan, math.nan, len(data), len(groups))
+    draws = rng_for(seed, label).integers(0, len(groups), size=(RESAMPLES, len(groups)))
+    if len(groups) == len(data):  # one case per cluster: all resamples at once
+        values = statistic(data[np.array([g[0] for g in groups])[draws]], 1)
+    else:
+        values = np.array(
+            [statistic(data[np.concatenate([groups[g] for g in draw])], 0) for draw in draws]
+        )
+    alpha = (1 - CONFIDENCE) / 2
+    low, high = np.quantile(values, [alpha, 1 - alpha])
+    return Estimate(value, float(low), float(high), len(data), len(groups))
+
+
+def _keep(columns: list, clusters) -> tuple[np.ndarray, np.ndarray]:
+    """Rows whose values are all finite numbers: ``(values (n, k), clusters (n,))``."""
+    rows = [
+        (vals, c)
+        for *vals, c in zip(*columns, clusters, strict=True)
+        if all(v is not None and math.isfinite(v) for v in vals)
+    ]
+    data = np.array([vals for vals, _ in rows], dtype=float).reshape(-1, len(columns))
+    return data, np.array([c for _, c in rows])
+
+
+def quantile_ci(values, clusters, q: float, seed: int | None, label: str) -> Estimate:
+    """The ``q`` quantile of ``values`` (``None`` and non-finite left out) with a cluster
+    bootstrap interval (:func:`bootstrap`)."""
+    data, groups = _keep([values], clusters)
+    return bootstrap(data[:, 0], groups, lambda x, axis: np.quantile(x, q, axis=axis), seed,
+                     label)  # fmt: skip
+
+
+def paired_difference(a, b, clusters, seed: int | None, label: str, q: float = 0.5) -> Estimate:
+    """The ``q`` quantile (median) of the paired differences ``b - a`` with a cluster
+    bootstrap interval (pairs with a missing value left out)."""
+    data, groups = _keep([a, b], clusters)
+    return bootstrap(data[:, 1] - data[:, 0], groups,
+                     lambda d, axis: np.quantile(d, q, axis=axis), seed, label)  # fmt: skip
+
+
+def rate_difference(a, b, clusters, seed: int | None, label: str) -> Estimate:
+    """The difference of two paired success rates, ``mean(b) - mean(a)`` (booleans), with a
+    cluster bootstrap interval."""
+    data, groups = _keep([a, b], clusters)
+    return bootstrap(data[:, 1] - data[:, 0], groups,
+                     lambda d, axis: np.mean(d, axis=axis), seed, label)  # fmt: skip
