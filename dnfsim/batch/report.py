@@ -72,10 +72,9 @@ def _num(value: Any) -> float | None:
     return float(value)
 
 
-def min_clearance(row: Row, prefix: str = "") -> float | None:
+def min_clearance(row: Row) -> float | None:
     """Smallest of the row's ``min_clearance.*`` values (units), ``None`` if none."""
-    start = f"{prefix}min_clearance."
-    values = [v for k, v in row.items() if k.startswith(start) and _num(v) is not None]
+    values = [v for k, v in row.items() if k.startswith("min_clearance.") and _num(v) is not None]
     return float(min(values)) if values else None
 
 
@@ -97,7 +96,6 @@ class Study:
             + sorted(present - {*STATUS_ORDER, "error"})
             + (["error"] if "error" in present else [])
         )
-        self.figures: list[Path] = []
 
     def keys_for(self, model: str) -> list[str]:
         """The varied keys a model's results can depend on."""
@@ -120,11 +118,10 @@ class Study:
         return out
 
     def save(self, figure: Any, name: str) -> Path | None:
-        if figure is None:
-            return None
-        path = figures.save(figure, self.out / "figures" / f"{name}.png")
-        self.figures.append(path)
-        return path
+        """Write a figure (if any) as ``figures/NAME.png``."""
+        return (
+            None if figure is None else figures.save(figure, self.out / "figures" / f"{name}.png")
+        )
 
 
 def build_report(out: str | Path) -> Path:
