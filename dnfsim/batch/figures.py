@@ -5,7 +5,7 @@ the worst cases drawn from each run's ``track.json`` (so they exist under ``--no
 Top views show each obstacle honestly for a path that passes above or below it: its full
 extent seen from above as a dashed outline, and filled, its cross-section at the altitude
 of the drawn path where the path passes closest to it (nothing filled when the path passes
-wholly above or below).
+wholly above or below). They are zoomed on the paths, the start and the target.
 """
 
 from __future__ import annotations
@@ -210,12 +210,17 @@ def top_view(ax: Any, scenario: nav.Scenario, tracks: dict[str, list], flown: st
         xytext=(ty, tx),
         arrowprops=dict(arrowstyle="->", color="tab:red"),
     )
+    # a square view of what happened (the paths, start and target), not of the whole world
+    points = np.vstack([p[:, :2] for p in paths.values() if len(p)]
+                       + [[scenario.start_ned[:2], scenario.target_ned[:2]]])  # fmt: skip
+    centre = (points.min(axis=0) + points.max(axis=0)) / 2
+    half = min(ws.radius, max(0.6 * np.ptp(points, axis=0).max(), 0.15 * ws.radius))
     ax.set(
         xlabel="east (units)",
         ylabel="north (units)",
         aspect="equal",
-        xlim=(-ws.radius, ws.radius),
-        ylim=(-ws.radius, ws.radius),
+        xlim=(centre[1] - half, centre[1] + half),
+        ylim=(centre[0] - half, centre[0] + half),
     )
 
 

@@ -649,9 +649,10 @@ def _distributions(doc: Document, s: Study) -> None:
 
 
 def worst_rows(rows: list[Row], n: int = GALLERY_SIZE) -> list[Row]:
-    """The ``n`` worst runs: failures (collision, ground, ...) first, then timeouts, then
-    misaligned captures; within each, the farthest closest approach, then the largest
-    heading error at capture."""
+    """The ``n`` worst runs, the worst one of each scenario first (a field that fails at
+    every sweep point would fill the list otherwise): failures (collision, ground, ...)
+    first, then timeouts, then misaligned captures; within each, the farthest closest
+    approach, then the largest heading error at capture."""
 
     def key(row: Row) -> tuple[int, float, float]:
         status = row["status"]
@@ -660,7 +661,12 @@ def worst_rows(rows: list[Row], n: int = GALLERY_SIZE) -> list[Row]:
         heading = _num(row.get("capture.heading_error_deg"))
         return rank, -(miss if miss is not None else math.inf), -abs(heading or 0.0)
 
-    return sorted((r for r in rows if r["status"] != "error"), key=key)[:n]
+    ranked = sorted((r for r in rows if r["status"] != "error"), key=key)
+    firsts: dict[Any, Row] = {}
+    for row in ranked:
+        firsts.setdefault(row.get("scenario_index"), row)
+    chosen = {id(r) for r in firsts.values()}
+    return ([*firsts.values()] + [r for r in ranked if id(r) not in chosen])[:n]
 
 
 def _worst(doc: Document, s: Study) -> None:
@@ -708,9 +714,9 @@ def _worst(doc: Document, s: Study) -> None:
             what = "flown (solid) and kinematic twin (dashed)" if flown else "kinematic"
             doc.figure(
                 path,
-                f"Top views of the worst {model} runs: {what} paths. Obstacles: "
-                "dashed, their full extent; filled, their cross-section at the "
-                "altitude where the drawn path passes closest.",
+                f"Top views of the worst {model} runs (the worst of each scenario first): "
+                f"{what} paths. Obstacles: dashed, their full extent; filled, their "
+                "cross-section at the altitude where the drawn path passes closest.",
             )
 
 
