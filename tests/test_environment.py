@@ -155,7 +155,7 @@ def test_same_seeds_same_flight_other_seeds_other_flight(approach, c172p):
     a, b = fly(_turbulent(approach, 101), c172p), fly(_turbulent(approach, 101), c172p)
     assert np.array_equal(a.p_ned_m, b.p_ned_m) and np.array_equal(a.sensed, b.sensed)
     c = fly(_turbulent(approach, 102), c172p)
-    n = min(a.n, c.n)  # another air may end the flight at another time
+    n = min(len(a.t), len(c.t))  # another air may end the flight at another time
     assert np.max(np.abs(c.p_ned_m[:n] - a.p_ned_m[:n])) > 1.0
     # and in another process, bit for bit
     script = (
