@@ -166,17 +166,23 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     from dnfsim.plots.data import Style
     from dnfsim.plots.flight import flight_figures
     from dnfsim.plots.kinematic import kinematic_figures
+    from dnfsim.plots.ladder import ladder_figures
+    from dnfsim.runner import FLIGHT_KINDS
 
     run = load_run(args.log)
     out = args.out or args.log.parent
-    kin, flight = run.results.get("kinematic"), run.results.get("jsbsim")
+    kin = run.results.get("kinematic")
+    flights = [run.results[kind] for kind in FLIGHT_KINDS if kind in run.results]
     if kin is None:
         raise nav.InputError(f"{args.log}: no kinematic samples to plot")
     style = Style(fmt=args.format, dpi=args.dpi, t0=args.t0, t1=args.t1)
-    if flight is None:
+    if not flights:
         written = kinematic_figures(kin, out, style)
     else:
-        written = flight_figures(kin, flight, out, style)
+        written = flight_figures(kin, flights[-1], out, style)  # the run's own: the top rung
+        ladder = (run.summary or {}).get("ladder")
+        if len(flights) > 1 and ladder:
+            written += ladder_figures([kin, *flights], ladder, out, style)
     for path in written:
         print(path)
     if not run.complete:

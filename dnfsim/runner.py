@@ -26,6 +26,7 @@ from dnfsim.jsonio import write_json
 from dnfsim.ladder import ladder_summary
 from dnfsim.ladder.envelope import fly_envelope
 from dnfsim.ladder.reduced import fly_reduced
+from dnfsim.log.channels import MODELS, result_arrays
 from dnfsim.log.live import LiveOptions
 from dnfsim.log.proc import BackgroundRunLog, open_log
 from dnfsim.log.writer import RunLog
@@ -179,6 +180,7 @@ def run_case(
             aircraft_profile=profile.text if profile else None,
             decimation=log_every,
             live=live,
+            twins=plan.twins(),
         ) as rl:
             results = plan.run(rl)
             summary = results.summary()
@@ -301,14 +303,20 @@ class _Plan:
         p = [c / self.mpu for c in ic.p_ned_m]
         return (*p, ic.bank_rad, ic.gamma_rad, ic.course_rad)
 
+    def twins(self) -> tuple[str, ...]:
+        """The models run ahead of the run's own (its last rung): drawn as ghosts, streamed
+        on the run's clock by a live view."""
+        if not self.kinds:
+            return ()
+        drift = ("kinematic-drift",) if self.wind_units is not None else ()
+        return ("kinematic", *drift, *self.kinds[:-1])
+
     def _kinematic(self, run_log: Log | None, model: str, wind) -> nav.KinematicResult:
         from fdm_bridge.flight import sensors_of
 
         s = self.scenario
         sensors = sensors_of(s, 1.0 / s.control.rate_hz, self.mpu) if self.mpu else None
-        observer = None
-        if run_log is not None and model == "kinematic":
-            observer = run_log.kinematic_observer()
+        observer = None if run_log is None else run_log.kinematic_observer(model)
         result = nav.simulate(
             s,
             observer=observer,
@@ -332,7 +340,7 @@ class _Plan:
 
     def _flight_observer(self, run_log: Log | None, model: str):
         """The log's observer of a flight's blocks, telling ``progress`` too."""
-        log_observer = None if run_log is None else run_log.flight_observer(self.mpu)
+        log_observer = None if run_log is None else run_log.flight_observer(self.mpu, model)
         if self.progress is None:
             return log_observer
         duration = self.scenario.flight.duration or DEFAULT_FLIGHT_DURATION_S
@@ -371,9 +379,15 @@ class _Plan:
         """One rung above the kinematic one: a point mass, or the JSBSim flight."""
         s, profile = self.scenario, self.profile
         law = make_law(self.law, s, self.vehicle)
-        if kind == "envelope":
-            return fly_envelope(s, profile, law)
-        if kind == "reduced":
+        if kind == "jsbsim":
+            observer = self._flight_observer(run_log, "jsbsim")
+            try:
+                flight = fly(s, profile, observer=observer, law=law)
+            except FlightModelError as err:
+                raise FlightModelError(f"{s.source}: flying {profile.name}: {err}") from None
+        elif kind == "envelope":
+            flight = fly_envelope(s, profile, law)
+        else:
             from dnfsim.ladder.identify import identify  # scipy.optimize: only when needed
 
             identified, flown = identify(profile, autopilot_of(s, profile))
@@ -382,14 +396,11 @@ class _Plan:
                     f"identified the reduced model of the {profile.name} from JSBSim "
                     "(cached for the next runs)"
                 )
-            return fly_reduced(s, profile, law, identified.params, identified.autopilot)
-        observer = self._flight_observer(run_log, "jsbsim")
-        try:
-            flight = fly(s, profile, observer=observer, law=law)
-        except FlightModelError as err:
-            raise FlightModelError(f"{s.source}: flying {profile.name}: {err}") from None
+            flight = fly_reduced(s, profile, law, identified.params, identified.autopilot)
         if run_log is not None:
-            run_log.end("jsbsim", flight.status, flight.detail)
+            if kind != "jsbsim":  # a point mass flies whole: logged once flown
+                run_log.flown(kind, result_arrays(MODELS[kind], flight), self.mpu)
+            run_log.end(kind, flight.status, flight.detail, flight.start_note)
         return flight
 
 

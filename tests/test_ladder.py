@@ -20,6 +20,8 @@ from dnfsim.ladder.reduced import (
     fly_reduced,
     reduced_limits,
 )
+from dnfsim.log.export import export_csv
+from dnfsim.log.reader import load_run
 from dnfsim.runner import run_case
 from fdm_bridge import load_profile
 from fdm_bridge.flight import vehicle_limits
@@ -212,6 +214,38 @@ def test_ladder_summary_structure(tmp_path, identified):
     )
     for name in ("ladder.png", "ladder_waterfall.png"):
         assert (tmp_path / name).stat().st_size > 0
+
+
+def test_a_ladder_run_logs_every_model_in_one_file(tmp_path, c172p, identified):
+    """In wind: the twin, its drifting copy and the three rungs in one run.mcap, each rung
+    rebuilt from the log equal to a fresh flight of it (the ladder drawn again from it)."""
+    s = nav.load_scenario(SCENARIOS / "c172p-approach.toml").with_overrides(
+        environment={"wind_speed_mps": 5.0, "wind_from_deg": 270.0}, flight={"duration": 60.0}
+    )
+    summary = run_case(s, "jsbsim:c172p", tmp_path, log=True, figures=False, ladder=True)
+    run = load_run(tmp_path / "run.mcap")
+    assert set(run.results) == {"kinematic", "kinematic-drift", *RUNGS[1:]}
+    mpu = c172p.metres_per_unit
+    envelope = fly_envelope(s, c172p, make_law("dnf", s, vehicle_limits(c172p, mpu)))
+    logged = run.results["envelope"]
+    assert logged.status == envelope.status == summary["envelope"]["status"]
+    np.testing.assert_allclose(logged.p_ned_m, envelope.p_ned_m, rtol=0, atol=1e-9)
+    assert np.isnan(logged.alpha_rad).all()  # what a point mass does not model: null
+    assert run.results["jsbsim"].status == summary["jsbsim"]["status"]
+    assert run.results["kinematic-drift"].status == summary["kinematic_drift"]["status"]
+    out = _cli("plot", tmp_path / "run.mcap", "--out", tmp_path / "again")
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "again" / "ladder.png").stat().st_size > 0
+    # the CSV export: units in the headers, latitude in degrees everywhere, time order
+    files = {p.name: p for p in export_csv(tmp_path / "run.mcap", tmp_path / "csv")}
+    state = np.genfromtxt(files["jsbsim_state.csv"], delimiter=",", names=True)
+    fix = np.genfromtxt(files["jsbsim_location.csv"], delimiter=",", names=True,
+                        usecols=(0, 4), dtype=float)  # fmt: skip
+    assert "lat [deg]" in files["jsbsim_state.csv"].read_text().splitlines()[0]
+    np.testing.assert_allclose(state["lat_deg"], fix["latitude_deg"], rtol=0, atol=1e-9)
+    with files["events.csv"].open() as f:
+        times = [float(line.split(",")[0]) for line in list(f)[1:]]
+    assert times == sorted(times) and len(times) > 5
 
 
 def _cli(*args):

@@ -278,7 +278,7 @@ def test_exports(paper_log, tmp_path):
     path, live = paper_log
     files = {p.name: p for p in export_csv(path, tmp_path / "csv")}
     rows = files["kinematic_state.csv"].read_text().splitlines()
-    assert rows[0] == "t,x,y,z,phi1,phi2,phi3"
+    assert rows[0] == "t [s],x [units],y [units],z [units],phi1 [rad],phi2 [rad],phi3 [rad]"
     assert len(rows) == live.t.size + 1
     assert float(rows[-1].split(",")[4]) == live.state[-1, 3]
     acmi = export_acmi(path, tmp_path / "run.acmi").read_text().splitlines()

@@ -20,7 +20,7 @@ Adding a model is adding one :class:`ModelSpec` to :data:`MODELS`.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -150,6 +150,14 @@ def _fields(attr: str, unit: str, *names_descriptions: tuple[str, str]) -> tuple
     )
 
 
+def _columns(attr: str, *keys_units_descriptions: tuple[str, str, str]) -> tuple[Field, ...]:
+    """Fields for the consecutive columns 0, 1, ... of ``attr``, each with its own unit."""
+    return tuple(
+        Field(key, attr, i, unit, desc)
+        for i, (key, unit, desc) in enumerate(keys_units_descriptions)
+    )
+
+
 def _clearance_channel(model: str, schema_name: str, step: str) -> ChannelSpec:
     """``/<model>/clearance``: the smallest surface clearances over each step."""
     return ChannelSpec(
@@ -271,12 +279,11 @@ def flight_spec(kind: str, body_frame: str, color: tuple[float, float, float, fl
                     ("east", "NED east"),
                     ("down", "NED down"),
                 )
-                + _fields(
+                + _columns(
                     "geodetic",
-                    "rad, rad, m",
-                    ("lat", "geodetic latitude"),
-                    ("lon", "longitude"),
-                    ("alt", "altitude above sea level"),
+                    ("lat", "rad", "geodetic latitude"),
+                    ("lon", "rad", "longitude"),
+                    ("alt", "m", "altitude above sea level"),
                 )
                 + (Field("h_agl", "h_agl_m", None, "m", "height above ground"),)
                 + _fields(
@@ -330,37 +337,35 @@ def flight_spec(kind: str, body_frame: str, color: tuple[float, float, float, fl
                 f"/{kind}/command",
                 "dnfsim.GuidanceCommand",
                 "The law evaluated on what the sensors told it (workspace units)",
-                _fields(
+                _columns(
                     "law",
-                    "",
-                    ("u", "forward speed after the cap, units/s"),
-                    ("omega1", "bank rate, rad/s"),
-                    ("omega2", "elevation rate, rad/s"),
-                    ("omega3", "azimuth rate, rad/s"),
-                    ("phi1_d", "desired bank, rad"),
-                    ("phi2_d", "desired elevation, rad"),
-                    ("phi3_d", "desired azimuth, rad"),
-                    ("V", "navigation function V"),
-                    ("dV_dx", "dV/dx, 1/units"),
-                    ("dV_dy", "dV/dy, 1/units"),
-                    ("dV_dz", "dV/dz, 1/units"),
-                    ("x_along", "coordinate along the target axis, units"),
-                    ("u_raw", "u of eq. (4a) before the cap, units/s"),
-                    ("backwards", "1: the law steers the nose against the motion it wants"),
+                    ("u", "units/s", "forward speed after the cap"),
+                    ("omega1", "rad/s", "bank rate"),
+                    ("omega2", "rad/s", "elevation rate"),
+                    ("omega3", "rad/s", "azimuth rate"),
+                    ("phi1_d", "rad", "desired bank"),
+                    ("phi2_d", "rad", "desired elevation"),
+                    ("phi3_d", "rad", "desired azimuth"),
+                    ("V", "", "navigation function V"),
+                    ("dV_dx", "1/units", "dV/dx"),
+                    ("dV_dy", "1/units", "dV/dy"),
+                    ("dV_dz", "1/units", "dV/dz"),
+                    ("x_along", "units", "coordinate along the target axis"),
+                    ("u_raw", "units/s", "u of eq. (4a) before the cap"),
+                    ("backwards", "", "1: the law steers the nose against the motion it wants"),
                 ),
             ),
             ChannelSpec(
                 f"/{kind}/reference",
                 "dnfsim.InnerLoopReference",
                 "Inner-loop references, surface commands and the active translations (1 = on)",
-                _fields(
+                _columns(
                     "references",
-                    "",
-                    ("course_ref", "course, rad"),
-                    ("gamma_ref", "flight-path angle, rad"),
-                    ("bank_ref", "bank, rad"),
-                    ("airspeed_ref", "true airspeed, m/s"),
-                    ("turn_rate_ref", "turn rate, rad/s"),
+                    ("course_ref", "rad", "course"),
+                    ("gamma_ref", "rad", "flight-path angle"),
+                    ("bank_ref", "rad", "bank"),
+                    ("airspeed_ref", "m/s", "true airspeed"),
+                    ("turn_rate_ref", "rad/s", "turn rate"),
                 )
                 + _fields(
                     "surfaces",
@@ -386,16 +391,15 @@ def flight_spec(kind: str, body_frame: str, color: tuple[float, float, float, fl
                 f"/{kind}/sensed",
                 "dnfsim.SensedState",
                 "What the law and the guidance adapter saw (the true state without sensors)",
-                _fields(
+                _columns(
                     "sensed",
-                    "",
-                    ("x", "NED north, units"),
-                    ("y", "NED east, units"),
-                    ("z", "NED down, units"),
-                    ("bank", "bank, rad"),
-                    ("gamma", "flight-path angle, rad"),
-                    ("course", "course, rad"),
-                    ("airspeed", "true airspeed, m/s"),
+                    ("x", "units", "NED north"),
+                    ("y", "units", "NED east"),
+                    ("z", "units", "NED down"),
+                    ("bank", "rad", "bank"),
+                    ("gamma", "rad", "flight-path angle"),
+                    ("course", "rad", "course"),
+                    ("airspeed", "m/s", "true airspeed"),
                 ),
             ),
             _clearance_channel(kind, "dnfsim.FlightClearance", "guidance step"),
@@ -450,6 +454,24 @@ def kinematic_row(
         "clearance_obstacles": clear_obs,
         "clearance_boundary": clear_bound,
     }
+
+
+def result_arrays(model: ModelSpec, result: Any) -> dict[str, np.ndarray]:
+    """The arrays of a result object that ``model``'s channels log (``t`` included): what
+    :meth:`dnfsim.log.writer.RunLog.flown` takes."""
+    attrs = {"t"} | {f.attr for c in model.channels for f in c.fields}
+    return {attr: getattr(result, attr) for attr in attrs}
+
+
+def rows_of_arrays(
+    model: ModelSpec, arrays: Mapping[str, np.ndarray]
+) -> Iterator[tuple[float, dict[str, Any]]]:
+    """The ``(t, row)`` sample rows of a whole result's arrays (:func:`result_arrays`), as
+    its observer would have streamed them (flags as 0/1, NaN as JSON null)."""
+    attrs = {f.attr for c in model.channels for f in c.fields}
+    columns = {attr: np.asarray(arrays[attr], dtype=float).tolist() for attr in attrs}
+    for i, t in enumerate(np.asarray(arrays["t"], dtype=float).tolist()):
+        yield t, {attr: column[i] for attr, column in columns.items()}
 
 
 def messages_for_sample(

@@ -29,20 +29,58 @@ from fdm_bridge.frames import GeoReference, ned_to_geodetic
 DEFAULT_METRES_PER_UNIT = 36.0
 
 
-def _csv_columns(cols: dict[str, np.ndarray]) -> tuple[list[str], list[list]]:
-    """Header and per-column value lists; 2-D columns become ``key[i]``; objects JSON."""
+FOXGLOVE_UNITS = {
+    "t": "s",
+    "timestamp.sec": "s",
+    "timestamp.nsec": "ns",
+    "latitude": "deg",
+    "longitude": "deg",
+    "altitude": "m",
+    "translation.x": "units",
+    "translation.y": "units",
+    "translation.z": "units",
+}
+"""Units of the columns of Foxglove's own schemas (``LocationFix``, ``FrameTransform``,
+``Log``) and of ``t``."""
+GEODETIC_ANGLES = ("lat", "lon")
+"""dnfsim's geodetic columns logged in rad, exported in degrees (as ``LocationFix``)."""
+
+
+def _units(topic: str) -> dict[str, str]:
+    """Column -> unit of one topic (dnfsim's channels: their fields' units)."""
+    units = dict(FOXGLOVE_UNITS)
+    for spec in ch.MODELS.values():
+        for channel in spec.channels:
+            if channel.topic == topic:
+                units |= {f.key: f.unit for f in channel.fields}
+    return units
+
+
+def _csv_columns(topic: str, cols: dict[str, np.ndarray]) -> tuple[list[str], list[list]]:
+    """Header (``name [unit]``) and per-column value lists, rows in time order; 2-D columns
+    become ``key[i]``; objects JSON; dnfsim's latitude and longitude in degrees."""
+    units = _units(topic)
+    order = np.argsort(cols["t"], kind="stable")  # twins are logged ahead of the flight
     header: list[str] = []
     columns: list[list] = []
+
+    def name(key: str) -> str:
+        unit = units.get(key.split("[")[0], "")
+        return f"{key} [{unit}]" if unit and unit != "0/1" else key
+
     for key, arr in cols.items():
+        arr = arr[order]
         if arr.dtype == object:
-            header.append(key)
+            header.append(name(key))
             columns.append([orjson.dumps(v).decode() for v in arr])
         elif arr.ndim == 2:
             for i in range(arr.shape[1]):
-                header.append(f"{key}[{i}]")
+                header.append(name(f"{key}[{i}]"))
                 columns.append(arr[:, i].tolist())
         else:
-            header.append(key)
+            if key in GEODETIC_ANGLES and units.get(key) == "rad":
+                arr, units[key] = np.degrees(arr), "deg"
+            header.append(name(key))
             columns.append(arr.tolist())
     return header, columns
 
@@ -50,8 +88,11 @@ def _csv_columns(cols: dict[str, np.ndarray]) -> tuple[list[str], list[list]]:
 def export_csv(path: str | Path, out_dir: str | Path) -> list[Path]:
     """Write ``out_dir/<topic>.csv`` (``/kinematic/state`` -> ``kinematic_state.csv``).
 
-    One header row of column names (see :func:`dnfsim.log.reader.load_channels`), then one row
-    per message; floats are written with ``repr`` (they read back exactly).
+    One header row of column names with their units (``north [m]``; see
+    :func:`dnfsim.log.reader.load_channels` for the names), then one row per message in
+    time order (``events.csv`` too: the twins' events are logged ahead of the flight's);
+    floats are written with ``repr`` (they read back exactly). Latitude and longitude are in
+    degrees in every file (the state channels log them in rad).
 
     Returns
     -------
@@ -61,7 +102,7 @@ def export_csv(path: str | Path, out_dir: str | Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for topic, cols in load_channels(path).items():
-        header, columns = _csv_columns(cols)
+        header, columns = _csv_columns(topic, cols)
         file = out / (topic.strip("/").replace("/", "_") + ".csv")
         with file.open("w", newline="") as f:
             writer = csv.writer(f)

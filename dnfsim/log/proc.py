@@ -181,27 +181,32 @@ class _Writer:
     def _apply(self, msg: tuple) -> bool:
         """Apply one message; True when the child is done (the file is closed)."""
         log, timeline, kind = self.log, self.timeline, msg[0]
-        if kind in ("kinematic", "jsbsim"):
+        if kind in ("kinematic", "flight", "flown"):
+            model = msg[1]
             if kind == "kinematic":
-                stream = log.stream(kind)
-                rows = _kinematic_rows(msg[1], self.obstacles)
-            else:
-                mpu, packed = msg[1], msg[2]
-                stream = log.stream(kind, metres_per_unit=mpu)
-                if kind not in self.flight_rows:
-                    self.flight_rows[kind] = log.flight_rows(mpu)
-                rows_of = self.flight_rows[kind]
+                stream = log.stream(model)
+                rows = _kinematic_rows(msg[2], self.obstacles)
+            elif kind == "flight":
+                mpu, packed = msg[2], msg[3]
+                stream = log.stream(model, metres_per_unit=mpu)
+                if model not in self.flight_rows:
+                    self.flight_rows[model] = log.flight_rows(mpu, model)
+                rows_of = self.flight_rows[model]
                 rows = rows_of(np.frombuffer(packed).reshape(-1, len(SAMPLE_FIELDS)))
+            else:
+                mpu, arrays = msg[2], msg[3]
+                stream = log.stream(model, metres_per_unit=mpu)
+                rows = ch.rows_of_arrays(ch.MODELS[model], arrays)
             if timeline is None:
                 stream.samples(rows)
             else:
-                timeline.rows(kind, rows, stream.samples)
+                timeline.rows(model, rows, stream.samples)
         elif kind == "end":
-            _, model, status, detail = msg
+            _, model, status, detail, note = msg
             if timeline is None:
-                log.end(model, status, detail)
+                log.end(model, status, detail, note)
             else:
-                timeline.call(model, lambda: log.end(model, status, detail))
+                timeline.call(model, lambda: log.end(model, status, detail, note))
         elif kind == "event":
             _, t, level, message = msg
             if timeline is None:
@@ -327,7 +332,8 @@ class BackgroundRunLog(LogBase):
             raise
 
     def _batcher(self, model: str):
-        """A float64 buffer for one model's samples; sent (as bytes) once per flush period."""
+        """A float64 buffer for one kinematic model's samples; sent (as bytes) once per
+        flush period."""
         buf = array("d")
         state = {"next": 0.0}
         send, period = self._conn.send, self.flush_period_s
@@ -341,15 +347,15 @@ class BackgroundRunLog(LogBase):
             if buf:
                 self._pace(model, buf[0])
                 with self.atomic():
-                    send((model, buf.tobytes()))
+                    send(("kinematic", model, buf.tobytes()))
                     del buf[:]
 
         self._drains.append(drain)
         return buf, sent
 
-    def kinematic_observer(self):
+    def kinematic_observer(self, model: str = "kinematic"):
         """Observer for ``nav.simulate``: packs the raw sample; sends once per flush period."""
-        buf, sent = self._batcher("kinematic")
+        buf, sent = self._batcher(model)
         append, extend = buf.append, buf.extend
 
         def observe(t, n, cmd, clear_obs, clear_bound) -> None:
@@ -362,26 +368,32 @@ class BackgroundRunLog(LogBase):
 
         return observe
 
-    def flight_observer(self, metres_per_unit: float):
+    def flight_observer(self, metres_per_unit: float, model: str = "jsbsim"):
         """Observer for ``fdm_bridge.flight.fly``: each block it receives (one per simulated
         second) goes down the pipe as it is."""
 
         def observe(block: np.ndarray) -> None:
-            self._pace("jsbsim", float(block[0, _T]))
+            self._pace(model, float(block[0, _T]))
             with self.atomic():
-                self._conn.send(("jsbsim", metres_per_unit, block.tobytes()))
+                self._conn.send(("flight", model, metres_per_unit, block.tobytes()))
 
         return observe
+
+    def flown(self, model: str, arrays: Mapping[str, np.ndarray], metres_per_unit: float) -> None:
+        """:meth:`RunLog.flown`: the whole flight's arrays go down the pipe."""
+        self._drain()
+        with self.atomic():
+            self._conn.send(("flown", model, metres_per_unit, dict(arrays)))
 
     def _drain(self) -> None:
         for drain in self._drains:
             drain()
 
-    def end(self, model: str, status: str, detail: str) -> None:
+    def end(self, model: str, status: str, detail: str, start_note: str | None = None) -> None:
         """Record how ``model``'s run ended."""
         self._drain()
         with self.atomic():
-            self._conn.send(("end", model, status, detail))
+            self._conn.send(("end", model, status, detail, start_note))
 
     def event(self, t: float, level: str, message: str) -> None:
         """Publish a ``foxglove.Log`` event."""

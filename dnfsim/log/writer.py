@@ -304,12 +304,14 @@ class ModelStream:
         if fix is not None and self._fix is not None:
             self._fix.log(fix, log_time=ns)
 
-    def end(self, status: str, detail: str) -> None:
-        """Write the held last sample, the path, an event and the ``dnfsim.end`` record."""
+    def end(self, status: str, detail: str, start_note: str | None = None) -> None:
+        """Write the held last sample, the path, an event and the ``dnfsim.end`` record
+        (with the flight's ``start_note``: how its trimmed start differs from the one
+        asked)."""
         with self._log.atomic():
-            self._end(status, detail)
+            self._end(status, detail, start_note)
 
-    def _end(self, status: str, detail: str) -> None:
+    def _end(self, status: str, detail: str, start_note: str | None = None) -> None:
         if self.ended:
             return
         if self._pending is not None:
@@ -318,10 +320,10 @@ class ModelStream:
         t = self.last_t if self.last_t is not None else 0.0
         level = "info" if status in ("arrived", "captured") else "warning"
         self._log.event(t, level, f"{self.spec.name}: {status} ({detail})")
-        self._log.writer.write_metadata(
-            f"dnfsim.end.{self.spec.name}",
-            {"status": status, "detail": detail, "samples": str(self._count)},
-        )
+        record = {"status": status, "detail": detail, "samples": str(self._count)}
+        if start_note:
+            record["start_note"] = start_note
+        self._log.writer.write_metadata(f"dnfsim.end.{self.spec.name}", record)
         self._flush(t)
         self.ended = True
 
@@ -579,9 +581,10 @@ class RunLog(LogBase):
             self._streams[model] = ModelStream(self, spec, scale)
         return self._streams[model]
 
-    def kinematic_observer(self) -> Observer:
-        """An observer for ``nav.simulate(scenario, observer=...)`` that logs every sample."""
-        sample = self.stream("kinematic").sample
+    def kinematic_observer(self, model: str = "kinematic") -> Observer:
+        """An observer for ``nav.simulate(scenario, observer=...)`` that logs every sample
+        of ``model`` (``kinematic``, or ``kinematic-drift``: the twin drifting in the wind)."""
+        sample = self.stream(model).sample
         row = ch.kinematic_row
 
         def observe(
@@ -595,13 +598,13 @@ class RunLog(LogBase):
 
         return observe
 
-    def flight_rows(self, metres_per_unit: float):
+    def flight_rows(self, metres_per_unit: float, model: str = "jsbsim"):
         """A function turning each block ``fdm_bridge.flight.fly`` hands its observer into
-        an iterator of its ``(t, row)`` sample rows, with ``/events`` for the trimmed start
-        and each translation switching on or off (each written once its sample has been
-        taken from the iterator). Everything but the writing is done when the block comes
-        (clearances at once for the block, against the log's scenario: fly that one), so
-        blocks may be consumed later, e.g. by a live view's pacing."""
+        an iterator of its ``(t, row)`` sample rows, with ``/events`` (named by ``model``)
+        for the trimmed start and each flag switching on or off (each written once its
+        sample has been taken from the iterator). Everything but the writing is done when
+        the block comes (clearances at once for the block, against the log's scenario: fly
+        that one), so blocks may be consumed later, e.g. by a live view's pacing."""
         from fdm_bridge.flight import P_NED, clearances, flight_row
         from fdm_bridge.flight_result import FLIGHT_FLAGS as FLAGS
 
@@ -621,7 +624,7 @@ class RunLog(LogBase):
                 notes = []
                 if "flags" not in state:
                     notes.append(
-                        f"jsbsim: trimmed start, h = {row['geodetic'][2]:.0f} m, true "
+                        f"{model}: trimmed start, h = {row['geodetic'][2]:.0f} m, true "
                         f"airspeed {row['airspeed_mps'][0]:.1f} m/s, course "
                         f"{math.degrees(row['course_rad']):.1f} deg, gamma "
                         f"{math.degrees(row['gamma_rad']):.1f} deg"
@@ -630,7 +633,7 @@ class RunLog(LogBase):
                 if row["flags"] != state["flags"]:  # the same mostly: skip the loop
                     for name, was, now in zip(FLAGS, state["flags"], row["flags"], strict=True):
                         if bool(now) != bool(was):
-                            notes.append(f"jsbsim: {name} {'on' if now else 'off'}")
+                            notes.append(f"{model}: {name} {'on' if now else 'off'}")
                     state["flags"] = row["flags"]
                 items.append((t, row, notes))
             return rows(items)
@@ -643,20 +646,27 @@ class RunLog(LogBase):
 
         return rows_of
 
-    def flight_observer(self, metres_per_unit: float):
+    def flight_observer(self, metres_per_unit: float, model: str = "jsbsim"):
         """An observer for ``fdm_bridge.flight.fly(..., observer=...)`` logging every sample
         of each block it receives (see :meth:`flight_rows`)."""
-        samples = self.stream("jsbsim", metres_per_unit=metres_per_unit).samples
-        rows_of = self.flight_rows(metres_per_unit)
+        samples = self.stream(model, metres_per_unit=metres_per_unit).samples
+        rows_of = self.flight_rows(metres_per_unit, model)
 
         def observe(block: np.ndarray) -> None:
             samples(rows_of(block))
 
         return observe
 
-    def end(self, model: str, status: str, detail: str) -> None:
+    def flown(self, model: str, arrays: Mapping[str, np.ndarray], metres_per_unit: float) -> None:
+        """Log a flight already flown whole (a point-mass rung of the ladder): its result's
+        arrays (:meth:`fdm_bridge.flight_result.FlightResult.as_arrays`), every sample."""
+        self.stream(model, metres_per_unit=metres_per_unit).samples(
+            ch.rows_of_arrays(ch.MODELS[model], arrays)
+        )
+
+    def end(self, model: str, status: str, detail: str, start_note: str | None = None) -> None:
         """Record how ``model``'s run ended (writes its last held sample)."""
-        self.stream(model).end(status, detail)
+        self.stream(model).end(status, detail, start_note)
 
     # --- closing ---------------------------------------------------------------------
 
