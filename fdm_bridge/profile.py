@@ -172,6 +172,10 @@ class Autopilot:
     climb_margin_rad
         The flight-path angle is clipped to the climb table's sustained climb less this
         (so that the throttle keeps some authority), and to its descent.
+    gamma_slew_load_factor
+        The flight-path command slews at most at ``g * this / V`` (and at ``[actuators]
+        gamma_ref_rate``): the rate this many g of extra load turn the path at the current
+        airspeed (5 deg/s is 0.5 g on the c172p at 55 m/s, 2.3 g on the f16 at 260 m/s).
     """
 
     kind: str
@@ -205,6 +209,7 @@ class Autopilot:
     load_factor_gain: float
     climb_margin_rad: float
     balance_limit_rad: float
+    gamma_slew_load_factor: float
 
 
 def default_autopilot(gains: Gains, trim: TrimPoint, actuators: Actuators) -> Autopilot:
@@ -244,6 +249,7 @@ def default_autopilot(gains: Gains, trim: TrimPoint, actuators: Actuators) -> Au
         load_factor_gain=0.2,
         climb_margin_rad=math.radians(0.5),
         balance_limit_rad=math.radians(10.0),
+        gamma_slew_load_factor=1.0,
     )
 
 
@@ -391,6 +397,7 @@ _AUTOPILOT: _Spec = {  # optional table, every key optional
     "load_factor_gain": _GAIN,
     "climb_margin_deg": _Field(float, 0.0, 90.0, low_closed=True),
     "balance_limit_deg": _Field(float, 0.0, 90.0),
+    "gamma_slew_load_factor": _NUMBER,
 }
 _CAPTURE: _Spec = {  # optional table, every key optional
     "radius": _NUMBER,

@@ -86,6 +86,7 @@ def _params(**kw):
         gamma_tau_s=0.5,
         gamma_rate_max_rps=0.1,
         airspeed_tau_s=3.0,
+        load_tau_s=0.05,
         climb_max_rad=0.1,
         descent_max_rad=0.12,
     )

@@ -163,7 +163,8 @@ def test_climbing_turn_without_climb_table_speed_priority(name):
     print(f"{name}: min TAS {r.airspeed_mps.min():.1f} m/s, max alpha "
           f"{math.degrees(r.alpha_rad.max()):.1f} deg, full throttle "
           f"{r.full_throttle_s:.0f} s")  # fmt: skip
-    assert r.full_throttle_s > 0.8 * CLIMBING_TURN_S
+    # three quarters of the time at the stop (the f16 slews into its climb at 1 g: 191 s)
+    assert r.full_throttle_s > 0.75 * CLIMBING_TURN_S
     _check_no_stall(r, profile)
 
 
@@ -242,17 +243,25 @@ def test_alpha_protection_stops_short_of_the_stall(name, bank_deg):
     assert alpha < env.max_alpha_rad
 
 
+@pytest.mark.parametrize("gamma_deg", [25.0, -25.0])
 @pytest.mark.parametrize("name", ["t6texan2", "f16"])
-def test_load_factor_protection_on_a_hard_pull(name):
-    """A 25 deg climb asked at cruise with the flight-path slew limit lifted to 60 deg/s:
-    the pull stays inside the load-factor limits."""
+def test_load_factor_protection_on_a_hard_pull_and_push(name, gamma_deg):
+    """A 25 deg climb, and a 25 deg dive, asked at cruise with the flight-path slew limits
+    lifted (60 deg/s, 20 g): the pull and the push stay inside the load-factor limits (the push
+    protection once had its sign inverted: it pushed the f16 on to -3.6 g, "upset")."""
     profile = _profile(name).with_overrides(
-        {"actuators.gamma_ref_rate_deg_s": 60.0, "envelope.max_climb_gamma_deg": 30.0}
+        {
+            "actuators.gamma_ref_rate_deg_s": 60.0,
+            "autopilot.gamma_slew_load_factor": 20.0,
+            "envelope.max_climb_gamma_deg": 30.0,
+            "envelope.max_descent_gamma_deg": 30.0,
+            "envelope.min_load_factor": -1.0,  # the protection acts from -0.5 / 0 g
+        }
     )
     env = profile.envelope
-    _, n_min, n_max = _fly(profile, "tecs", lambda s0: (s0.course_rad, DEG(25.0), 0.0,
+    _, n_min, n_max = _fly(profile, "tecs", lambda s0: (s0.course_rad, DEG(gamma_deg), 0.0,
                                                         s0.airspeed_mps, False), 30.0)  # fmt: skip
-    print(f"{name}: n_z {n_min:.2f} .. {n_max:.2f} g")
+    print(f"{name} gamma {gamma_deg}: n_z {n_min:.2f} .. {n_max:.2f} g")
     assert env.min_load_factor < n_min and n_max < env.max_load_factor
 
 

@@ -37,8 +37,9 @@ from dnfsim.batch import stats as st
 from dnfsim.batch.document import Document
 from dnfsim.batch.file import model_dir
 from dnfsim.batch.rows import Row, load_rows, write_results
+from dnfsim.compare.paths import distance_to_path
 from dnfsim.jsonio import read_json
-from dnfsim.runner import ModelName
+from dnfsim.runner import TRACK_POINTS, ModelName
 
 STATUS_ORDER = (
     "arrived",
@@ -621,6 +622,61 @@ def _ladder(doc: Document, s: Study) -> None:
     )
     if path:
         doc.figure(path, "Cross-track RMS each rung adds to the previous rung's (units).")
+    _fidelity(doc, s, cases, by_case)
+
+
+def _track(s: Study, case: str, model: str, key: str) -> np.ndarray | None:
+    """One path of a run's ``track.json`` (workspace units), ``None`` if it is not there."""
+    file = s.out / "cases" / case / model_dir(model) / "track.json"
+    if not file.exists():
+        return None
+    points = read_json(file).get(key)
+    return None if not points else np.asarray(points, dtype=float)
+
+
+def _fidelity(doc: Document, s: Study, cases: list[str], by_case: dict) -> None:
+    """How well each lower rung predicts the top one: the top rung's path against the
+    rung's (cross-track RMS, each top sample to the nearest segment of the rung's path, as
+    ``summary.json``'s ``ladder`` ``vs_jsbsim``) and the same status."""
+    top = s.flown[-1]
+    lower = [TWIN, *s.flown[:-1]]
+    rms: dict[str, list[float]] = {m: [] for m in lower}
+    rms_m: dict[str, list[float]] = {m: [] for m in lower}
+    same: Counter = Counter()
+    for case in cases:
+        top_row = by_case[top][case]
+        path = _track(s, case, top, top)
+        mpu = _num(top_row.get("metres_per_unit"))
+        for rung in lower:
+            if rung == TWIN:
+                other, status = _track(s, case, top, "kinematic"), top_row.get("twin_status")
+            else:
+                other, status = _track(s, case, rung, rung), by_case[rung][case]["status"]
+            same[rung] += status == top_row["status"]
+            if path is None or other is None:
+                continue
+            dist, _ = distance_to_path(path, other)
+            value = float(np.sqrt(np.mean(dist**2)))
+            rms[rung].append(value)
+            if mpu is not None:
+                rms_m[rung].append(value * mpu)
+    doc.heading(f"Ladder: how well each rung predicts {top}", 3)
+    doc.paragraph(
+        f"The {top} path against each lower rung's path: cross-track RMS of its samples to "
+        "the rung's path (from the runs' `track.json`, decimated to at most "
+        f"{TRACK_POINTS} points), and the cases where the rung ends with the same status."
+    )
+    doc.table(
+        ["rung", f"cross-track RMS of {top} from it, units (m)", f"same status as {top}"],
+        [
+            [
+                rung,
+                f"{_spread(rms[rung])} ({_spread(rms_m[rung])} m)",
+                f"{same[rung]} of {len(cases)}",
+            ]
+            for rung in lower
+        ],  # fmt: skip
+    )
 
 
 def _distributions(doc: Document, s: Study) -> None:

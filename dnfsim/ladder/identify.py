@@ -5,7 +5,8 @@ profile's inner loop and fits :class:`~dnfsim.ladder.reduced.ReducedParams` to t
 squares (scipy), one channel at a time:
 
 * bank: ``omega_b``, ``zeta_b``, ``p_max`` to the bank steps;
-* flight-path angle: ``tau_gamma`` and the reference slew ``gamma_dot_max`` to the gamma steps;
+* flight-path angle: ``tau_gamma``, the reference slew ``gamma_dot_max`` and the load
+  factor's lag ``tau_n`` to the gamma steps and the flight path's sag in the bank steps;
 * the sustained climb at full throttle from the climb beyond the envelope, by energy: the
   specific excess power ``V sin(gamma) + V V_dot / g`` averaged over its last 25 s gives
   ``gamma_max = asin(P_s / V)``;
@@ -43,7 +44,7 @@ from fdm_bridge.guidance import G0_MPS2
 from fdm_bridge.profile import AircraftProfile
 from fdm_bridge.step_responses import StepResponse, fly_step_responses
 
-VERSION = "1"  # of the manoeuvres and the fit: a change re-identifies every aircraft
+VERSION = "2"  # of the manoeuvres, the model and the fit: a change re-identifies every aircraft
 CACHE_ENV = "DNFSIM_CACHE_DIR"  # overrides the cache folder
 
 
@@ -124,18 +125,27 @@ def fit(
         gamma_tau_s=1.0,
         gamma_rate_max_rps=profile.actuators.gamma_ref_rate_rps,
         airspeed_tau_s=5.0,
+        load_tau_s=0.3,
         climb_max_rad=env.max_climb_gamma_rad,
         descent_max_rad=env.max_descent_gamma_rad,
     )
 
-    def solve(names, x0, lo, hi, response, column, scale):
-        flown = (response.bank, response.gamma, response.airspeed)[column]
+    def solve(names, x0, lo, hi, *channels):
+        """Fit ``names`` to the ``(response, column, scale)`` channels together."""
 
         def f(x):
             q = dataclasses.replace(p, **dict(zip(names, x, strict=True)))
-            return (
-                _model(q, reduced_limits(profile, autopilot, q), response)[:, column] - flown
-            ) / scale
+            limits = reduced_limits(profile, autopilot, q)
+            return np.concatenate(
+                [
+                    (
+                        _model(q, limits, response)[:, column]
+                        - (response.bank, response.gamma, response.airspeed)[column]
+                    )
+                    / scale
+                    for response, column, scale in channels
+                ]
+            )
 
         sol = least_squares(f, x0, bounds=(lo, hi), x_scale="jac")
         return dict(zip(names, (float(v) for v in sol.x), strict=True))
@@ -147,21 +157,20 @@ def fit(
             (2.0, 0.7, math.radians(30)),
             (0.2, 0.1, math.radians(2)),
             (20.0, 3.0, math.radians(300)),
-            responses["bank"],
-            0,
-            math.radians(1),
+            (responses["bank"], 0, math.radians(1)),
         ),
     )
+    # the flight path's response and the load's lag: the gamma step, and the sag of the
+    # flight path in the bank step (the turn entry)
     p = dataclasses.replace(
         p,
         **solve(
-            ("gamma_tau_s", "gamma_rate_max_rps"),
-            (1.0, p.gamma_rate_max_rps),
-            (0.05, math.radians(0.2)),
-            (20.0, math.radians(60)),
-            responses["gamma"],
-            1,
-            math.radians(0.1),
+            ("gamma_tau_s", "gamma_rate_max_rps", "load_tau_s"),
+            (1.0, p.gamma_rate_max_rps, 0.3),
+            (0.05, math.radians(0.2), 0.01),
+            (20.0, math.radians(60), 10.0),
+            (responses["gamma"], 1, math.radians(0.1)),
+            (responses["bank"], 1, math.radians(0.1)),
         ),
     )
     climb = responses["climb"]
@@ -171,7 +180,8 @@ def fit(
     excess = np.mean(v[late] * (np.sin(g[late]) + v_dot[late] / G0_MPS2))
     p = dataclasses.replace(p, climb_max_rad=float(math.asin(excess / np.mean(v[late]))))
     p = dataclasses.replace(
-        p, **solve(("airspeed_tau_s",), (5.0,), (0.2,), (120.0,), responses["airspeed"], 2, 1.0)
+        p,
+        **solve(("airspeed_tau_s",), (5.0,), (0.2,), (120.0,), (responses["airspeed"], 2, 1.0)),
     )
     residuals = {}
     for name, model in simulate_all(p, responses, reduced_limits(profile, autopilot, p)).items():

@@ -7,20 +7,45 @@ inner loop, integrated at :data:`SUBSTEPS` steps per guidance period:
 .. math::
 
     \ddot\phi = \omega_b^2 (\phi_{ref} - \phi) - 2 \zeta_b \omega_b \dot\phi,
-    \quad |\dot\phi| \le p_{max}; \qquad
-    \dot\psi = g \tan\phi / V_a \quad \text{(the coordinated turn at the actual bank)};
+    \quad |\dot\phi| \le p_{max};
 
     \dot\gamma_c = \mathrm{clip}((\mathrm{clip}(\gamma_{ref}) - \gamma_c) / dt,
     \pm \dot\gamma_{max}), \quad
-    \dot\gamma = (\gamma_c - \gamma) / \tau_\gamma; \qquad
+    n_{cmd} = \frac{\cos\gamma + (V_a / g)(\gamma_c - \gamma) / \tau_\gamma}{\cos\phi},
+    \quad \dot n = (n_{cmd} - n) / \tau_n;
+
+    \dot\gamma = \frac{g}{V_a} (n \cos\phi - \cos\gamma), \quad
+    \dot\psi = \frac{g\, n \sin\phi}{V_a \cos\gamma}
+    \quad \text{(the lift, tilted by the actual bank)}; \qquad
     \dot V_a = (V_{ref} - V_a) / \tau_V \ \text{clipped to}\
     g\,[\sin\gamma_{min}(V, \phi, h) - \sin\gamma,\ \sin\gamma_{max}(V, \phi, h) - \sin\gamma].
+
+The load factor ``n`` lags what the flight-path loop asks by ``tau_n``: a turn entry tilts
+the lift before the elevator has added the load the bank needs, so the path sags and the
+turn starts slower than the coordinated turn at that bank (on the c172p, TECS: gamma fell
+from 3.3 to -0.3 deg within 2 s of a 44 deg bank, the course rate 7.4 instead of 9.1
+deg/s); with ``tau_n -> 0`` the equations are gamma first order with ``tau_gamma`` and the
+coordinated turn ``psi_dot = g tan(phi) / V_a``.
 
 The last clip is the throttle: at full throttle the specific excess power holds the
 sustained climb ``gamma_max`` at that airspeed, bank and altitude, so an aircraft asked to
 climb steeper loses airspeed (and at idle it cannot descend steeper than ``gamma_min``
 without gaining it). ``gamma_max`` comes from the profile's measured climb table where it
 has one, else from the climb flown in the identification (a constant).
+
+Who pays for a missing energy depends on the inner loop. The classic loop holds gamma with
+the elevator: the airspeed alone pays (the clip above). TECS (:mod:`fdm_bridge.autopilot.
+tecs`) demands an acceleration only from the energy left at its climb limit: ``Vdot_d =
+(V_ref - V_a) / tau_V`` within ``+-a_max`` and within ``(2 - w) g max(sin(gamma_up) -
+sin(gamma_c), 0) + (w - 1) a_max`` (``gamma_up``: its command clip, the table's climb less
+its margin; the mirror image at the descent), with the loop's speed weight ``w`` (1, rising
+to 2 with the underspeed: speed priority; the profile's ``[autopilot]`` thresholds and
+``max_acceleration``). Where the demand still exceeds what the throttle sustains, its
+balance loop shares the deficit ``D = sin(gamma_c) + Vdot_d / g - sin(gamma_max)``: the
+flight path takes ``w / 2`` of it, i.e. gamma tends to ``asin(sin(gamma_c) - w D / 2)``,
+the airspeed the rest. On the c172p climbing at its table's limit, the flight held the
+climb asked and gained 1.3 m/s in 36 s where the classic split (airspeed first) gained
+2.3 m/s in 10 s.
 
 The parameters (:class:`ReducedParams`) are identified from JSBSim
 (:mod:`dnfsim.ladder.identify`), not typed in.
@@ -43,6 +68,7 @@ from nav import Scenario
 from nav.law import Law
 
 SUBSTEPS = 3  # per guidance period: 60 Hz at a 20 Hz guidance rate, the inner loop's rate
+MIN_COS_BANK = 0.2  # the load asked at a bank beyond 78 deg is capped there
 
 ClimbLimits = Callable[[float, float, float], tuple[float, float]]
 
@@ -57,6 +83,7 @@ class ReducedParams:
     gamma_tau_s: float
     gamma_rate_max_rps: float
     airspeed_tau_s: float
+    load_tau_s: float  # lag of the load factor behind the flight-path loop's demand
     climb_max_rad: float  # sustained climb at full throttle (without a climb table)
     descent_max_rad: float  # sustained descent at idle (the profile's envelope)
 
@@ -73,6 +100,62 @@ class ReducedLimits:
 
     command: ClimbLimits
     energy: ClimbLimits
+    tecs: TecsEnergy | None = None
+    """How TECS shares the energy (``None``: the classic loop, the airspeed pays)."""
+
+
+@dataclass(frozen=True)
+class TecsEnergy:
+    """The structure of the TECS loop's demands (the profile's ``[autopilot]`` settings,
+    not fitted): its acceleration limit, the load its gamma command slews at (the slew is
+    at most ``g * gamma_slew_load_factor / V``: a fast aircraft slews slower than it was
+    identified at) and its speed weight, ``speed_weight`` up to ``underspeed_start`` below
+    the airspeed reference, 2 from ``underspeed_full``."""
+
+    max_acceleration_mps2: float
+    gamma_slew_load_factor: float
+    speed_weight: float
+    underspeed_start_mps: float
+    underspeed_full_mps: float
+
+    @classmethod
+    def of(cls, profile: AircraftProfile) -> TecsEnergy:
+        ap = profile.autopilot_settings
+        return cls(
+            ap.max_acceleration_mps2,
+            ap.gamma_slew_load_factor,
+            ap.speed_weight,
+            ap.underspeed_start_mps,
+            ap.underspeed_full_mps,
+        )
+
+    def weight(self, error_mps: float) -> float:
+        """The speed weight ``w`` at an airspeed error (reference - airspeed, m/s)."""
+        lo, hi, w0 = self.underspeed_start_mps, self.underspeed_full_mps, self.speed_weight
+        if error_mps <= lo:
+            return w0
+        if error_mps >= hi:
+            return 2.0
+        return w0 + (2.0 - w0) * (error_mps - lo) / (hi - lo)
+
+    def demands(
+        self, gamma_c: float, v_dot: float, error_mps: float, down: float, up: float,
+        descent: float, climb: float,
+    ) -> tuple[float, float]:  # fmt: skip
+        """The flight path the loop tends to and the acceleration it demands, from the
+        gamma command, the speed loop's acceleration, the command clip ``(down, up)`` and
+        the sustained ``(descent, climb)`` (module docstring)."""
+        w = self.weight(error_mps)
+        a_max = self.max_acceleration_mps2
+        sin_c = math.sin(gamma_c)
+        room_up = (2.0 - w) * G0_MPS2 * max(math.sin(up) - sin_c, 0.0) + (w - 1.0) * a_max
+        room_down = (2.0 - w) * G0_MPS2 * max(math.sin(down) + sin_c, 0.0) + (w - 1.0) * a_max
+        v_dot = max(-min(room_down, a_max), min(min(room_up, a_max), v_dot))
+        demand = sin_c + v_dot / G0_MPS2
+        lack = demand - max(-math.sin(descent), min(math.sin(climb), demand))
+        if not lack:
+            return gamma_c, v_dot
+        return math.asin(max(-1.0, min(1.0, sin_c - 0.5 * w * lack))), v_dot
 
 
 def reduced_limits(
@@ -80,12 +163,14 @@ def reduced_limits(
 ) -> ReducedLimits:
     """The limits of ``profile`` flown by ``autopilot``: the command clip of
     :func:`fdm_bridge.flight.climb_limits_of`; the energy limits of its measured climb
-    table, else the identified constant climb."""
+    table, else the identified constant climb; the energy split of TECS."""
     from fdm_bridge.flight import climb_limits_of
 
     table = profile.climb_table
     return ReducedLimits(
-        climb_limits_of(profile, autopilot), table.limits if table else params.limits
+        climb_limits_of(profile, autopilot),
+        table.limits if table else params.limits,
+        TecsEnergy.of(profile) if autopilot == "tecs" else None,
     )
 
 
@@ -107,6 +192,7 @@ class ReducedVehicle:
         self.heading, self.gamma_air, self.airspeed, self.bank = heading, gamma_air, airspeed, bank
         self.bank_rate = 0.0
         self.gamma_cmd = gamma_air
+        self.load_factor = math.cos(gamma_air) / math.cos(bank)  # the start is trimmed
         self.saturated = False
 
     def advance(
@@ -147,19 +233,35 @@ def step_response(
         v.bank += v.bank_rate * dt
         cas = v.airspeed * cas_per_tas
         slew = p.gamma_rate_max_rps * dt
+        if v.limits.tecs is not None:
+            load = v.limits.tecs.gamma_slew_load_factor
+            slew = min(slew, G0_MPS2 * load / max(v.airspeed, 1.0) * dt)
         down, up = v.limits.command(cas, v.bank, altitude_m)
         wanted = max(-down, min(up, gamma_ref))
         v.gamma_cmd += max(-slew, min(slew, wanted - v.gamma_cmd))
-        v.gamma_air += (v.gamma_cmd - v.gamma_air) * dt / p.gamma_tau_s
         descent, climb = v.limits.energy(cas, v.bank, altitude_m)
+        v_dot = (airspeed_ref - v.airspeed) / p.airspeed_tau_s
+        target = v.gamma_cmd
+        if v.limits.tecs is not None:
+            error = airspeed_ref - v.airspeed
+            target, v_dot = v.limits.tecs.demands(
+                v.gamma_cmd, v_dot, error, down, up, descent, climb
+            )
+        airspeed = max(v.airspeed, 1.0)
+        cos_bank = max(math.cos(v.bank), MIN_COS_BANK)
+        wanted_load = (
+            math.cos(v.gamma_air) + airspeed * (target - v.gamma_air) / (G0_MPS2 * p.gamma_tau_s)
+        ) / cos_bank
+        v.load_factor += (wanted_load - v.load_factor) * min(1.0, dt / p.load_tau_s)
+        lift_up = v.load_factor * math.cos(v.bank)
+        psi_dot = G0_MPS2 * v.load_factor * math.sin(v.bank) / (airspeed * math.cos(v.gamma_air))
+        v.gamma_air += G0_MPS2 * (lift_up - math.cos(v.gamma_air)) / airspeed * dt
         sin_g = math.sin(v.gamma_air)
         lo, hi = G0_MPS2 * (-math.sin(descent) - sin_g), G0_MPS2 * (math.sin(climb) - sin_g)
-        v_dot = (airspeed_ref - v.airspeed) / p.airspeed_tau_s
         if v_dot > hi or v_dot < lo:
             saturated = True
             v_dot = max(lo, min(hi, v_dot))
         v.airspeed += v_dot * dt
-        psi_dot = G0_MPS2 * math.tan(v.bank) / max(v.airspeed, 1.0)
         v_h = v.airspeed * math.cos(v.gamma_air)
         v.heading += psi_dot * dt
         v.p_ned_m = [

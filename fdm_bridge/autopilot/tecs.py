@@ -22,17 +22,17 @@ fixed-wing TECS), in specific energy rates normalised by the airspeed (rad):
   ``underspeed_full`` below its reference; pitch damping on the body rate q, washed out
   (a steady turn's q is not fought); the turn's extra lift as a feed-forward
   ``-K_turn (1 / cos(phi) - 1)``;
-* protection: alpha above ``max_alpha - alpha_margin`` and n_z beyond ``[min_load_factor
-  + margin, max_load_factor - margin]`` are taken off the balance demand beyond its clip
-  (through the integrator: a limiter, steady at ``balance_limit / gain`` beyond its
-  start), before the ``stall`` / ``upset`` statuses.
+* protection: alpha above ``max_alpha - alpha_margin`` and n_z above ``max_load_factor -
+  margin`` are taken off the balance demand beyond its clip, n_z below ``min_load_factor +
+  margin`` is added to it (through the integrator: a limiter, steady at ``balance_limit /
+  gain`` beyond its start), before the ``stall`` / ``upset`` statuses.
 
-The airspeed and its rate are complementary filtered (the second-order filter of
-ArduPilot's TECS speed estimate): the rate is the inertial acceleration along the air
-velocity (the accelerometer and gravity, projected with alpha and beta) plus
-``sqrt(2) w (V - V_hat)`` plus ``w**2`` times its integral, and ``V_hat`` the rate's
-integral (``w``: ``AIRSPEED_FILTER_RPS``). Below ``w`` the true airspeed rules (the
-integral removes a bias of the projection), above it the aircraft's own acceleration: turbulence
+The airspeed and its rate are complementary filtered (as the PX4 and ArduPilot TECS speed
+estimates are): the rate is the inertial acceleration along the air velocity (the
+accelerometer and gravity, projected with alpha and beta, lagged ``ACCEL_FILTER_S``) plus
+``(V - V_hat) / AIRSPEED_FILTER_S``, and ``V_hat`` the rate's integral. Below ``1 /
+AIRSPEED_FILTER_S`` the true airspeed rules (a bias of the projection decays), above it
+the aircraft's own acceleration: turbulence
 moves the measured airspeed by metres per second within tenths of a second, which the
 aircraft's mass does not follow; its derivative (4 m/s^2 RMS in light turbulence on the
 c172p) fed to the elevator pitched the aircraft through -0.5 .. 3 g.
@@ -105,6 +105,7 @@ DECLARED = (TECS_START.vt_fps, TECS_START.q_rad_sec, TECS_START.r_rad_sec)
 
 _SCHED = "dnf/sched/"
 _ALONG = "dnf/tecs/accel-along-fps2"  # the inertial acceleration along the air velocity
+GAMMA_SLEW = f"{_SCHED}gamma-slew-rps"  # the gamma command's slew at this airspeed
 
 
 def _pid_name(surface: str) -> str:
@@ -127,6 +128,15 @@ def _schedule(profile: AircraftProfile) -> tuple[str, dict[str, str | float]]:
             clip=(lo, hi),
         )
     ]
+    # the gamma command's slew: gamma_ref_rate, at most g * gamma_slew_load_factor / V
+    parts.append(
+        function(
+            GAMMA_SLEW,
+            f"<min>{v(profile.actuators.gamma_ref_rate_rps)}<quotient>"
+            f"{v(G0_MPS2 * ap.gamma_slew_load_factor)}<max><product>{v(FPS_TO_MPS)}"
+            f"{prop(STATE.vt_fps)}</product>{v(1.0)}</max></quotient></min>",
+        )
+    )
     surfaces = profile.fcs_kind == "surfaces"
     # gain name -> (value at the reference, power of the factor)
     wanted = {
@@ -355,12 +365,14 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
     n_hi = env.max_load_factor - ap.load_factor_margin
     n_lo = env.min_load_factor + ap.load_factor_margin
     nz = prop(STATE.nz_g)
+    # what is taken off the balance demand: alpha and n_z above their limits (pitch down),
+    # less n_z below its lower limit (pitch up: a push beyond it is taken back)
     protection = (
         f"<sum><product>{v(ap.alpha_gain)}"
         f"{positive_part(f'<difference>{prop(STATE.alpha_rad)}{v(alpha_p)}</difference>')}"
-        f"</product><product>{v(ap.load_factor_gain)}<sum>"
+        f"</product><product>{v(ap.load_factor_gain)}<difference>"
         f"{positive_part(f'<difference>{nz}{v(n_hi)}</difference>')}"
-        f"{positive_part(f'<difference>{v(n_lo)}{nz}</difference>')}</sum></product></sum>"
+        f"{positive_part(f'<difference>{v(n_lo)}{nz}</difference>')}</difference></product></sum>"
     )
     balance = (
         f"<difference><product><difference>{v(2.0)}{w}</difference>"
@@ -392,7 +404,7 @@ def _longitudinal(profile: AircraftProfile, k: dict[str, str | float], ff_gain: 
     return "".join(
         [
             function("dnf/lon/gamma-clipped-rad", prop(REF.gamma_rad), clip=(f"-{descent}", climb)),
-            slew(LOOP.gamma_cmd_rad, "dnf/lon/gamma-clipped-rad", act.gamma_ref_rate_rps),
+            slew(LOOP.gamma_cmd_rad, "dnf/lon/gamma-clipped-rad", GAMMA_SLEW),
             slew(TECS.airspeed_ref_mps, REF.airspeed_mps, ap.max_acceleration_mps2),
             *_airspeed_estimate(),
             function(
