@@ -226,27 +226,30 @@ def step_response(
     dt = h / SUBSTEPS
     w2, damp = p.bank_omega_rps**2, 2.0 * p.bank_zeta * p.bank_omega_rps
     saturated = False
+    # the climb limits once per call, at its start (the TECS loop looks them up at 5 Hz)
+    cas = v.airspeed * cas_per_tas
+    down, up = v.limits.command(cas, v.bank, altitude_m)
+    descent, climb = v.limits.energy(cas, v.bank, altitude_m)
+    wanted = max(-down, min(up, gamma_ref))
+    slew = p.gamma_rate_max_rps * dt
+    if v.limits.tecs is not None:
+        load = v.limits.tecs.gamma_slew_load_factor
+        slew = min(slew, G0_MPS2 * load / max(v.airspeed, 1.0) * dt)
+    # the command over this call: slewed, and the inner loop's demands at its end
+    v.gamma_cmd += max(-slew * SUBSTEPS, min(slew * SUBSTEPS, wanted - v.gamma_cmd))
+    v_dot_demand = (airspeed_ref - v.airspeed) / p.airspeed_tau_s
+    target = v.gamma_cmd
+    if v.limits.tecs is not None:
+        error = airspeed_ref - v.airspeed
+        target, v_dot_demand = v.limits.tecs.demands(
+            v.gamma_cmd, v_dot_demand, error, down, up, descent, climb
+        )
     for _ in range(SUBSTEPS):
         accel = w2 * (bank_ref - v.bank) - damp * v.bank_rate
         rate = v.bank_rate + accel * dt
         v.bank_rate = max(-p.roll_rate_max_rps, min(p.roll_rate_max_rps, rate))
         v.bank += v.bank_rate * dt
-        cas = v.airspeed * cas_per_tas
-        slew = p.gamma_rate_max_rps * dt
-        if v.limits.tecs is not None:
-            load = v.limits.tecs.gamma_slew_load_factor
-            slew = min(slew, G0_MPS2 * load / max(v.airspeed, 1.0) * dt)
-        down, up = v.limits.command(cas, v.bank, altitude_m)
-        wanted = max(-down, min(up, gamma_ref))
-        v.gamma_cmd += max(-slew, min(slew, wanted - v.gamma_cmd))
-        descent, climb = v.limits.energy(cas, v.bank, altitude_m)
-        v_dot = (airspeed_ref - v.airspeed) / p.airspeed_tau_s
-        target = v.gamma_cmd
-        if v.limits.tecs is not None:
-            error = airspeed_ref - v.airspeed
-            target, v_dot = v.limits.tecs.demands(
-                v.gamma_cmd, v_dot, error, down, up, descent, climb
-            )
+        v_dot = v_dot_demand
         airspeed = max(v.airspeed, 1.0)
         cos_bank = max(math.cos(v.bank), MIN_COS_BANK)
         wanted_load = (
