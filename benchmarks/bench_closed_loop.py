@@ -21,7 +21,11 @@ a free one.
 repeat with its log opening replaced by the first start of the log writer process in this
 process (``log_first_start_s``, also reported on its own; the repeats reuse nothing of it,
 but a ``forkserver`` writer would pay its server's start only there). Target >= 0.6, and the
-log no larger than 0.9 MB per simulated minute. The scenario is
+log no larger than 0.9 MB per simulated minute.
+``ratio_real_air`` is ``fly`` in real air (:data:`REAL_AIR`: 5 m/s of wind, moderate
+Dryden turbulence, position, attitude, course and airspeed noise and 0.1 s of latency)
+against the stock model in the same turbulence, over the simulated time that flight lasts
+(target >= 0.55). The scenario is
 scenarios/paper.toml with ``flight.duration = 120`` and ``capture_radius = 0.001`` so that it
 flies the whole duration; where an aircraft ends that flight within half the duration the
 benchmark falls back to a level start on the target axis (and reports both). Then one
@@ -63,6 +67,7 @@ DT_S = 1.0 / 120.0
 REPEATS = 9
 RATIO_TARGET = 0.6
 LOG_MB_PER_MIN_TARGET = 0.9
+REAL_AIR_TARGET = 0.55
 MEMORY_RUN = ["run", "scenarios/paper.toml", "--aircraft", "c172p", "--set",
               "flight.duration=7200", "--set", "flight.capture_radius=0.01"]  # fmt: skip
 FALLBACK = {"start": {"position": [-120.0, 0.0, 0.0], "attitude": [0.0, 0.0, 0.0]}}
@@ -79,6 +84,38 @@ def scenario_for(profile) -> tuple:
         return paper, "paper.toml", paper_status
     fallback = paper.with_overrides(**FALLBACK)
     return fallback, "paper.toml, level start at [-120, 0, 0] on the target axis", paper_status
+
+
+REAL_AIR = {
+    "environment": {
+        "wind_speed_mps": 5.0,
+        "wind_from_deg": 270.0,
+        "turbulence": "moderate",
+        "turbulence_seed": 7,
+    },
+    "sensors": {
+        "position_sigma_m": 3.0,
+        "attitude_sigma_deg": 0.5,
+        "course_sigma_deg": 1.0,
+        "airspeed_sigma_mps": 0.5,
+        "latency_s": 0.1,
+        "seed": 3,
+    },
+}
+
+
+def stock_turbulence(fdm: jsbsim.FGFDMExec, scenario) -> None:
+    """The scenario's turbulence on a stock executive, as ``Aircraft.start_turbulence``
+    sets it."""
+    from fdm_bridge.aircraft import FT_TO_M
+    from fdm_bridge.properties import ENV
+    from nav.environment import derive_seed
+
+    env = scenario.environment
+    fdm[ENV.random_seed] = env.turbulence_seed or derive_seed(scenario.seed, "turbulence")
+    fdm[ENV.severity] = env.turbulence_severity
+    fdm[ENV.wind_20ft_fps] = env.turbulence_wind_20ft_mps / FT_TO_M
+    fdm[ENV.turb_type] = 3.0
 
 
 def stock_fdm(profile, initial: InitialCondition) -> jsbsim.FGFDMExec:
@@ -144,25 +181,27 @@ class Breakdown:
 
 def instrumented_fly(scenario, profile, aircraft: Aircraft) -> tuple[Breakdown, float, object]:
     """One fly() with every part of the loop timed; returns (breakdown, wall s, result)."""
+    from nav.law import make_law
+
     bd = Breakdown()
     bd.calibrate()
     saved = {
-        name: getattr(flight, name)
-        for name in ("Controller", "translate", "segment_clearances", "_to_result")
+        name: getattr(flight, name) for name in ("Guidance", "segment_clearances", "_to_result")
     }
 
-    def controller(*args, **kwargs):
-        return bd.wrap("law", saved["Controller"](*args, **kwargs))
+    def guidance(*args, **kwargs):
+        return bd.wrap("translate", saved["Guidance"](*args, **kwargs))
 
-    flight.Controller = controller
-    flight.translate = bd.wrap("translate", saved["translate"])
+    flight.Guidance = guidance
     flight.segment_clearances = bd.wrap("segment_clearances", saved["segment_clearances"])
     flight._to_result = bd.wrap("to_result", saved["_to_result"])
     for name in ("start", "raw_record", "set_references", "run"):
         setattr(aircraft, name, bd.wrap(name, getattr(aircraft, name)))
+    mpu = flight.metres_per_unit(scenario, profile)
+    law = make_law(scenario.law, scenario, flight.vehicle_limits(profile, mpu))
     try:
         t0 = time.perf_counter()
-        result = flight.fly(scenario, profile, aircraft=aircraft)
+        result = flight.fly(scenario, profile, aircraft=aircraft, law=bd.wrap("law", law))
         wall = time.perf_counter() - t0
     finally:
         for name, fn in saved.items():
@@ -224,6 +263,12 @@ def bench(name: str, first_start_s: float) -> dict:
         guidance_samples = len(result.t)
         stock = built = fly = start = fly_cpu = writer_cpu = logged_cpu = math.inf
         logged = (math.inf,) * 4
+        air = scenario.with_overrides(**REAL_AIR)
+        air_initial = flight.initial_condition(air, profile)
+        air_result = flight.fly(air, profile, aircraft=aircraft)
+        air_sim_s = float(air_result.t[-1])
+        air_steps = round(air_sim_s / DT_S)
+        stock_air = fly_air = math.inf
         log_path = Path(tempfile.mkdtemp()) / "bench.mcap"
         for _ in range(REPEATS):  # interleaved: a load spike hits all sides alike
             fdm = stock_fdm(profile, initial)
@@ -243,6 +288,15 @@ def bench(name: str, first_start_s: float) -> dict:
             t0 = time.perf_counter()
             aircraft.start(initial)
             start = min(start, time.perf_counter() - t0)
+            fdm = stock_fdm(profile, air_initial)
+            stock_turbulence(fdm, air)
+            stock_air = min(stock_air, timed_run(fdm.run, air_steps))
+            del fdm
+            t0 = time.perf_counter()
+            flown = flight.fly(air, profile, aircraft=aircraft)
+            fly_air = min(fly_air, time.perf_counter() - t0)
+            if flown.t[-1] != air_sim_s:
+                raise RuntimeError(f"{name}: fly() in real air is not deterministic")
         log_bytes = log_path.stat().st_size
         bd, bd_wall, _ = instrumented_fly(scenario, profile, aircraft)
 
@@ -303,6 +357,12 @@ def bench(name: str, first_start_s: float) -> dict:
         "ratio_logged": rate["logged"] / rate["stock"],
         "ratio_logged_warm": stock / (logged - first_start_s + log_open),
         "ratio_logged_pass": rate["logged"] / rate["stock"] >= RATIO_TARGET,
+        "real_air_status": f"{air_result.status} ({air_result.detail})",
+        "real_air_sim_s": air_sim_s,
+        "stock_turbulent_s": stock_air,
+        "fly_real_air_s": fly_air,
+        "ratio_real_air": stock_air / fly_air,
+        "ratio_real_air_pass": stock_air / fly_air >= REAL_AIR_TARGET,
         "fly_cpu_s": fly_cpu,
         "logged_cpu_s": logged_cpu,
         "writer_cpu_s": writer_cpu,
@@ -356,6 +416,14 @@ def report(r: dict) -> None:
         f"    CPU: the run's process {r['logged_cpu_s'] * 1e3:.1f} ms (plain fly() "
         f"{r['fly_cpu_s'] * 1e3:.1f} ms), the log writer process {r['writer_cpu_s'] * 1e3:.1f} ms "
         "(on the other core when it is free)"
+    )
+    ok_air = "PASS" if r["ratio_real_air_pass"] else "FAIL"
+    print(
+        f"  real air (wind, moderate turbulence, sensor noise and latency): "
+        f"{r['real_air_status']}, {r['real_air_sim_s']:.2f} sim-s; fly() "
+        f"{r['fly_real_air_s'] * 1e3:.1f} ms vs the stock model in the same turbulence "
+        f"{r['stock_turbulent_s'] * 1e3:.1f} ms: ratio {r['ratio_real_air']:.3f} [{ok_air}: "
+        f"target >= {REAL_AIR_TARGET}]"
     )
     print(
         f"  breakdown of one instrumented fly() ({r['breakdown_wall_s'] * 1e3:.1f} ms wall, "

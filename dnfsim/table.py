@@ -39,7 +39,15 @@ def kinematic_rows(summary: dict) -> list[tuple[str, object]]:
         ),
         ("max |body yaw rate r| [rad/s]", summary["max_abs_body_yaw_rate"]),
         ("time reversing (u < 0) [s]", summary["time_reversing"]),
+        ("turning time [s] / share banked against the turn", _against(summary)),
     ]
+
+
+def _against(summary: dict) -> list:
+    """Turning time and the share of it with the bank against the turn (a negative-g turn
+    for an aircraft)."""
+    turn = summary["bank_against_turn"]
+    return [turn["turning_time"], turn["share_against"]]
 
 
 def flight_rows(flight: dict, comparison: dict) -> list[tuple[str, object]]:

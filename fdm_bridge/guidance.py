@@ -34,7 +34,8 @@ flagged per sample (the ``Reference`` flags):
   over ground (``V_gh``: horizontal ground speed, ``psi``: heading).
 * **flight-path angle** — ``gamma_d`` clipped to the sustained climb and descent at the
   current airspeed, bank and altitude (``gamma_clipped``): the profile's measured climb table
-  where it has one, else its constant envelope limits. The autopilot protects the speed.
+  where it has one (looked up every ``CLIMB_LIMITS_PERIOD_S``, as the TECS loop looks up its
+  own), else its constant envelope limits. The autopilot protects the speed.
 * **bank** — ``coordinated``: the bank of a coordinated turn at the demanded course rate, in
   the air: ``tan(phi) = V_a psi_dot / g`` with ``psi_dot = V_gh chi_dot / (V_a cos(gamma)
   cos(chi - psi))``, i.e. ``tan(phi) = V_gh chi_dot / (g cos(gamma) cos(chi - psi))`` (in
@@ -57,6 +58,7 @@ G0_MPS2 = 9.80665
 TAU = math.tau
 MIN_AIRSPEED_FOR_RATES_MPS = 1.0  # turn-rate cap and bank use max(V, this): no V = 0 poles
 MIN_COS = 0.2  # cos(chi - psi) and cos(gamma) floors in the air-relative turn
+CLIMB_LIMITS_PERIOD_S = 0.2  # the climb table is looked up at 5 Hz (3.6 us a lookup)
 
 ClimbLimits = Callable[[float, float, float], tuple[float, float]]
 """``(calibrated airspeed m/s, bank rad, altitude m) -> (max descent, max climb)``, rad,
@@ -164,6 +166,10 @@ class Guidance:
         self._latched = settings.lateral == "latched"
         self._direction = 0.0  # the latched turn direction, +-1 (0: none yet)
         self._chi_d_prev: float | None = None
+        # the climb limits, looked up every CLIMB_LIMITS_PERIOD_S (as the TECS loop does)
+        self._climb_every = max(1, round(CLIMB_LIMITS_PERIOD_S / settings.dt_s))
+        self._climb_age = self._climb_every
+        self._climb = (lim.max_descent_gamma_rad, lim.max_climb_gamma_rad)
 
     def __call__(self, cmd: Command, air: AirState) -> Reference:
         """The references for one command (see the module docstring)."""
@@ -183,12 +189,14 @@ class Guidance:
         airspeed = clamp(target, previous - self._step, previous + self._step)
         self._airspeed_ref = airspeed
         # flight-path angle
-        if st.climb_limits is None:
-            descent, climb = lim.max_descent_gamma_rad, lim.max_climb_gamma_rad
-        else:
-            descent, climb = st.climb_limits(
-                air.airspeed_mps / tas_per_cas, air.bank_rad, air.altitude_m
-            )
+        if st.climb_limits is not None:
+            if self._climb_age >= self._climb_every:
+                self._climb = st.climb_limits(
+                    air.airspeed_mps / tas_per_cas, air.bank_rad, air.altitude_m
+                )
+                self._climb_age = 0
+            self._climb_age += 1
+        descent, climb = self._climb
         gamma = clamp(gamma_d, -descent, climb)
         # turn rate over ground, capped by the air-relative turn
         v_a = max(air.airspeed_mps, MIN_AIRSPEED_FOR_RATES_MPS)

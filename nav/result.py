@@ -28,6 +28,9 @@ def wrap(a: np.ndarray) -> np.ndarray:
     return np.where(w == -np.pi, np.pi, w)
 
 
+TURNING_RATE_RPS = 0.05  # what counts as turning in :meth:`KinematicResult.bank_against_turn`
+
+
 @dataclass(frozen=True)
 class KinematicResult:
     """Sampled time series of one kinematic run (row i belongs to sample time ``t[i]``).
@@ -160,6 +163,22 @@ class KinematicResult:
         """(N,) distance to the target, units."""
         return np.linalg.norm(self.state[:, :3] - np.asarray(self.scenario.target_ned), axis=1)
 
+    def bank_against_turn(self, min_rate_rps: float = TURNING_RATE_RPS) -> dict:
+        """How the bank sits in the turns: the time the azimuth turns faster than
+        ``min_rate_rps`` (s) and the share of it in which the bank tilts the vehicle's
+        ``-z`` axis (an aircraft's lift) away from the centre of the turn,
+        ``sin(phi1) * omega3 < 0``: for an aircraft, a negative-g turn (the paper's bank
+        law, eq. 4b, points the body's down axis at the centre)."""
+        dt = np.diff(self.t)
+        rate, bank = self.inputs[:-1, 3], self.state[:-1, 3]
+        turning = np.abs(rate) > min_rate_rps
+        against = turning & (np.sin(bank) * rate < 0.0)
+        total = float(dt[turning].sum())
+        return {
+            "turning_time": total,
+            "share_against": float(dt[against].sum()) / total if total > 0 else None,
+        }
+
     def summary(self) -> dict:
         """The dict written to ``summary.json`` (see README: "Outputs")."""
         dt = np.diff(self.t)
@@ -187,6 +206,7 @@ class KinematicResult:
             "path_length": self.path_length(),
             "max_abs_body_yaw_rate": float(np.abs(self.body_rates[:, 2]).max()),
             "time_reversing": float(dt[u < 0].sum()),
+            "bank_against_turn": self.bank_against_turn(),
             "time_speed_capped": float(dt[np.abs(self.u_raw[:-1]) > np.abs(u)].sum()),
             "samples": int(self.t.size),
             "wind_units": list(self.wind_units),

@@ -1,5 +1,6 @@
 """Eq. (2) propagation and the law of eq. (4): closed forms and invariants."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -82,3 +83,16 @@ def test_bank_fade_removes_the_inverted_roll_on_the_axis(paper):
     faded, _ = _controller(paper)
     assert abs(printed(n).phi1_d) == pytest.approx(math.pi)
     assert faded(n).phi1_d == 0.0
+
+
+def test_the_paper_bank_points_the_down_axis_at_the_turn_centre(paper):
+    """The bank of eq. (4b) tilts the vehicle's -z axis (an aircraft's lift) away from the
+    centre of the turn nearly all the time it turns: a negative-g turn for an aircraft;
+    the sign test against a turn flown with the coordinated sign is exact."""
+    r = nav.simulate(paper)
+    turn = r.summary()["bank_against_turn"]
+    assert turn["turning_time"] > 30.0 and turn["share_against"] > 0.95
+    coordinated = dataclasses.replace(r, state=r.state * np.array([1, 1, 1, -1, 1, 1]))
+    flipped = coordinated.bank_against_turn()
+    assert flipped["turning_time"] == turn["turning_time"]
+    assert flipped["share_against"] == pytest.approx(1.0 - turn["share_against"], abs=0.01)
