@@ -22,7 +22,14 @@ from nav.law import BUILTIN, check_law_name
 
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Defaults shown, examples kept as written."""
+    """Defaults shown (where there is one worth saying: not for flags, not where the help
+    says it), examples kept as written."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if action.default in (None, False, [], argparse.SUPPRESS) or "default" in text:
+            return text
+        return super()._get_help_string(action)
 
 
 def _warn(message: str) -> None:
@@ -262,9 +269,13 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         logs=not args.no_log,
         retry_errors=args.retry_errors,
+        progress=not args.quiet and sys.stderr.isatty(),
     )
     print(summary)
-    print(f"results in {args.out}/results.csv, report in {args.out}/report.md")
+    print(
+        f"results in {args.out}/results.csv, report in {args.out}/report.md "
+        f"(and {args.out}/report.html)"
+    )
     errors = sum(counts.get("error", 0) for counts in summary.counts.values())
     if errors:
         print(f"dnfsim: {errors} run(s) ended in an error (see report.md)", file=sys.stderr)
@@ -275,7 +286,9 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from dnfsim.batch.report import build_report
 
-    print(build_report(args.dir))
+    report = build_report(args.dir)
+    print(report)
+    print(report.with_suffix(".html"))
     return 0
 
 
@@ -522,6 +535,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-log", "--no-logs", dest="no_log", action="store_true", help="no run.mcap per case"
     )
     p.add_argument("--retry-errors", action="store_true", help="rerun cases that ended in error")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_batch)
 
     p = command(

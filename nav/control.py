@@ -20,7 +20,7 @@ Deviations (both switchable, both reported):
   level, ``phi_1d <- atan2(c sin phi_1d, 1 - c + c cos phi_1d)`` with
   ``c = min(1, m / bank_fade)`` and ``m = |(omega2, c phi2 omega3)|``. As printed
   (``"paper"``), phi_1d is a ratio of two rates that both vanish at the goal, so the bank
-  does not converge (NOTES.md); the fade also removes ``atan2(-0, -0) = -pi`` (an
+  does not converge (docs/findings.md, finding 1); the fade also removes ``atan2(-0, -0) = -pi`` (an
   inverted roll on the -x axis).
 * ``u_max`` (default on): ``|u| <= u_max``. It keeps the sign of (4a), hence
   ``dV/dt <= 0``, and stops the vehicle jumping across a level set in one sample.

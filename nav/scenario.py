@@ -66,8 +66,9 @@ class FlightParams:
 
     ``capture_radius`` (units) and the heading / flight-path-angle tolerances (deg) define
     ``arrived`` vs ``captured`` (``None``: the aircraft profile's ``[capture]`` values, else
-    5 units, 15 deg and 10 deg); ``bank`` is the bank translation (``coordinated`` or
-    ``paper``); ``duration`` (s) bounds the flight (``None``: 600 s);
+    5 units, 15 deg and the smaller of the envelope's sustained climb and descent);
+    ``bank`` is the bank translation (``coordinated`` or ``paper``); ``duration`` (s)
+    bounds the flight (``None``: 600 s);
     ``metres_per_unit`` ``None`` takes the aircraft profile's; ``autopilot`` is the inner
     loop (:data:`AUTOPILOTS`; ``None``: the aircraft profile's).
 

@@ -95,7 +95,7 @@ def test_flight_is_deterministic(c172p):
 
 
 def test_paper_bank_mode_loses_the_aircraft(c172p):
-    """The finding as a closed loop (NOTES.md: 32 of 32 prototype runs failed): phi1_d of
+    """The finding as a closed loop (docs/findings.md, finding 5): phi1_d of
     eq. (4b) banks the aircraft away from the turn the law asks for; measured here: into the
     world boundary within seconds, while the coordinated bank is still flying at 60 s."""
     s = nav.load_scenario(SCENARIOS / "paper.toml")

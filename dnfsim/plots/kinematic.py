@@ -35,8 +35,9 @@ def kinematic_rates(result: nav.KinematicResult) -> Figure:
 
 
 def kinematic_diagnostics(result: nav.KinematicResult) -> Figure:
-    """V(t), speed u, attitude vs demand, and clearances of a kinematic run."""
-    fig, axs = subplots(2, 2, figsize=(13, 8), sharex=True)
+    """V(t), speed u, attitude vs demand, clearances, and how the bank sits in the turns
+    of a kinematic run."""
+    fig, axs = subplots(3, 2, figsize=(13, 11), sharex=True)
     t = result.t
     ax = axs[0, 0]
     ax.semilogy(t, np.maximum(result.v, 1e-300))
@@ -64,13 +65,37 @@ def kinematic_diagnostics(result: nav.KinematicResult) -> Figure:
     ax.set_ylabel("clearance [units]")
     ax.set_title("surface clearances")
     ax.legend(fontsize=8)
+    _bank_in_turns(axs[2, 0], axs[2, 1], result)
     for ax in axs.flat:
         ax.grid(alpha=0.3)
-    for ax in axs[1]:
+    for ax in axs[2]:
         ax.set_xlabel("t [s]")
     fig.suptitle(f"{result.scenario.name}: kinematic run, status {result.status}")
     fig.tight_layout()
     return fig
+
+
+def _bank_in_turns(ax_bank, ax_rate, result: nav.KinematicResult) -> None:
+    """The bank against the turn (shaded: the vehicle's -z axis, an aircraft's lift, tilted
+    away from the turn centre), and the azimuth rate that makes the turn."""
+    t, bank, rate = result.t, result.state[:, 3], result.inputs[:, 3]
+    turning = np.abs(rate) > nav.result.TURNING_RATE_RPS
+    against = turning & (np.sin(bank) * rate < 0.0)
+    share = result.bank_against_turn()["share_against"]
+    ax_bank.plot(t, np.degrees(np.remainder(bank + np.pi, 2 * np.pi) - np.pi), lw=1.0)
+    ax_bank.fill_between(t, -180, 180, where=against, step="post", color="tab:red", alpha=0.15,
+                         label="bank against the turn (negative g for an aircraft)")  # fmt: skip
+    ax_bank.set_ylim(-180, 180)
+    ax_bank.set_ylabel("bank phi1 [deg]")
+    what = "no turns" if share is None else f"{100 * share:.1f} % of the turning time"
+    ax_bank.set_title(f"bank in the turns: against the turn {what}")
+    ax_bank.legend(fontsize=8, loc="upper right")
+    ax_rate.step(t, rate, where="post", lw=1.0, label=r"$\omega_3$ (azimuth rate)")
+    ax_rate.axhspan(-nav.result.TURNING_RATE_RPS, nav.result.TURNING_RATE_RPS, color="0.85",
+                    label="not turning")  # fmt: skip
+    ax_rate.set_ylabel("[rad/s]")
+    ax_rate.set_title("the turn")
+    ax_rate.legend(fontsize=8)
 
 
 def kinematic_figures(
