@@ -66,7 +66,8 @@ EXACT_FIELDS = ("t_s", "lat_rad", "lon_rad", "h_msl_m", "north_m", "east_m", "do
 """The columns a flight keeps in float64 (time and position); every other one is kept (and
 handed to observers) rounded to float32: seven significant digits, half the memory."""
 _EXACT = [_COL[f] for f in EXACT_FIELDS]
-_BULK = [i for i in range(len(SAMPLE_FIELDS)) if i not in _EXACT]
+FLOAT32_COLUMNS = [i for i in range(len(SAMPLE_FIELDS)) if i not in _EXACT]
+"""The sample columns kept in float32 (every one but :data:`EXACT_FIELDS`)."""
 # margins on the clearance left after a chord check (the rounding of the travel sum and of
 # the clearance itself): relative, and absolute in units
 _SAFETY, _SAFETY_UNITS = 1.0 - 1e-9, 1e-9
@@ -497,7 +498,7 @@ class SampleStore:
 
     def reserve(self, rows: int) -> None:
         self._exact = np.empty((rows, len(_EXACT)))
-        self._bulk = np.empty((rows, len(_BULK)), dtype=np.float32)
+        self._bulk = np.empty((rows, len(FLOAT32_COLUMNS)), dtype=np.float32)
         self.n = 0
 
     def append(self, block: np.ndarray) -> np.ndarray:
@@ -505,8 +506,8 @@ class SampleStore:
         are kept (what observers see is what the result holds)."""
         k = len(block)
         self._exact[self.n : self.n + k] = block[:, _EXACT]
-        self._bulk[self.n : self.n + k] = block[:, _BULK]
-        block[:, _BULK] = self._bulk[self.n : self.n + k]
+        self._bulk[self.n : self.n + k] = block[:, FLOAT32_COLUMNS]
+        block[:, FLOAT32_COLUMNS] = self._bulk[self.n : self.n + k]
         self.n += k
         return block
 
@@ -515,7 +516,7 @@ class SampleStore:
         if isinstance(columns, slice):
             columns = list(range(len(SAMPLE_FIELDS)))[columns]
         first = columns if isinstance(columns, int) else columns[0]
-        buffer, where = (self._exact, _EXACT) if first in _EXACT else (self._bulk, _BULK)
+        buffer, where = (self._exact, _EXACT) if first in _EXACT else (self._bulk, FLOAT32_COLUMNS)
         i = where.index(first)
         if isinstance(columns, int):
             return buffer[: self.n, i]

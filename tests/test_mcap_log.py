@@ -144,12 +144,20 @@ def file_messages(path: Path) -> dict[str, list[tuple[int, bytes]]]:
 
 
 def row_of(result, spec: ch.ModelSpec, i: int) -> dict:
-    """Sample ``i`` of a result as the sample row the writer got (plain floats)."""
+    """Sample ``i`` of a result as the sample row the writer got (plain floats; a float32
+    array as the shortest decimals of its values)."""
     attrs = {f.attr for c in spec.channels for f in c.fields}
     attrs |= {spec.pose.position[0], spec.pose.attitude[0]}
     if spec.pose.geodetic:
         attrs.add(spec.pose.geodetic[0])
-    return {a: np.asarray(getattr(result, a), dtype=float)[i].tolist() for a in attrs}
+    out = {}
+    for a in attrs:
+        values = np.asarray(getattr(result, a))
+        if values.dtype == np.float32:
+            values = ch.shortest_decimals(values)
+            assert np.array_equal(values.astype(np.float32), getattr(result, a), equal_nan=True)
+        out[a] = np.asarray(values, dtype=float)[i].tolist()
+    return out
 
 
 def expected_model_messages(result, spec: ch.ModelSpec, start_ns: int, scale: float):
@@ -434,3 +442,13 @@ def test_foxglove_layout_paths_exist():
     assert panels(layout["layout"]) == set(config)
     (map_panel,) = (cfg for name, cfg in config.items() if name.startswith("map!"))
     assert map_panel["followTopic"] == "/jsbsim/location"
+
+
+def test_float32_values_are_written_as_their_shortest_decimals():
+    kept = np.array([[0.3, np.nan], [-1.0e-8, 3.4e38], [1.5707964, 0.0]], dtype=np.float32)
+    decimals = ch.shortest_decimals(kept)
+    assert decimals.dtype == np.float64 and decimals.shape == kept.shape
+    assert np.array_equal(decimals.astype(np.float32), kept, equal_nan=True)  # nothing lost
+    assert orjson.dumps(decimals.tolist()) == b"[[0.3,null],[-1e-8,3.4e+38],[1.5707964,0.0]]"
+    assert orjson.dumps(kept.astype(float).tolist()).startswith(b"[[0.30000001192092896,")
+    assert ch.shortest_decimals(np.empty((0, 4), dtype=np.float32)).shape == (0, 4)

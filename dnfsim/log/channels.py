@@ -463,13 +463,29 @@ def result_arrays(model: ModelSpec, result: Any) -> dict[str, np.ndarray]:
     return {attr: getattr(result, attr) for attr in attrs}
 
 
+def shortest_decimals(values: np.ndarray) -> np.ndarray:
+    """float32 ``values`` as float64 arrays of their shortest decimals: ``float32(x)``
+    again, which orjson writes as ``0.3`` where the float32 itself, widened, would be
+    ``0.30000001192092896``: a flight log 36 % smaller after zstd and faster to encode
+    (``benchmarks/bench_mcap.py``). Readers get the same float32 back
+    (:func:`fdm_bridge.flight_result.as_stored`). NaN stays NaN."""
+    widened = orjson.loads(
+        orjson.dumps(np.ascontiguousarray(values, dtype=np.float32), option=_JSON_OPTS)
+    )
+    return np.array(widened, dtype=float).reshape(np.shape(values))
+
+
 def rows_of_arrays(
     model: ModelSpec, arrays: Mapping[str, np.ndarray]
 ) -> Iterator[tuple[float, dict[str, Any]]]:
     """The ``(t, row)`` sample rows of a whole result's arrays (:func:`result_arrays`), as
     its observer would have streamed them (flags as 0/1, NaN as JSON null)."""
     attrs = {f.attr for c in model.channels for f in c.fields}
-    columns = {attr: np.asarray(arrays[attr], dtype=float).tolist() for attr in attrs}
+    columns = {
+        attr: (shortest_decimals(arrays[attr]) if arrays[attr].dtype == np.float32
+               else np.asarray(arrays[attr], dtype=float)).tolist()
+        for attr in attrs
+    }  # fmt: skip
     for i, t in enumerate(np.asarray(arrays["t"], dtype=float).tolist()):
         yield t, {attr: column[i] for attr, column in columns.items()}
 

@@ -605,7 +605,7 @@ class RunLog(LogBase):
         sample has been taken from the iterator). Everything but the writing is done when
         the block comes (clearances at once for the block, against the log's scenario: fly
         that one), so blocks may be consumed later, e.g. by a live view's pacing."""
-        from fdm_bridge.flight import P_NED, clearances, flight_row
+        from fdm_bridge.flight import FLOAT32_COLUMNS, P_NED, clearances, flight_row
         from fdm_bridge.flight_result import FLIGHT_FLAGS as FLAGS
 
         state: dict[str, Any] = {}  # the last position and flags of the previous block
@@ -616,6 +616,8 @@ class RunLog(LogBase):
                 self.scenario, metres_per_unit, p_ned_m, state.get("p_ned_m")
             )
             state["p_ned_m"] = p_ned_m[-1:]
+            block = block.copy()  # the flight's own: written as the float32 it keeps
+            block[:, FLOAT32_COLUMNS] = ch.shortest_decimals(block[:, FLOAT32_COLUMNS])
             items = []
             for sample, obs, bound in zip(
                 block.tolist(), clear_obs.tolist(), clear_bound.tolist(), strict=True
