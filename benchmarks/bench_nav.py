@@ -1,72 +1,93 @@
 """Cost of the kinematic side: the law, the paper run, V and grad V in bulk.
 
-Everything is measured side by side in one process, best of several repeats, the variants
-interleaved (the machine is shared, so the ratios are the figures to trust):
+Everything is measured side by side in one process, the variants interleaved in rounds
+(every round runs each variant once, so a load spike on the shared machine hits all alike);
+the figures are the median over the rounds, the best beside it, and the ratios are the
+figures to trust:
 
 * ``controller``: one call of ``nav.Controller(nf, scenario.control)(n)`` at states along
   the paper run (scenarios/paper.toml, 3 obstacles), against two straightforward laws
   written here from the formulas of eq. (3) and (4a)/(4b): on plain floats (the strongest
   straightforward implementation) and with numpy arrays (per call, numpy over the
-  obstacles). All three must give the same command (inputs, demanded angles, V, grad V,
-  x, u before the cap). Target <= 10 us.
+  obstacles). All three must give the same command (every field of :class:`nav.Command`).
+  Target <= 10 us.
 * ``paper run``: ``nav.simulate(scenario)`` against straightforward loops written here doing
-  the same per-step work: the law, the exact zero-order-hold propagation of eq. (2),
-  the clearance of every obstacle along the step's chord and of the boundary, the
-  collision exit, the arrival test, the recording and the arrays at the end:
+  the same per-step work as nav/simulate.py: the law, the exact zero-order-hold propagation
+  of eq. (2) (the same integrator, the same step ``1 / rate_hz``), the clearance of every
+  obstacle along the step's chord and of the boundary at its end, the collision exit (the
+  law once more at the colliding state), the capture-sphere test with the finish line's
+  alignment, the six-state convergence stop, the recording, and the same
+  :class:`nav.KinematicResult` at the end (its detail sentence included):
 
-  - ``float loop``: plain floats, the plain-float law above and
-    ``nav.kinematics.propagate`` (the same integrator as ``nav.simulate``);
-  - ``numpy loop``: the numpy law above, the same closed-form propagation and the
-    chord clearances on numpy arrays.
+  - ``float loop``: plain floats throughout: the plain-float law above and the closed-form
+    propagation written out here (the strongest straightforward implementation);
+  - ``numpy loop``: the numpy law above, the same closed form and the chord clearances on
+    numpy arrays (the vectorised style, beside it).
 
-  Both must end like ``nav.simulate`` (status, samples) on the same states (checked);
-  the ratios say what nav.simulate's code gains over each.
+  Both must give nav.simulate's result (status, detail, samples, every array within
+  :data:`AGREEMENT_UNITS`) on the paper run and on every check case (:data:`CHECK_CASES`:
+  each scenario file, a boundary collision, a timeout), else the benchmark stops with an
+  error. ``run_vs_float_loop`` is the honest speed-up of nav.simulate's code; expect about
+  1: both do the same float work.
 * ``bulk``: V and grad V on 10^6 random points, 10 random non-overlapping obstacles in a
   world of radius 150: points per second.
 
 The last line is one JSON object of the figures.
 """
 
+import dataclasses
 import json
 import math
+import statistics
 import time
 from pathlib import Path
 
 import numpy as np
 
 import nav
-from nav.kinematics import propagate
+from nav.finish import FinishLine, finish_line
 
-SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper.toml"
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = ROOT / "scenarios" / "paper.toml"
 CONTROLLER_TARGET_US = 10.0
 N_STATES = 250  # states along the paper run for the per-call figures
-REPEATS = 7
+REPEATS = 9
 BULK_POINTS = 1_000_000
 BULK_OBSTACLES = 10
 BULK_REPEATS = 3
 SEED = 20240601
-# the references must fly the same run: same status and samples, states within this
+# the references must fly the same run: same status, detail and samples, arrays within this
 AGREEMENT_UNITS = 1e-6
+# the runs besides the paper run that the references must reproduce (name, file, overrides)
+CHECK_CASES = (
+    *((f"{path.stem}.toml", path, {}) for path in sorted((ROOT / "scenarios").glob("*.toml"))),
+    ("paper.toml at 1 Hz, u_max 60 (boundary collision)", SCENARIO,
+     {"control": {"rate_hz": 1.0, "u_max": 60.0}}),
+    ("paper.toml for 20 s (timeout)", SCENARIO, {"simulation": {"duration": 20.0}}),
+)  # fmt: skip
 
 
-def best_of(fn, repeats: int) -> float:
-    """Smallest wall time (s) of ``repeats`` calls of ``fn()``."""
-    best = math.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
+def timed(fn, inner: int = 1) -> float:
+    """Wall time (s) of ``inner`` calls of ``fn()``."""
+    start = time.perf_counter()
+    for _ in range(inner):
         fn()
-        best = min(best, time.perf_counter() - start)
-    return best
+    return time.perf_counter() - start
 
 
-def interleaved(fns: dict, repeats: int, inner: int = 1) -> dict:
-    """Best time of each function over ``repeats`` rounds, every round running each in turn
-    (``inner`` calls each), so that load spikes hit all alike."""
-    best = dict.fromkeys(fns, math.inf)
-    for _ in range(repeats):
-        for name, fn in fns.items():
-            best[name] = min(best[name], best_of(fn, inner))
-    return best
+def interleaved(fns: dict, rounds: int, inner: int = 1) -> tuple[dict, dict]:
+    """(median, best) time of ``inner`` calls of each function over ``rounds`` rounds, every
+    round running each in turn, in an order rotated from round to round, so that load
+    spikes hit all alike."""
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    names = list(fns)
+    for r in range(rounds):
+        for name in names[r % len(names) :] + names[: r % len(names)]:
+            times[name].append(timed(fns[name], inner))
+    return (
+        {name: statistics.median(v) for name, v in times.items()},
+        {name: min(v) for name, v in times.items()},
+    )
 
 
 # --- the straightforward plain-float reference --------------------------------------------
@@ -74,8 +95,8 @@ def interleaved(fns: dict, repeats: int, inner: int = 1) -> dict:
 
 def float_law(nf: nav.DipolarNavigationFunction, params: nav.ControlParams):
     """Eq. (3)'s gradient and eq. (4a)/(4b) on plain floats, written from the formulas:
-    ``f(n: 6 floats) -> (u, w1, w2, w3, phi1_d, phi2_d, phi3_d, V, Vx, Vy, Vz, x, u_raw)``
-    (what ``nav.Controller`` returns, in its order).
+    ``f(n: 6 floats) -> (u, w1, w2, w3, phi1_d, phi2_d, phi3_d, V, Vx, Vy, Vz, x, u_raw,
+    backwards)`` (what ``nav.Controller`` returns, in its order).
 
     V in log space as ``nav.navfun`` documents it (the printed form loses precision for
     large k): ``a = k log gamma``, ``b = log(H G beta0)``, ``L = logaddexp(a, b)``,
@@ -150,12 +171,30 @@ def float_law(nf: nav.DipolarNavigationFunction, params: nav.ControlParams):
             c = min(1.0, math.hypot(w2, c2 * w3) / params.bank_fade)
             phi1_d = math.atan2(c * math.sin(phi1_d), 1.0 - c + c * math.cos(phi1_d))
         w1 = k1 * wrap(phi1_d - phi1)
-        return u, w1, w2, w3, phi1_d, phi2_d, phi3_d, v, vx, vy, vz, x_along, u_raw
+        backwards = 1.0 if s > 0.0 else 0.0
+        return u, w1, w2, w3, phi1_d, phi2_d, phi3_d, v, vx, vy, vz, x_along, u_raw, backwards
 
     return law
 
 
-def chord_clearances(a, b, obstacles):
+def float_propagate(n, u, w1, w2, w3, h):
+    """Eq. (2) over ``h`` s with the inputs held, in closed form on plain floats: the angles
+    are linear in t, and the position integrates the mean of cos and sin of
+    ``phi3 +- phi2`` and of ``phi2`` over the step (written out here, the same closed form
+    as :func:`nav.kinematics.propagate`)."""
+    x, y, z, a1, a2, a3 = n
+    mean = []
+    for alpha, rate in ((a3 + a2, w3 + w2), (a3 - a2, w3 - w2), (a2, w2)):
+        half = 0.5 * rate * h
+        sinc = math.sin(half) / half if abs(half) > 1e-8 else 1.0 - half * half / 6.0
+        mean.append((math.cos(alpha + half) * sinc, math.sin(alpha + half) * sinc))
+    (cp, sp), (cm, sm), (_, s2) = mean
+    uh = u * h
+    return (x + 0.5 * uh * (cp + cm), y + 0.5 * uh * (sp + sm), z - uh * s2,
+            a1 + w1 * h, a2 + w2 * h, a3 + w3 * h)  # fmt: skip
+
+
+def float_clearances(a, b, obstacles):
     """Smallest clearance of the chord a -> b from each ``(cx, cy, cz, r + r_i)``."""
     ux, uy, uz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     uu = ux * ux + uy * uy + uz * uz
@@ -163,77 +202,97 @@ def chord_clearances(a, b, obstacles):
     for cx, cy, cz, rr in obstacles:
         wx, wy, wz = cx - a[0], cy - a[1], cz - a[2]
         s = min(max((wx * ux + wy * uy + wz * uz) / uu, 0.0), 1.0) if uu > 0.0 else 0.0
-        out.append(math.dist((wx, wy, wz), (s * ux, s * uy, s * uz)) - rr)
+        ex, ey, ez = wx - s * ux, wy - s * uy, wz - s * uz
+        out.append(math.sqrt(ex * ex + ey * ey + ez * ez) - rr)
     return out
 
 
-def float_run(scenario: nav.Scenario) -> dict:
-    """The paper run on plain floats: the work of :func:`nav.simulate`, written plainly."""
+def float_run(scenario: nav.Scenario) -> nav.KinematicResult:
+    """The run on plain floats: the work of :func:`nav.simulate`, written plainly."""
     nf = nav.DipolarNavigationFunction.from_scenario(scenario)
     law = float_law(nf, scenario.control)
+    finish = finish_line(scenario)
     ws = scenario.workspace
-    h = 1.0 / scenario.control.rate_hz
-    n_steps = math.floor(scenario.simulation.duration * scenario.control.rate_hz + 1e-9)
+    rate = scenario.control.rate_hz
+    h = 1.0 / rate
+    n_steps = math.floor(scenario.simulation.duration * rate + 1e-9)
     obstacles = [(*(float(c) for c in o.center_ned), ws.vehicle_radius + o.radius)
                  for o in ws.obstacles]  # fmt: skip
     r_bound = ws.radius - ws.vehicle_radius
-    target = tuple(float(c) for c in scenario.target_ned)
+    tx, ty, tz = (float(c) for c in scenario.target_ned)
     pos_tol = scenario.simulation.position_tolerance
     ang_tol = math.radians(scenario.simulation.angle_tolerance_deg)
-    att_d = (0.0, 0.0, scenario.target_azimuth)
+    psi_d = scenario.target_azimuth
+    capture2 = finish.capture_radius**2
+    tau = 2.0 * math.pi
 
     n = tuple(float(v) for v in scenario.start_state)
-    clear = chord_clearances(n, n, obstacles)
-    clear_b = r_bound - math.hypot(*n[:3])
+    clear = float_clearances(n, n, obstacles)
+    clear_b = r_bound - math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
     t_, states, commands, clears, clears_b = [], [], [], [], []
-    status = "timeout"
+    captured = failure = None
     for i in range(n_steps + 1):
-        v = law(n)
-        t_.append(i * h)
+        t = i / rate
+        cmd = law(n)
+        t_.append(t)
         states.append(n)
-        commands.append(v)
+        commands.append(cmd)
         clears.append(clear)
         clears_b.append(clear_b)
-        if math.dist(n[:3], target) <= pos_tol and all(
-            abs(math.remainder(n[3 + j] - att_d[j], 2.0 * math.pi)) <= ang_tol for j in range(3)
+        dx, dy, dz = n[0] - tx, n[1] - ty, n[2] - tz
+        d2 = dx * dx + dy * dy + dz * dz
+        if captured is None and d2 <= capture2:  # the finish line: first entry, aligned?
+            heading = math.remainder(n[5] - psi_d, tau)
+            captured = "arrived" if finish.aligned(heading, n[4]) else "captured"
+        if math.sqrt(d2) <= pos_tol and all(
+            abs(math.remainder(a, tau)) <= ang_tol for a in (n[3], n[4], n[5] - psi_d)
         ):
-            status = "arrived"
-            break
+            break  # the paper's six-state convergence
         if i == n_steps:
             break
-        nxt = propagate(n, v[0], v[1:4], h)
-        if not all(math.isfinite(c) for c in nxt):
-            status = "diverged"
+        nxt = float_propagate(n, *cmd[:4], h)
+        if not all(math.isfinite(c) for c in nxt) or not math.isfinite(cmd[0]):
+            failure = ("diverged", f"non-finite state after t = {t:.3f} s")
             break
-        clear = chord_clearances(n, nxt, obstacles)
-        clear_b = r_bound - math.hypot(*nxt[:3])
+        clear = float_clearances(n, nxt, obstacles)
+        clear_b = r_bound - math.sqrt(nxt[0] * nxt[0] + nxt[1] * nxt[1] + nxt[2] * nxt[2])
         n = nxt
-        if min(clear) <= 0.0 or clear_b <= 0.0:
-            t_.append((i + 1) * h)
+        hit = [j for j, c in enumerate(clear) if c <= 0.0]
+        if hit or clear_b <= 0.0:
+            t_.append((i + 1) / rate)
             states.append(n)
             commands.append(law(n))
             clears.append(clear)
             clears_b.append(clear_b)
-            status = "collision"
+            failure = ("collision", f"obstacles[{hit[0]}]" if hit else "boundary")
             break
-    return _arrays(status, t_, states, commands, clears, clears_b)
+    return finished(scenario, finish, failure or (captured or "timeout", ""),
+                    t_, states, commands, clears, clears_b)  # fmt: skip
 
 
-def _arrays(status, t, states, commands, clears, clears_b) -> dict:
-    """A run's records as the arrays of a :class:`nav.KinematicResult`."""
+def finished(scenario: nav.Scenario, finish: FinishLine, status_detail: tuple[str, str], t,
+             states, commands, clears, clears_b) -> nav.KinematicResult:  # fmt: skip
+    """A run's records as the :class:`nav.KinematicResult` nav.simulate returns (for a run
+    that did not fail, the detail sentence of :meth:`~nav.KinematicResult.outcome_detail`)."""
     cmds = np.array(commands)
-    return {
-        "status": status,
-        "t": np.array(t),
-        "state": np.array(states),
-        "inputs": cmds[:, 0:4],
-        "phi_d": cmds[:, 4:7],
-        "v": cmds[:, 7],
-        "grad_v": cmds[:, 8:11],
-        "u_raw": cmds[:, 12],
-        "clearance_obstacles": np.array(clears),
-        "clearance_boundary": np.array(clears_b),
-    }
+    status, detail = status_detail
+    result = nav.KinematicResult(
+        scenario=scenario,
+        status=status,
+        detail=detail,
+        t=np.array(t),
+        state=np.array(states),
+        inputs=cmds[:, 0:4],
+        phi_d=cmds[:, 4:7],
+        v=cmds[:, 7],
+        grad_v=cmds[:, 8:11],
+        u_raw=cmds[:, 12],
+        clearance_obstacles=np.array(clears).reshape(len(t), len(scenario.workspace.obstacles)),
+        clearance_boundary=np.array(clears_b),
+        finish=finish,
+        law_name=scenario.law,
+    )
+    return result if detail else dataclasses.replace(result, detail=result.outcome_detail())
 
 
 # --- the straightforward numpy reference --------------------------------------------------
@@ -241,7 +300,7 @@ def _arrays(status, t, states, commands, clears, clears_b) -> dict:
 
 def numpy_law(nf: nav.DipolarNavigationFunction, params: nav.ControlParams):
     """:func:`float_law` on numpy arrays (numpy over the obstacles and the three axes):
-    ``f(n: (6,) array) -> (13,) array`` in the same order."""
+    ``f(n: (6,) array) -> (14,) array`` in the same order."""
     target = np.asarray(nf.target_ned, dtype=float)
     jid = nf.target_axis
     k, eps = nf.k, nf.eps_nh
@@ -272,9 +331,6 @@ def numpy_law(nf: nav.DipolarNavigationFunction, params: nav.ControlParams):
         v = np.exp(np.log(gamma) - log_l / k)
         return v, np.exp(log_b - log_l) * (2.0 * d * np.exp(-log_l / k) - v / k * grad_b)
 
-    def wrap(a):
-        return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
-
     def law(n):
         p, att = n[:3], n[3:]
         v, grad = gradient(p)
@@ -296,13 +352,18 @@ def numpy_law(nf: nav.DipolarNavigationFunction, params: nav.ControlParams):
             fade = min(1.0, np.hypot(w[0], c[1] * w[1]) / params.bank_fade)
             phi1_d = np.arctan2(fade * np.sin(phi1_d), 1.0 - fade + fade * np.cos(phi1_d))
         w1 = k_phi[0] * wrap(phi1_d - att[0])
-        return np.r_[u, w1, w, phi1_d, phi_d[1:], v, grad, x_along, u_raw]
+        return np.r_[u, w1, w, phi1_d, phi_d[1:], v, grad, x_along, u_raw, float(s > 0.0)]
 
     return law
 
 
+def wrap(a):
+    """Angles wrapped to [-pi, pi) on numpy arrays."""
+    return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
+
+
 def numpy_propagate(n: np.ndarray, v: np.ndarray, h: float) -> np.ndarray:
-    """:func:`nav.kinematics.propagate` on numpy arrays (the same closed form)."""
+    """:func:`float_propagate` on numpy arrays (the same closed form)."""
     a2, a3 = n[4], n[5]
     w2, w3 = v[2], v[3]
     alpha = np.array([a3 + a2, a3 - a2, a2])
@@ -317,13 +378,15 @@ def numpy_propagate(n: np.ndarray, v: np.ndarray, h: float) -> np.ndarray:
     return n + step
 
 
-def numpy_run(scenario: nav.Scenario) -> dict:
-    """The paper run with numpy arrays: the work of :func:`nav.simulate`, per step in numpy."""
+def numpy_run(scenario: nav.Scenario) -> nav.KinematicResult:
+    """The run with numpy arrays: the work of :func:`nav.simulate`, per step in numpy."""
     nf = nav.DipolarNavigationFunction.from_scenario(scenario)
     law = numpy_law(nf, scenario.control)
+    finish = finish_line(scenario)
     ws = scenario.workspace
-    h = 1.0 / scenario.control.rate_hz
-    n_steps = math.floor(scenario.simulation.duration * scenario.control.rate_hz + 1e-9)
+    rate = scenario.control.rate_hz
+    h = 1.0 / rate
+    n_steps = math.floor(scenario.simulation.duration * rate + 1e-9)
     centers = ws.centers_ned
     radii_sum = ws.vehicle_radius + ws.radii
     r_bound = ws.radius - ws.vehicle_radius
@@ -331,6 +394,7 @@ def numpy_run(scenario: nav.Scenario) -> dict:
     pos_tol = scenario.simulation.position_tolerance
     ang_tol = math.radians(scenario.simulation.angle_tolerance_deg)
     att_d = np.array([0.0, 0.0, scenario.target_azimuth])
+    capture2 = finish.capture_radius**2
 
     def clearances(a, b):  # chord a -> b against every obstacle
         u = b - a
@@ -343,36 +407,41 @@ def numpy_run(scenario: nav.Scenario) -> dict:
     clear = clearances(n[:3], n[:3])
     clear_b = r_bound - np.linalg.norm(n[:3])
     t_, states, commands, clears, clears_b = [], [], [], [], []
-    status = "timeout"
+    captured = failure = None
     for i in range(n_steps + 1):
-        v = law(n)
-        t_.append(i * h)
+        t = i / rate
+        cmd = law(n)
+        t_.append(t)
         states.append(n)
-        commands.append(v)
+        commands.append(cmd)
         clears.append(clear)
         clears_b.append(clear_b)
-        err = np.abs(np.remainder(n[3:] - att_d + np.pi, 2.0 * np.pi) - np.pi)
-        if np.linalg.norm(n[:3] - target) <= pos_tol and np.all(err <= ang_tol):
-            status = "arrived"
-            break
+        d = n[:3] - target
+        d2 = d @ d
+        if captured is None and d2 <= capture2:  # the finish line: first entry, aligned?
+            captured = "arrived" if finish.aligned(wrap(n[5] - att_d[2]), n[4]) else "captured"
+        if np.sqrt(d2) <= pos_tol and np.all(np.abs(wrap(n[3:] - att_d)) <= ang_tol):
+            break  # the paper's six-state convergence
         if i == n_steps:
             break
-        nxt = numpy_propagate(n, v, h)
-        if not np.all(np.isfinite(nxt)):
-            status = "diverged"
+        nxt = numpy_propagate(n, cmd, h)
+        if not np.all(np.isfinite(nxt)) or not np.isfinite(cmd[0]):
+            failure = ("diverged", f"non-finite state after t = {t:.3f} s")
             break
         clear = clearances(n[:3], nxt[:3])
         clear_b = r_bound - np.linalg.norm(nxt[:3])
         n = nxt
-        if np.any(clear <= 0.0) or clear_b <= 0.0:
-            t_.append((i + 1) * h)
+        hit = np.flatnonzero(clear <= 0.0)
+        if hit.size or clear_b <= 0.0:
+            t_.append((i + 1) / rate)
             states.append(n)
             commands.append(law(n))
             clears.append(clear)
             clears_b.append(clear_b)
-            status = "collision"
+            failure = ("collision", f"obstacles[{hit[0]}]" if hit.size else "boundary")
             break
-    return _arrays(status, t_, states, commands, clears, clears_b)
+    return finished(scenario, finish, failure or (captured or "timeout", ""),
+                    t_, states, commands, clears, clears_b)  # fmt: skip
 
 
 # --- the bulk workspace -------------------------------------------------------------------
@@ -435,15 +504,17 @@ def bench_controller(scenario: nav.Scenario, result: nav.KinematicResult) -> dic
         for x, y, z in points:
             grad(x, y, z)
 
-    best = interleaved(
+    median, best = interleaved(
         {"fast": loop(law, states), "float": loop(plain, states), "numpy": loop(ref, arrays),
          "scalar": scalar_grad_loop},
         REPEATS, inner=3,
     )  # fmt: skip
-    construct = best_of(lambda: nav.Controller(nf, scenario.control), 200)
-    per_call = {k: v / len(states) * 1e6 for k, v in best.items()}
+    construct = timed(lambda: nav.Controller(nf, scenario.control), 200) / 200
+    per_call = {k: v / (3 * len(states)) * 1e6 for k, v in median.items()}
+    best_call = {k: v / (3 * len(states)) * 1e6 for k, v in best.items()}
     return {
         "controller_us": per_call["fast"],
+        "controller_best_us": best_call["fast"],
         "float_controller_us": per_call["float"],
         "numpy_controller_us": per_call["numpy"],
         "controller_vs_float": per_call["float"] / per_call["fast"],
@@ -457,27 +528,45 @@ def bench_controller(scenario: nav.Scenario, result: nav.KinematicResult) -> dic
     }
 
 
-def agreement(result: nav.KinematicResult, ref: dict, name: str) -> float:
+def agreement(result: nav.KinematicResult, ref: nav.KinematicResult, name: str) -> float:
     """Largest state difference of a reference run from ``result``; raises unless the two end
-    alike (status, samples) within :data:`AGREEMENT_UNITS`."""
-    if ref["status"] != result.status or len(ref["t"]) != len(result.t):
+    alike (status, detail, samples) with every array within :data:`AGREEMENT_UNITS`."""
+    if (ref.status, ref.detail, len(ref.t)) != (result.status, result.detail, len(result.t)):
         raise RuntimeError(
-            f"the {name} loop ends {ref['status']} after {len(ref['t'])} samples, "
-            f"nav.simulate {result.status} after {len(result.t)}"
+            f"{name} ends {ref.status} ({ref.detail}) after {len(ref.t)} samples, "
+            f"nav.simulate {result.status} ({result.detail}) after {len(result.t)}"
         )
     for key in ("t", "state", "inputs", "phi_d", "v", "grad_v", "u_raw",
                 "clearance_obstacles", "clearance_boundary"):  # fmt: skip
-        worst = float(np.max(np.abs(ref[key] - getattr(result, key))))
-        if worst > AGREEMENT_UNITS:
-            raise RuntimeError(f"the {name} loop's {key} differs from nav.simulate by {worst}")
-    return float(np.max(np.abs(ref["state"] - result.state)))
+        worst = float(np.max(np.abs(getattr(ref, key) - getattr(result, key)), initial=0.0))
+        if not worst <= AGREEMENT_UNITS:
+            raise RuntimeError(f"{name}: {key} differs from nav.simulate by {worst}")
+    return float(np.max(np.abs(ref.state - result.state)))
+
+
+def check_cases() -> dict:
+    """Both references against nav.simulate on every :data:`CHECK_CASES` run."""
+    out = {}
+    for label, path, overrides in CHECK_CASES:
+        scenario = nav.load_scenario(path)
+        if overrides:
+            scenario = scenario.with_overrides(**overrides)
+        result = nav.simulate(scenario)
+        out[label] = {
+            "status": result.status,
+            "detail": result.detail,
+            "samples": len(result.t),
+            "float_max_state_diff": agreement(result, float_run(scenario), f"float loop, {label}"),
+            "numpy_max_state_diff": agreement(result, numpy_run(scenario), f"numpy loop, {label}"),
+        }
+    return out
 
 
 def bench_run(scenario: nav.Scenario) -> dict:
     result = nav.simulate(scenario)
-    float_diff = agreement(result, float_run(scenario), "float")
-    numpy_diff = agreement(result, numpy_run(scenario), "numpy")
-    best = interleaved(
+    float_diff = agreement(result, float_run(scenario), "float loop, paper run")
+    numpy_diff = agreement(result, numpy_run(scenario), "numpy loop, paper run")
+    median, best = interleaved(
         {"fast": lambda: nav.simulate(scenario), "float": lambda: float_run(scenario),
          "numpy": lambda: numpy_run(scenario)},
         REPEATS,
@@ -487,14 +576,19 @@ def bench_run(scenario: nav.Scenario) -> dict:
         "paper_status": result.status,
         "paper_t_end_s": float(result.t[-1]),
         "paper_samples": n,
-        "paper_run_s": best["fast"],
-        "float_loop_s": best["float"],
-        "numpy_loop_s": best["numpy"],
-        "run_vs_float_loop": best["float"] / best["fast"],
-        "run_vs_numpy_loop": best["numpy"] / best["fast"],
-        "paper_run_us_per_sample": best["fast"] / n * 1e6,
-        "float_loop_us_per_sample": best["float"] / n * 1e6,
-        "numpy_loop_us_per_sample": best["numpy"] / n * 1e6,
+        "paper_run_s": median["fast"],
+        "float_loop_s": median["float"],
+        "numpy_loop_s": median["numpy"],
+        "paper_run_best_s": best["fast"],
+        "float_loop_best_s": best["float"],
+        "numpy_loop_best_s": best["numpy"],
+        "run_vs_float_loop": median["float"] / median["fast"],
+        "run_vs_numpy_loop": median["numpy"] / median["fast"],
+        "run_vs_float_loop_best": best["float"] / best["fast"],
+        "run_vs_numpy_loop_best": best["numpy"] / best["fast"],
+        "paper_run_us_per_sample": median["fast"] / n * 1e6,
+        "float_loop_us_per_sample": median["float"] / n * 1e6,
+        "numpy_loop_us_per_sample": median["numpy"] / n * 1e6,
         "float_loop_max_state_diff": float_diff,
         "numpy_loop_max_state_diff": numpy_diff,
     }
@@ -506,7 +600,7 @@ def bench_bulk() -> dict:
     nf = nav.DipolarNavigationFunction(ws, (0.0, 0.0, 0.0), 0.0, 4.0, 1e-6)
     points = random_points(rng, BULK_POINTS, ws.radius)
     free = float(np.mean(nf.value(points) < 1.0))
-    best = interleaved(
+    median, _ = interleaved(
         {"value": lambda: nf.value(points), "gradient": lambda: nf.gradient(points)},
         BULK_REPEATS,
     )
@@ -514,25 +608,27 @@ def bench_bulk() -> dict:
         "bulk_points": BULK_POINTS,
         "bulk_obstacles": BULK_OBSTACLES,
         "bulk_free_fraction": free,
-        "value_s": best["value"],
-        "gradient_s": best["gradient"],
-        "value_points_per_s": BULK_POINTS / best["value"],
-        "gradient_points_per_s": BULK_POINTS / best["gradient"],
+        "value_s": median["value"],
+        "gradient_s": median["gradient"],
+        "value_points_per_s": BULK_POINTS / median["value"],
+        "gradient_points_per_s": BULK_POINTS / median["gradient"],
     }
 
 
 def main() -> None:
     scenario = nav.load_scenario(SCENARIO)
     result = nav.simulate(scenario)
-    figures: dict = {"scenario": str(SCENARIO.name)}
+    figures: dict = {"scenario": str(SCENARIO.name), "rounds": REPEATS}
     figures |= bench_controller(scenario, result)
+    figures["checks"] = check_cases()
     figures |= bench_run(scenario)
     figures |= bench_bulk()
     f = figures
     ok = {True: "PASS", False: "FAIL"}
+    print(f"medians of {REPEATS} interleaved rounds (best in brackets)")
     print(f"controller ({f['controller_states']} states along the paper run, 3 obstacles):")
     print(
-        f"  nav.Controller call   {f['controller_us']:8.2f} us   "
+        f"  nav.Controller call   {f['controller_us']:8.2f} us ({f['controller_best_us']:.2f})  "
         f"[{ok[f['controller_pass']]}: target <= {CONTROLLER_TARGET_US:g} us]"
     )
     print(
@@ -550,27 +646,26 @@ def main() -> None:
         f"float {f['controller_float_max_abs_diff']:.1e}, "
         f"numpy {f['controller_numpy_max_abs_diff']:.1e}"
     )
+    print("the references reproduce nav.simulate (status, detail, samples, arrays) on:")
+    for label, c in f["checks"].items():
+        print(
+            f"  {label:<52} {c['status']:<9} {c['samples']:6d} samples, states within "
+            f"{c['float_max_state_diff']:.1e} (float), {c['numpy_max_state_diff']:.1e} (numpy)"
+        )
     print(
-        f"paper run ({f['paper_status']} at t = {f['paper_t_end_s']:.2f} s, "
-        f"{f['paper_samples']} samples at {scenario.control.rate_hz:g} Hz; the loops below end "
-        "alike):"
+        f"paper run ({f['paper_status']}, {f['paper_samples']} samples to t = "
+        f"{f['paper_t_end_s']:.2f} s at {scenario.control.rate_hz:g} Hz; the loops end alike):"
     )
-    print(
-        f"  nav.simulate          {f['paper_run_s'] * 1e3:8.1f} ms "
-        f"({f['paper_run_us_per_sample']:.1f} us/sample)"
-    )
-    print(
-        f"  plain-float loop      {f['float_loop_s'] * 1e3:8.1f} ms "
-        f"({f['float_loop_us_per_sample']:.1f} us/sample): "
-        f"{f['run_vs_float_loop']:.2f} x nav.simulate, "
-        f"states within {f['float_loop_max_state_diff']:.1e}"
-    )
-    print(
-        f"  numpy loop            {f['numpy_loop_s'] * 1e3:8.1f} ms "
-        f"({f['numpy_loop_us_per_sample']:.1f} us/sample): "
-        f"{f['run_vs_numpy_loop']:.2f} x nav.simulate, "
-        f"states within {f['numpy_loop_max_state_diff']:.1e}"
-    )
+    for key, what in (("paper_run", "nav.simulate"), ("float_loop", "plain-float loop"),
+                      ("numpy_loop", "numpy loop")):  # fmt: skip
+        line = (
+            f"  {what:<21} {f[key + '_s'] * 1e3:8.1f} ms ({f[key + '_best_s'] * 1e3:.1f}) "
+            f"{f[key + '_us_per_sample']:.1f} us/sample"
+        )
+        if key != "paper_run":
+            vs = "run_vs_" + key
+            line += f": nav.simulate {f[vs]:.2f} x faster ({f[vs + '_best']:.2f})"
+        print(line)
     print(
         f"bulk ({f['bulk_points']:,} points, {f['bulk_obstacles']} obstacles, "
         f"{f['bulk_free_fraction']:.1%} in free space):"
