@@ -8,9 +8,11 @@ or a warm cache favours none of them):
 * ``writer process``: :func:`dnfsim.log.proc.open_log` as ``dnfsim run`` uses it (the log
   written by a child process).
 
-The ``as dnfsim run`` figure is the first run through the writer process in this process,
-which pays the writer process's first start (reported on its own as well); the repeats
-give the best and median of later runs.
+The figures are medians over the rounds (the best beside them). The ``as dnfsim run``
+figure is the first run through the writer process in this process, timed before any other
+log, so it pays the first start of the writer process as a single ``dnfsim run`` does; that
+first-start cost is also reported on its own (the first run's excess over the median of the
+later runs, and the first ``open_log`` call), beside the steady state of the later runs.
 
 Compression: the messages of the paper run's log, and of a 120 s c172p flight's, are
 written again with each candidate (codec, zstd level, chunk size) through the same
@@ -219,8 +221,8 @@ def main() -> None:
     args = parser.parse_args()
     scenario = nav.load_scenario(PAPER)
     expected = nav.simulate(scenario)
-    if expected.status != "arrived":
-        raise BenchmarkFailure(f"the paper run ends {expected.status}, not arrived")
+    if expected.status not in ("arrived", "captured"):
+        raise BenchmarkFailure(f"the paper run ends {expected.status}, not at the target")
     samples = int(expected.t.size)
 
     def check(result: nav.KinematicResult) -> None:
@@ -248,7 +250,7 @@ def main() -> None:
             check(result)
 
         first_run_s = timed(logged_as_dnfsim_run)  # before any other log of this process
-        first_start_s = opened[0]
+        first_open_s = opened[0]
         runs = interleaved(
             {
                 "bare": lambda: check(nav.simulate(scenario)),
@@ -276,21 +278,23 @@ def main() -> None:
 
     best = {name: min(v) for name, v in runs.items()}
     median = {name: statistics.median(v) for name, v in runs.items()}
-    bare_s, logged_s, background_s = best["bare"], best["in process"], best["writer process"]
+    bare_s, logged_s, background_s = median["bare"], median["in process"], median["writer process"]
     figures = {
         "samples": samples,
         "sim_time_s": float(expected.t[-1]),
         "repeats": args.repeat,
         "bare_s": bare_s,
+        "bare_best_s": best["bare"],
         "logged_s": logged_s,
-        "logged_median_s": median["in process"],
+        "logged_best_s": best["in process"],
         "throughput_ratio_logged_to_bare": bare_s / logged_s,
         "logging_us_per_sample": (logged_s - bare_s) / samples * 1e6,
-        "writer_first_start_s": first_start_s,
+        "writer_first_open_s": first_open_s,
+        "writer_first_start_s": first_run_s - background_s,
         "as_dnfsim_run_s": first_run_s,
         "throughput_ratio_as_dnfsim_run": bare_s / first_run_s,
         "background_s": background_s,
-        "background_median_s": median["writer process"],
+        "background_best_s": best["writer process"],
         "throughput_ratio_background_to_bare": bare_s / background_s,
         "log_bytes": compression[CHOSEN]["log_bytes"],
         "log_mb_per_sim_minute": compression[CHOSEN]["log_mb_per_sim_minute"],
@@ -302,16 +306,17 @@ def main() -> None:
         "read_messages_per_s": n_read / read_s,
     }
     print(f"kinematic paper run: {samples} samples, {figures['sim_time_s']:.2f} s; "
-          f"{args.repeat} interleaved repeats, best (median)")  # fmt: skip
-    print(f"  bare {bare_s * 1e3:.1f} ms ({median['bare'] * 1e3:.1f})")
-    print(f"  in process {logged_s * 1e3:.1f} ms ({median['in process'] * 1e3:.1f}): ratio "
+          f"{args.repeat} interleaved rounds, median (best)")  # fmt: skip
+    print(f"  bare {bare_s * 1e3:.1f} ms ({best['bare'] * 1e3:.1f})")
+    print(f"  in process {logged_s * 1e3:.1f} ms ({best['in process'] * 1e3:.1f}): ratio "
           f"{figures['throughput_ratio_logged_to_bare']:.2f}, "
           f"{figures['logging_us_per_sample']:.1f} us of logging per sample")  # fmt: skip
-    print(f"  writer process, as dnfsim run (its first run): {first_run_s * 1e3:.1f} ms, ratio "
-          f"{figures['throughput_ratio_as_dnfsim_run']:.2f}; of which the writer process's first "
-          f"start {first_start_s * 1e3:.1f} ms")  # fmt: skip
-    print(f"  writer process, later runs {background_s * 1e3:.1f} ms "
-          f"({median['writer process'] * 1e3:.1f}): ratio "
+    print(f"  writer process, as dnfsim run (the first log of this process): "
+          f"{first_run_s * 1e3:.1f} ms, ratio {figures['throughput_ratio_as_dnfsim_run']:.2f}; "
+          f"first-start cost {figures['writer_first_start_s'] * 1e3:.1f} ms over the later "
+          f"runs' median (its first open_log {first_open_s * 1e3:.1f} ms)")  # fmt: skip
+    print(f"  writer process, steady state (later runs) {background_s * 1e3:.1f} ms "
+          f"({best['writer process'] * 1e3:.1f}): ratio "
           f"{figures['throughput_ratio_background_to_bare']:.2f}")  # fmt: skip
     for title, table in (("kinematic paper run", compression),
                          ("c172p flight, 120 s", flight_compression)):  # fmt: skip

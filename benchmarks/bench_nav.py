@@ -664,7 +664,7 @@ def main() -> None:
         )
         if key != "paper_run":
             vs = "run_vs_" + key
-            line += f": nav.simulate {f[vs]:.2f} x faster ({f[vs + '_best']:.2f})"
+            line += f": speed-up of nav.simulate {f[vs]:.2f} ({f[vs + '_best']:.2f})"
         print(line)
     print(
         f"bulk ({f['bulk_points']:,} points, {f['bulk_obstacles']} obstacles, "
