@@ -10,25 +10,29 @@ For each family (kinematic; c172p when ``jsbsim:c172p`` runs, else reported skip
 * ``overhead = (t_batch_1worker - t_direct) / t_direct`` with ``t_direct`` the time of
   :func:`dnfsim.runner.run_case` called in a loop, in this process, on the same cases.
 
-The three variants run interleaved, in alternating order from one repeat to the next, and
-all after the pool's first start (the forkserver and its preload of the batch module,
-paid once per process): that start is measured on its own beforehand, as the extra time
-of the first batch of two short runs over the same batch run again, and reported
-separately (``pool_first_start_s``), with the warm batch of two short runs
-(``tiny_batch_warm_s``) for 1 and 2 workers. Best of ``--repeat``.
+The three variants run interleaved, in alternating order from one round to the next
+(1, 2, direct; direct, 2, 1; ...), and all after the pool's first start (the forkserver and
+its preload of the batch module, paid once per process): neither batch pays it, both pay
+the start of their own workers from the warm server (every batch makes a new pool), as a
+batch run by ``dnfsim batch`` does after the server's start. That first start is measured
+on its own beforehand, as the extra time of the first batch of two short runs over the
+same batch run again (median of the warm rounds), and reported separately
+(``pool_first_start_s``), with the warm batch of two short runs (``tiny_batch_warm_s``)
+for 1 and 2 workers. The figures are medians over ``--repeat`` rounds (each round's
+throughput from that round's successful runs), the best time beside them.
 
 A run recorded as an ``error`` is not counted in a throughput, and makes the benchmark
 exit with status 1 after printing its figures. Prints a table; the last line is one JSON
 object.
 
-    python benchmarks/bench_batch.py [--count 60] [--c172p-count 40] [--repeat 2]
+    python benchmarks/bench_batch.py [--count 60] [--c172p-count 40] [--repeat 3]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
+import statistics
 import sys
 import tempfile
 import time
@@ -58,6 +62,8 @@ start_region = {{ x = [-140.0, -20.0], y = [-100.0, 100.0], z = [-20.0, 20.0] }}
 attitude_deg = {{ bank = 0.0, elevation = 0.0, azimuth = [-60.0, 60.0] }}
 """
 TINY_REPEATS = 3
+EFFICIENCY_TARGET = 0.85
+OVERHEAD_TARGET = 0.05
 
 
 class Failures:
@@ -108,25 +114,27 @@ def bench_pool_start(tmp: Path, failures: Failures) -> dict:
     """The first start of the worker pool, against the same small batch once warm."""
     batch = write_family(tmp, "tiny", "kinematic", 2)
     first, _ = timed_batch(batch, tmp / "tiny-first", 2, failures)
-    warm = {1: math.inf, 2: math.inf}
+    warm: dict[int, list[float]] = {1: [], 2: []}
     for r in range(TINY_REPEATS):
         for workers in (1, 2) if r % 2 == 0 else (2, 1):
             elapsed, _ = timed_batch(batch, tmp / f"tiny-{workers}-{r}", workers, failures)
-            warm[workers] = min(warm[workers], elapsed)
+            warm[workers].append(elapsed)
+    median = {w: statistics.median(v) for w, v in warm.items()}
     return {
-        "pool_first_start_s": first - warm[2],
+        "pool_first_start_s": first - median[2],
         "tiny_batch_first_s": first,
-        "tiny_batch_warm_s": {"1": warm[1], "2": warm[2]},
+        "tiny_batch_warm_s": {"1": median[1], "2": median[2]},
     }
 
 
 def bench_family(
     label: str, model: str, count: int, repeat: int, tmp: Path, failures: Failures
 ) -> dict:
-    """Throughputs, efficiency and overhead of one family (best of ``repeat``)."""
+    """Throughputs, efficiency and overhead of one family (medians over ``repeat`` rounds)."""
     batch = write_family(tmp, label, model, count)
     scenarios = family_scenarios(batch)
-    best = {"batch1": math.inf, "batch2": math.inf, "direct": math.inf}
+    times: dict[str, list[float]] = {"batch1": [], "batch2": [], "direct": []}
+    throughput: dict[str, list[float]] = {"batch1": [], "batch2": []}
     good = {"batch1": count, "batch2": count}
 
     def run(variant: str, r: int) -> None:
@@ -136,24 +144,29 @@ def bench_family(
             workers = int(variant[-1])
             elapsed, ok = timed_batch(batch, tmp / f"{label}-{workers}-{r}", workers, failures)
             good[variant] = min(good[variant], ok)
-        best[variant] = min(best[variant], elapsed)
+            throughput[variant].append(ok / elapsed)
+        times[variant].append(elapsed)
 
     variants = ["batch1", "batch2", "direct"]
     for r in range(repeat):
         for variant in variants if r % 2 == 0 else variants[::-1]:
             run(variant, r)
-    t1, t2, td = best["batch1"], best["batch2"], best["direct"]
-    thr1, thr2 = good["batch1"] / t1, good["batch2"] / t2
+    t1, t2, td = (statistics.median(times[v]) for v in variants)
+    thr1, thr2 = (statistics.median(throughput[v]) for v in ("batch1", "batch2"))
     return {
         "runs": count,
+        "rounds": repeat,
         "successful_runs": {"batch1": good["batch1"], "batch2": good["batch2"]},
         "t_direct_s": td,
         "t_batch1_s": t1,
         "t_batch2_s": t2,
+        "best_s": {v: min(times[v]) for v in variants},
         "thr1": thr1,
         "thr2": thr2,
         "efficiency": thr2 / (2 * thr1) if thr1 > 0 else None,
+        "efficiency_pass": thr1 > 0 and thr2 / (2 * thr1) >= EFFICIENCY_TARGET,
         "overhead": (t1 - td) / td,
+        "overhead_pass": (t1 - td) / td <= OVERHEAD_TARGET,
     }
 
 
@@ -171,7 +184,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=60, help="kinematic runs per family")
     parser.add_argument("--c172p-count", type=int, default=40, help="c172p runs per family")
-    parser.add_argument("--repeat", type=int, default=2)
+    parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     failures = Failures()
     report: dict = {}
@@ -192,6 +205,8 @@ def main() -> int:
         f"first {pool['tiny_batch_first_s']:.2f} s, warm {pool['tiny_batch_warm_s']['1']:.2f} s "
         f"with 1 worker, {pool['tiny_batch_warm_s']['2']:.2f} s with 2); not in the figures below"
     )
+    ok = {True: "PASS", False: "FAIL"}
+    print(f"medians of {args.repeat} interleaved rounds")
     for family in ("kinematic", "c172p"):
         figures = report[family]
         if "skipped" in figures:
@@ -201,8 +216,10 @@ def main() -> int:
             f"{family:10s} {figures['runs']} runs: direct {figures['t_direct_s']:.2f} s, "
             f"batch 1 worker {figures['t_batch1_s']:.2f} s ({figures['thr1']:.1f} runs/s), "
             f"2 workers {figures['t_batch2_s']:.2f} s ({figures['thr2']:.1f} runs/s); "
-            f"efficiency {figures['efficiency']:.2f} (target >= 0.85), "
-            f"overhead {100 * figures['overhead']:.1f} % (target <= 5 %)"
+            f"efficiency {figures['efficiency']:.2f} "
+            f"[{ok[figures['efficiency_pass']]}: target >= {EFFICIENCY_TARGET}], "
+            f"overhead {100 * figures['overhead']:.1f} % "
+            f"[{ok[figures['overhead_pass']]}: target <= {100 * OVERHEAD_TARGET:g} %]"
         )
     report["failed_batches"] = failures.batches
     for line in failures.batches:

@@ -1,7 +1,8 @@
 """Cost of the closed loop (issue 3): ``fly()`` versus a bare ``fdm.run()`` loop.
 
-For each aircraft, in one process and interleaved (best of several repeats, so the ratios
-survive a shared, noisy machine), over the same simulated time at the same dt (1/120 s):
+For each aircraft, in one process and interleaved (medians over several rounds, the best
+beside them, so the ratios survive a shared, noisy machine), over the same simulated time at
+the same dt (1/120 s):
 
 * ``stock``: JSBSim's bundled model (no inner loop), trimmed at the scenario's start by
   :func:`fdm_bridge.aircraft.trim_start` (as ``Aircraft.start`` does), ``fdm.run()`` in a
@@ -14,14 +15,18 @@ survive a shared, noisy machine), over the same simulated time at the same dt (1
   does (:func:`dnfsim.log.proc.open_log`), from opening the log to the finished file.
 
 ``ratio = (fly sim-s per wall-s) / (stock sim-s per wall-s)``; target >= 0.6. The CPU times
-of ``fly`` and ``fly + log`` (the run's process; best of the repeats) and of the log writer
+of ``fly`` and ``fly + log`` (the run's process; medians) and of the log writer
 process show what the log costs where its second core is busy: the wall-time ratios assume
 a free one.
-``ratio_logged`` is the same for ``fly + log`` *as a single ``dnfsim run`` pays it*: the best
-repeat with its log opening replaced by the first start of the log writer process in this
-process (``log_first_start_s``, also reported on its own; the repeats reuse nothing of it,
-but a ``forkserver`` writer would pay its server's start only there). Target >= 0.6, and the
-log no larger than 0.9 MB per simulated minute.
+``ratio_logged`` is the same for ``fly + log`` *as a single ``dnfsim run`` pays it*: the
+first start of the helper process (the log writer: a fork of the run on Linux, a forkserver
+elsewhere) included. The first logged flight of the process (before any other log, JSBSim
+already warm) is timed on its own; its excess over the median of the later logged flights
+is the first-start cost (``log_first_start_s``, reported on its own; a per-process cost,
+measured on the first aircraft and charged to every aircraft), and
+``ratio_logged = stock / (logged + log_first_start_s)``; ``ratio_logged_warm`` is the steady
+state (later flights, ``stock / logged``). Target >= 0.6 for ``ratio_logged``, and the log
+no larger than 0.9 MB per simulated minute.
 ``ratio_real_air`` is ``fly`` in real air (:data:`REAL_AIR`: 5 m/s of wind, moderate
 Dryden turbulence, position, attitude, course and airspeed noise and 0.1 s of latency)
 against the stock model in the same turbulence, over the simulated time that flight lasts
@@ -42,10 +47,10 @@ one JSON object of the figures.
 
 import argparse
 import json
-import math
 import multiprocessing
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -222,6 +227,9 @@ def children_cpu_s() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
+LOGGED_PARTS = ("logged", "log_open", "log_fly", "log_finish", "logged_cpu", "writer_cpu")
+
+
 def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> tuple[float, ...]:
     """Wall times of fly() streaming to run.mcap exactly as ``dnfsim run`` does:
     (total, opening the log, the flight, summary and finishing the file), then the CPU
@@ -242,17 +250,9 @@ def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> tuple
     return t3 - t0, t1 - t0, t2 - t1, t3 - t2, cpu, children_cpu_s() - children0
 
 
-def first_log_start(scenario, profile) -> float:
-    """Wall time of the first ``open_log`` of this process (the writer process's start)."""
-    path = Path(tempfile.mkdtemp()) / "first.mcap"
-    t0 = time.perf_counter()
-    log = open_log(path, scenario, aircraft_profile=Path(profile.source).read_text())
-    elapsed = time.perf_counter() - t0
-    log.close("incomplete")
-    return elapsed
-
-
-def bench(name: str, first_start_s: float) -> dict:
+def bench(name: str, first_logged: dict) -> dict:
+    """The figures of one aircraft; ``first_logged`` holds the first-start cost of the log
+    writer process once measured (by the first aircraft: ``{}`` until then)."""
     profile = load_profile(name)
     scenario, label, paper_status = scenario_for(profile)
     initial = flight.initial_condition(scenario, profile)
@@ -261,47 +261,59 @@ def bench(name: str, first_start_s: float) -> dict:
         sim_s = float(result.t[-1])
         n_steps = round(sim_s / DT_S)
         guidance_samples = len(result.t)
-        stock = built = fly = start = fly_cpu = writer_cpu = logged_cpu = math.inf
-        logged = (math.inf,) * 4
+        log_path = Path(tempfile.mkdtemp()) / "bench.mcap"
+        first = None
+        if not first_logged:  # the first log of this process, as one dnfsim run opens it
+            first = timed_logged_fly(scenario, profile, aircraft, log_path)
         air = scenario.with_overrides(**REAL_AIR)
         air_initial = flight.initial_condition(air, profile)
         air_result = flight.fly(air, profile, aircraft=aircraft)
         air_sim_s = float(air_result.t[-1])
         air_steps = round(air_sim_s / DT_S)
-        stock_air = fly_air = math.inf
-        log_path = Path(tempfile.mkdtemp()) / "bench.mcap"
+        times: dict[str, list[float]] = defaultdict(list)
         for _ in range(REPEATS):  # interleaved: a load spike hits all sides alike
             fdm = stock_fdm(profile, initial)
-            stock = min(stock, timed_run(fdm.run, n_steps))
+            times["stock"].append(timed_run(fdm.run, n_steps))
             del fdm
             aircraft.start(initial)
-            built = min(built, timed_run(aircraft._fdm.run, n_steps))  # the built executive
+            times["built"].append(timed_run(aircraft._fdm.run, n_steps))  # the built executive
             t0, cpu0 = time.perf_counter(), time.process_time()
             flown = flight.fly(scenario, profile, aircraft=aircraft)
-            fly = min(fly, time.perf_counter() - t0)
-            fly_cpu = min(fly_cpu, time.process_time() - cpu0)
+            times["fly"].append(time.perf_counter() - t0)
+            times["fly_cpu"].append(time.process_time() - cpu0)
             if abs(flown.t[-1] - sim_s) > 1e-6:
                 raise RuntimeError(f"{name}: fly() is not deterministic ({flown.t[-1]} s)")
-            *walls, cpu, writer = timed_logged_fly(scenario, profile, aircraft, log_path)
-            logged = min(logged, tuple(walls))
-            logged_cpu, writer_cpu = min(logged_cpu, cpu), min(writer_cpu, writer)
+            logged = timed_logged_fly(scenario, profile, aircraft, log_path)
+            for key, value in zip(LOGGED_PARTS, logged, strict=True):
+                times[key].append(value)
             t0 = time.perf_counter()
             aircraft.start(initial)
-            start = min(start, time.perf_counter() - t0)
+            times["start"].append(time.perf_counter() - t0)
             fdm = stock_fdm(profile, air_initial)
             stock_turbulence(fdm, air)
-            stock_air = min(stock_air, timed_run(fdm.run, air_steps))
+            times["stock_air"].append(timed_run(fdm.run, air_steps))
             del fdm
             t0 = time.perf_counter()
             flown = flight.fly(air, profile, aircraft=aircraft)
-            fly_air = min(fly_air, time.perf_counter() - t0)
+            times["fly_air"].append(time.perf_counter() - t0)
             if flown.t[-1] != air_sim_s:
                 raise RuntimeError(f"{name}: fly() in real air is not deterministic")
         log_bytes = log_path.stat().st_size
         bd, bd_wall, _ = instrumented_fly(scenario, profile, aircraft)
 
-    logged, log_open, log_fly, log_finish = logged
-    logged = logged - log_open + first_start_s  # as one dnfsim run: the first start
+    med = {key: statistics.median(v) for key, v in times.items()}
+    best = {key: min(v) for key, v in times.items()}
+    stock, built, fly, start = med["stock"], med["built"], med["fly"], med["start"]
+    log_open, log_fly, log_finish = med["log_open"], med["log_fly"], med["log_finish"]
+    warm_logged = med["logged"]
+    if first is not None:
+        first_logged["first_logged_s"] = first[0]
+        first_logged["first_open_s"] = first[1]
+        first_logged["first_start_s"] = first[0] - warm_logged
+        first_logged["aircraft"] = name
+    first_start_s = first_logged["first_start_s"]
+    logged = warm_logged + first_start_s  # as one dnfsim run: the first start included
+    stock_air, fly_air = med["stock_air"], med["fly_air"]
     loop = fly - start  # fly() without its start/trim (the bare loops are timed trimmed)
     parts = {}
     for part in PARTS:
@@ -343,6 +355,8 @@ def bench(name: str, first_start_s: float) -> dict:
         "built_real_time_factor": rate["built"],
         "fly_real_time_factor": rate["fly"],
         "ratio": rate["fly"] / rate["stock"],
+        "ratio_best": best["stock"] / best["fly"],
+        "rounds": REPEATS,
         "ratio_without_start": stock / loop,
         "ratio_built_vs_stock": rate["built"] / rate["stock"],
         "ratio_fly_vs_built": rate["fly"] / rate["built"],
@@ -354,8 +368,12 @@ def bench(name: str, first_start_s: float) -> dict:
         "logged_steps_per_s": n_steps / logged,
         "logged_real_time_factor": rate["logged"],
         "log_first_start_s": first_start_s,
+        "log_first_start_measured_on": first_logged["aircraft"],
+        "log_first_logged_s": first_logged["first_logged_s"],
+        "log_first_open_s": first_logged["first_open_s"],
+        "logged_warm_s": warm_logged,
         "ratio_logged": rate["logged"] / rate["stock"],
-        "ratio_logged_warm": stock / (logged - first_start_s + log_open),
+        "ratio_logged_warm": stock / warm_logged,
         "ratio_logged_pass": rate["logged"] / rate["stock"] >= RATIO_TARGET,
         "real_air_status": f"{air_result.status} ({air_result.detail})",
         "real_air_sim_s": air_sim_s,
@@ -363,9 +381,9 @@ def bench(name: str, first_start_s: float) -> dict:
         "fly_real_air_s": fly_air,
         "ratio_real_air": stock_air / fly_air,
         "ratio_real_air_pass": stock_air / fly_air >= REAL_AIR_TARGET,
-        "fly_cpu_s": fly_cpu,
-        "logged_cpu_s": logged_cpu,
-        "writer_cpu_s": writer_cpu,
+        "fly_cpu_s": med["fly_cpu"],
+        "logged_cpu_s": med["logged_cpu"],
+        "writer_cpu_s": med["writer_cpu"],
         "log_bytes_per_sim_minute": log_bytes / sim_s * 60.0,
         "log_size_pass": log_bytes / sim_s * 60.0 <= LOG_MB_PER_MIN_TARGET * 1e6,
         "breakdown_wall_s": bd_wall,
@@ -377,7 +395,7 @@ def bench(name: str, first_start_s: float) -> dict:
 
 def report(r: dict) -> None:
     ok = "PASS" if r["ratio_pass"] else "FAIL"
-    print(f"{r['aircraft']}: {r['scenario']}")
+    print(f"{r['aircraft']}: {r['scenario']} (medians of {r['rounds']} interleaved rounds)")
     print(f"  paper.toml (120 s, capture 0.001) on this aircraft: {r['paper_status']}")
     print(
         f"  flown: {r['status']}, {r['sim_s']:.2f} sim-s = {r['steps']} steps at "
@@ -394,7 +412,8 @@ def report(r: dict) -> None:
             f"  {r[key + '_real_time_factor']:6.0f}x real time"
         )
     print(
-        f"  ratio fly/stock {r['ratio']:.3f} [{ok}: target >= {RATIO_TARGET}]  "
+        f"  ratio fly/stock {r['ratio']:.3f} (best {r['ratio_best']:.3f}) "
+        f"[{ok}: target >= {RATIO_TARGET}]  "
         f"(without fly's start/trim {r['start_s'] * 1e3:.1f} ms: {r['ratio_without_start']:.3f}); "
         f"built/stock {r['ratio_built_vs_stock']:.3f}, fly/built {r['ratio_fly_vs_built']:.3f}"
     )
@@ -402,13 +421,16 @@ def report(r: dict) -> None:
     ok_size = "PASS" if r["log_size_pass"] else "FAIL"
     print(
         f"  ratio (fly + log)/stock {r['ratio_logged']:.3f} [{ok_logged}: target >= "
-        f"{RATIO_TARGET}] (the log's first start included; repeats alone "
+        f"{RATIO_TARGET}] (the log writer's first start included; steady state "
         f"{r['ratio_logged_warm']:.3f}); log size {r['log_bytes_per_sim_minute'] / 1e6:.2f} MB "
         f"per simulated minute [{ok_size}: target <= {LOG_MB_PER_MIN_TARGET}]"
     )
     print(
-        f"    of which: the writer process's first start {r['log_first_start_s'] * 1e3:.1f} ms "
-        f"(later opens {r['log_open_s'] * 1e3:.1f} ms), the flight streaming to it "
+        f"    first-start cost {r['log_first_start_s'] * 1e3:.1f} ms (measured on "
+        f"{r['log_first_start_measured_on']}: its first logged flight "
+        f"{r['log_first_logged_s'] * 1e3:.1f} ms, first open_log {r['log_first_open_s'] * 1e3:.1f}"
+        f" ms); steady state {r['logged_warm_s'] * 1e3:.1f} ms: opening the log "
+        f"{r['log_open_s'] * 1e3:.1f} ms, the flight streaming to it "
         f"{r['log_fly_s'] * 1e3:.1f} ms (plain fly() {r['fly_s'] * 1e3:.1f} ms), summary and "
         f"finishing the file {r['log_finish_s'] * 1e3:.1f} ms"
     )
@@ -469,10 +491,8 @@ def main() -> None:
     parser.add_argument("aircraft", nargs="*", default=["c172p", "f16"])
     parser.add_argument("--no-memory", action="store_true", help="skip the long flight")
     args = parser.parse_args()
-    first = load_profile(args.aircraft[0])
-    paper = load_scenario(SCENARIO).with_overrides(flight={"duration": SIM_S})
-    first_start_s = first_log_start(paper, first)  # before any other log of this process
-    results = [bench(name, first_start_s) for name in args.aircraft]
+    first_logged: dict = {}  # measured by the first aircraft (no log before it)
+    results = [bench(name, first_logged) for name in args.aircraft]
     for r in results:
         report(r)
     memory = None if args.no_memory else peak_memory()
