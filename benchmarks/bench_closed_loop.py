@@ -20,13 +20,14 @@ process show what the log costs where its second core is busy: the wall-time rat
 a free one.
 ``ratio_logged`` is the same for ``fly + log`` *as a single ``dnfsim run`` pays it*: the
 first start of the helper process (the log writer: a fork of the run on Linux, a forkserver
-elsewhere) included. The first logged flight of the process (before any other log, JSBSim
-already warm) is timed on its own; its excess over the median of the later logged flights
-is the first-start cost (``log_first_start_s``, reported on its own; a per-process cost,
-measured on the first aircraft and charged to every aircraft), and
-``ratio_logged = stock / (logged + log_first_start_s)``; ``ratio_logged_warm`` is the steady
-state (later flights, ``stock / logged``). Target >= 0.6 for ``ratio_logged``, and the log
-no larger than 0.9 MB per simulated minute.
+elsewhere, with whatever the log's code does once per process) included. That first-start
+cost is measured in :data:`FIRST_START_PROBES` fresh interpreters (``spawn``), each warming
+the aircraft and then flying :data:`PROBE_SIM_S` s logged twice in a row: the first logged
+flight's excess over the second, adjacent in time so that the machine's load hits both
+alike (median over the probes, ``log_first_start_s``, reported on its own, with every
+pair). ``ratio_logged = stock / (logged + log_first_start_s)``; ``ratio_logged_warm`` is
+the steady state (``stock / logged``). Target >= 0.6 for ``ratio_logged``, and the log no
+larger than 0.9 MB per simulated minute.
 ``ratio_real_air`` is ``fly`` in real air (:data:`REAL_AIR`: 5 m/s of wind, moderate
 Dryden turbulence, position, attitude, course and airspeed noise and 0.1 s of latency)
 against the stock model in the same turbulence, over the simulated time that flight lasts
@@ -73,6 +74,8 @@ REPEATS = 9
 RATIO_TARGET = 0.6
 LOG_MB_PER_MIN_TARGET = 0.9
 REAL_AIR_TARGET = 0.55
+FIRST_START_PROBES = 5
+PROBE_SIM_S = 10.0
 MEMORY_RUN = ["run", "scenarios/paper.toml", "--aircraft", "c172p", "--set",
               "flight.duration=7200", "--set", "flight.capture_radius=0.01"]  # fmt: skip
 FALLBACK = {"start": {"position": [-120.0, 0.0, 0.0], "attitude": [0.0, 0.0, 0.0]}}
@@ -250,9 +253,44 @@ def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> tuple
     return t3 - t0, t1 - t0, t2 - t1, t3 - t2, cpu, children_cpu_s() - children0
 
 
+def _first_start_probe(name: str, conn) -> None:
+    """In a fresh interpreter: the aircraft warmed, then two short logged flights in a row;
+    sends (first, second) wall times and the first's ``open_log`` time."""
+    profile = load_profile(name)
+    scenario = load_scenario(SCENARIO).with_overrides(
+        flight={"duration": PROBE_SIM_S, "capture_radius": 0.001}
+    )
+    path = Path(tempfile.mkdtemp()) / "probe.mcap"
+    with Aircraft(profile, dt_s=DT_S) as aircraft:
+        flight.fly(scenario, profile, aircraft=aircraft)  # JSBSim and the loop warm
+        first = timed_logged_fly(scenario, profile, aircraft, path)
+        second = timed_logged_fly(scenario, profile, aircraft, path)
+    conn.send((first[0], second[0], first[1]))
+    conn.close()
+
+
+def first_start(name: str) -> dict:
+    """The log writer's first-start cost: :func:`_first_start_probe` in fresh interpreters."""
+    ctx = multiprocessing.get_context("spawn")
+    pairs = []
+    for _ in range(FIRST_START_PROBES):
+        parent, child = ctx.Pipe()
+        proc = ctx.Process(target=_first_start_probe, args=(name, child))
+        proc.start()
+        child.close()
+        pairs.append(parent.recv())
+        proc.join()
+        if proc.exitcode != 0:
+            raise RuntimeError(f"the first-start probe failed ({proc.exitcode})")
+    return {
+        "aircraft": name,
+        "first_start_s": statistics.median(a - b for a, b, _ in pairs),
+        "pairs_s": [{"first": a, "second": b, "first_open": o} for a, b, o in pairs],
+    }
+
+
 def bench(name: str, first_logged: dict) -> dict:
-    """The figures of one aircraft; ``first_logged`` holds the first-start cost of the log
-    writer process once measured (by the first aircraft: ``{}`` until then)."""
+    """The figures of one aircraft; ``first_logged``: :func:`first_start`."""
     profile = load_profile(name)
     scenario, label, paper_status = scenario_for(profile)
     initial = flight.initial_condition(scenario, profile)
@@ -262,9 +300,6 @@ def bench(name: str, first_logged: dict) -> dict:
         n_steps = round(sim_s / DT_S)
         guidance_samples = len(result.t)
         log_path = Path(tempfile.mkdtemp()) / "bench.mcap"
-        first = None
-        if not first_logged:  # the first log of this process, as one dnfsim run opens it
-            first = timed_logged_fly(scenario, profile, aircraft, log_path)
         air = scenario.with_overrides(**REAL_AIR)
         air_initial = flight.initial_condition(air, profile)
         air_result = flight.fly(air, profile, aircraft=aircraft)
@@ -306,11 +341,6 @@ def bench(name: str, first_logged: dict) -> dict:
     stock, built, fly, start = med["stock"], med["built"], med["fly"], med["start"]
     log_open, log_fly, log_finish = med["log_open"], med["log_fly"], med["log_finish"]
     warm_logged = med["logged"]
-    if first is not None:
-        first_logged["first_logged_s"] = first[0]
-        first_logged["first_open_s"] = first[1]
-        first_logged["first_start_s"] = first[0] - warm_logged
-        first_logged["aircraft"] = name
     first_start_s = first_logged["first_start_s"]
     logged = warm_logged + first_start_s  # as one dnfsim run: the first start included
     stock_air, fly_air = med["stock_air"], med["fly_air"]
@@ -369,8 +399,7 @@ def bench(name: str, first_logged: dict) -> dict:
         "logged_real_time_factor": rate["logged"],
         "log_first_start_s": first_start_s,
         "log_first_start_measured_on": first_logged["aircraft"],
-        "log_first_logged_s": first_logged["first_logged_s"],
-        "log_first_open_s": first_logged["first_open_s"],
+        "log_first_start_pairs_s": first_logged["pairs_s"],
         "logged_warm_s": warm_logged,
         "ratio_logged": rate["logged"] / rate["stock"],
         "ratio_logged_warm": stock / warm_logged,
@@ -418,6 +447,7 @@ def report(r: dict) -> None:
         f"built/stock {r['ratio_built_vs_stock']:.3f}, fly/built {r['ratio_fly_vs_built']:.3f}"
     )
     ok_logged = "PASS" if r["ratio_logged_pass"] else "FAIL"
+    pairs = r["log_first_start_pairs_s"]
     ok_size = "PASS" if r["log_size_pass"] else "FAIL"
     print(
         f"  ratio (fly + log)/stock {r['ratio_logged']:.3f} [{ok_logged}: target >= "
@@ -426,10 +456,11 @@ def report(r: dict) -> None:
         f"per simulated minute [{ok_size}: target <= {LOG_MB_PER_MIN_TARGET}]"
     )
     print(
-        f"    first-start cost {r['log_first_start_s'] * 1e3:.1f} ms (measured on "
-        f"{r['log_first_start_measured_on']}: its first logged flight "
-        f"{r['log_first_logged_s'] * 1e3:.1f} ms, first open_log {r['log_first_open_s'] * 1e3:.1f}"
-        f" ms); steady state {r['logged_warm_s'] * 1e3:.1f} ms: opening the log "
+        f"    first-start cost {r['log_first_start_s'] * 1e3:.1f} ms (median of "
+        f"{len(pairs)} fresh processes on {r['log_first_start_measured_on']}, first minus "
+        f"second {PROBE_SIM_S:g} s logged flight: "
+        + ", ".join(f"{(p['first'] - p['second']) * 1e3:.0f}" for p in pairs)
+        + f" ms); steady state {r['logged_warm_s'] * 1e3:.1f} ms: opening the log "
         f"{r['log_open_s'] * 1e3:.1f} ms, the flight streaming to it "
         f"{r['log_fly_s'] * 1e3:.1f} ms (plain fly() {r['fly_s'] * 1e3:.1f} ms), summary and "
         f"finishing the file {r['log_finish_s'] * 1e3:.1f} ms"
@@ -491,7 +522,7 @@ def main() -> None:
     parser.add_argument("aircraft", nargs="*", default=["c172p", "f16"])
     parser.add_argument("--no-memory", action="store_true", help="skip the long flight")
     args = parser.parse_args()
-    first_logged: dict = {}  # measured by the first aircraft (no log before it)
+    first_logged = first_start(args.aircraft[0])  # a per-process cost: one aircraft's
     results = [bench(name, first_logged) for name in args.aircraft]
     for r in results:
         report(r)
