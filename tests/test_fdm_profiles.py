@@ -106,7 +106,8 @@ def test_jsbsim_trim_report_goes_into_the_error_not_to_stdout():
         "    except TrimError as err:\n"
         "        print('ERROR', err)\n"
     )
-    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True).stdout
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=300).stdout  # fmt: skip
     lines = out.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ERROR") and "trimmable" in lines[0], out
 

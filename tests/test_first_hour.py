@@ -5,10 +5,12 @@ import fcntl
 import math
 import os
 import pty
+import select
 import struct
 import subprocess
 import sys
 import termios
+import time
 import tomllib
 
 import orjson
@@ -82,15 +84,23 @@ def test_progress_on_a_terminal_only(tmp_path):
                             stdout=subprocess.DEVNULL, stderr=follower)  # fmt: skip
     os.close(follower)
     seen = b""
-    while True:
-        try:
-            chunk = os.read(leader, 4096)
-        except OSError:
-            break
-        if not chunk:
-            break
-        seen += chunk
-    assert proc.wait(timeout=600) == 0
+    deadline = time.monotonic() + 600.0
+    try:
+        while (left := deadline - time.monotonic()) > 0:
+            if not select.select([leader], [], [], left)[0]:
+                continue  # the deadline passed
+            try:
+                chunk = os.read(leader, 4096)
+            except OSError:
+                break
+            if not chunk:
+                break
+            seen += chunk
+        assert left > 0, "the run printed nothing for 600 s"
+        assert proc.wait(timeout=600) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
     os.close(leader)
     assert b"jsbsim: " in seen and b"s simulated" in seen
 

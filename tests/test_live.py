@@ -72,7 +72,7 @@ def stop(proc: subprocess.Popen, sig: int = signal.SIGINT) -> int:
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+            proc.wait(timeout=WAIT_S)
 
 
 class Client:

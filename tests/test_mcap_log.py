@@ -339,7 +339,7 @@ def test_sigkill_leaves_a_readable_log(tmp_path):
         seen = wait_for_logged_time(proc, path, "/kinematic/state", 2.0)
     finally:
         proc.send_signal(signal.SIGKILL)
-        proc.wait()
+        proc.wait(timeout=60)
     run = load_run(path)
     assert not run.complete
     rebuilt = run.results["kinematic"]

@@ -30,7 +30,7 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
         seen = wait_for_logged_time(proc, tmp_path / "run.mcap", "/jsbsim/state", 60.0)
     finally:
         os.kill(proc.pid, signal.SIGKILL)  # the run only: its log writer must cope
-        proc.wait()
+        proc.wait(timeout=60)
     time.sleep(0.5)  # the writer drains what it was sent
     run = load_run(tmp_path / "run.mcap")
     assert not run.complete
@@ -39,7 +39,7 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
     assert run.results["kinematic"].status == "arrived"  # the 0.001-unit sphere: aligned
     p = subprocess.run([sys.executable, "-m", "dnfsim.cli", "plot", str(tmp_path / "run.mcap"),
                         "--out", str(tmp_path / "fig")], cwd=ROOT, capture_output=True,
-                       text=True)  # fmt: skip
+                       text=True, timeout=300)  # fmt: skip
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "fig" / "flight_tracking.png").exists()
 
@@ -53,7 +53,7 @@ def test_ctrl_c_finishes_the_run_log(tmp_path):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-    assert "Traceback" not in proc.stderr.read().decode()
+    assert "Traceback" not in proc.communicate(timeout=60)[1].decode()
     run = load_run(tmp_path / "run.mcap")
     assert run.complete
     assert run.results["jsbsim"].status == "interrupted"
