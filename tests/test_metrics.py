@@ -17,7 +17,7 @@ from dnfsim.compare.summary import CURVE_POINTS, cross_track
 from fdm_bridge import load_profile
 from fdm_bridge.flight import fly
 from fdm_bridge.flight_result import FLIGHT_FLAGS
-from nav.control import ControlParams, Controller
+from nav.control import Controller, ControlParams
 from nav.navfun import DipolarNavigationFunction
 from nav.vmetrics import REL_TOL, v_metrics
 from tests.conftest import SCENARIOS
