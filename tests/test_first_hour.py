@@ -143,8 +143,10 @@ def test_info_prints_text_and_summaries_have_no_float_noise(demo_run):
 def test_the_flight_reports_throttle_saturation(demo_run):
     out, _ = demo_run
     s = orjson.loads((out / "summary.json").read_bytes())
-    assert s["jsbsim"]["translation_time"]["throttle_saturated"] >= 0.0
-    assert set(s["jsbsim"]["translation_time"]) >= {"throttle_saturated", "surface_saturated"}
+    times = s["jsbsim"]["translation_time"]
+    assert set(times) >= {"throttle_saturated", "surface_saturated"}
+    # the paper's start climbs at full throttle for a few seconds, not the whole flight
+    assert 0.0 < times["throttle_saturated"] < 0.1 * s["jsbsim"]["t_end"]
 
 
 # --- help ---------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """The dipolar navigation function, eq. (3): closed forms, invariants, numerics."""
 
 import math
+from decimal import Decimal, localcontext
 
 import numpy as np
 import pytest
@@ -45,6 +46,32 @@ def test_zero_at_target_and_one_on_surfaces():
     # inside: defined as 1 with zero gradient
     assert nf.value([[-50.0, 0.0, 0.0]])[0] == 1.0
     assert np.all(nf.gradient([[-50.0, 0.0, 0.0]]) == 0.0)
+
+
+def printed_log_v(nf: nav.DipolarNavigationFunction, point, digits: int = 60) -> float:
+    """log V of eq. (3) *as printed*, ``log(gamma_d / (gamma_d^k + H G beta_0)^(1/k))``,
+    evaluated in ``digits``-digit decimal arithmetic: no log-space rewriting, no overflow
+    (decimal exponents are unbounded here), an independent reference for the float code."""
+    with localcontext() as ctx:
+        ctx.prec = digits
+        ctx.Emax, ctx.Emin = 10**9, -(10**9)
+        p = [Decimal(float(c)) for c in point]
+        t = [Decimal(float(c)) for c in nf.target_ned]
+        d = [a - b for a, b in zip(p, t, strict=True)]
+        gamma = sum(c * c for c in d)
+        x = d[0] * Decimal(math.cos(nf.target_azimuth)) + d[1] * Decimal(
+            math.sin(nf.target_azimuth)
+        )
+        h = Decimal(nf.eps_nh) + x * x
+        r = Decimal(nf.workspace.vehicle_radius)
+        beta = Decimal(nf.workspace.radius) ** 2 - sum(c * c for c in p) - r * r
+        g = Decimal(1)
+        for ob in nf.workspace.obstacles:
+            e = [a - Decimal(float(c)) for a, c in zip(p, ob.center_ned, strict=True)]
+            g *= sum(c * c for c in e) - (r + Decimal(ob.radius)) ** 2
+        k = Decimal(nf.k)
+        v = gamma / (gamma**k + h * g * beta) ** (1 / k)
+        return float(v.ln())
 
 
 def _random_free_points(nf: nav.DipolarNavigationFunction, rng, n: int) -> np.ndarray:
@@ -102,10 +129,12 @@ def test_value_in_unit_interval_and_scalar_path_agrees(params):
     nf, rng = _random_nf(*params)
     p = _random_free_points(nf, rng, 30)
     v = nf.value(p)
-    # V < 1 strictly; within 1e-16 of 1 (near the dipole plane for tiny eps_nh) double
-    # precision rounds V to 1.0, but log V keeps the strict inequality
-    assert np.all((v >= 0) & (v <= 1))
-    assert np.all(nf.log_value(p) < 0)
+    # log V against eq. (3) as printed in 60-digit arithmetic (V itself rounds to 1.0
+    # within 1e-16 of it, near the dipole plane for tiny eps_nh: log V keeps the value)
+    log_v = nf.log_value(p)
+    reference = np.array([printed_log_v(nf, q) for q in p])
+    np.testing.assert_allclose(log_v, reference, rtol=1e-9, atol=1e-300)
+    np.testing.assert_allclose(v, np.exp(reference), rtol=1e-9)
     grad = nf.gradient(p)
     f = nf.scalar_gradient()
     for i in range(len(p)):
@@ -127,16 +156,38 @@ def test_no_overflow_or_precision_loss_for_k50_and_200_obstacles():
             obstacles.append((tuple(c), 1.0))
     nf = _nf(obstacles, k=50.0, eps=1e-3)
     p = _random_free_points(nf, rng, 500)
-    v, grad = nf.value(p), nf.gradient(p)
-    assert np.all(np.isfinite(v)) and np.all(np.isfinite(grad))
-    # log V keeps the information V itself cannot hold (1 - V below machine epsilon)
-    log_v = nf.log_value(p)
-    assert np.all(log_v < 0)
-    assert np.all(np.linalg.norm(grad, axis=1) > 0)
+    grad = nf.gradient(p)
+    # log V keeps the information V itself cannot hold (1 - V below machine epsilon, G
+    # beyond the float range): against eq. (3) as printed, in decimal arithmetic
+    sample = p[::10]
+    log_v = nf.log_value(sample)
+    reference = np.array([printed_log_v(nf, q) for q in sample])
+    np.testing.assert_allclose(log_v, reference, rtol=1e-9)
+    # eq. (3) as printed in floats has no value here: gamma^50 and G overflow
+    with np.errstate(over="ignore", invalid="ignore"):
+        q = sample[0]
+        g = np.prod([np.sum((q - o.center_ned) ** 2) - 9.0 for o in nf.workspace.obstacles])
+        naive = np.sum(q**2) / (np.sum(q**2) ** 50.0 + g) ** (1 / 50.0)
+    assert not np.isfinite(g) and not naive > 0.0
+    # grad log V against decimal central differences of the printed log V (step 1e-6)
+    step = 1e-6
+    fd = np.array([[(printed_log_v(nf, q + e) - printed_log_v(nf, q - e)) / (2 * step)
+                    for e in np.eye(3) * step] for q in sample[:10]])  # fmt: skip
+    grad_log = grad[::10][:10] / np.exp(log_v[:10])[:, None]
+    np.testing.assert_allclose(grad_log, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
 
 
 def test_vectorised_over_a_million_points():
     nf = _nf([((-60.0, 60.0, 20.0), 15.0)] * 1, k=4.0)
     p = np.random.default_rng(1).uniform(-100, 100, size=(1_000_000, 3))
-    assert nf.value(p).shape == (1_000_000,)
-    assert nf.gradient(p).shape == (1_000_000, 3)
+    v, grad = nf.value(p), nf.gradient(p)
+    assert v.shape == (1_000_000,) and grad.shape == (1_000_000, 3)
+    # every 1000th row against the plain-float implementation (a separate code path), and
+    # the rows inside the obstacle are the defined V = 1, zero gradient
+    scalar = nf.scalar_gradient()
+    rows = np.arange(0, 1_000_000, 1000)
+    expected = np.array([scalar(*q) for q in p[rows]])
+    np.testing.assert_allclose(v[rows], expected[:, 0], rtol=1e-12)
+    np.testing.assert_allclose(grad[rows], expected[:, 1:], rtol=1e-9, atol=1e-300)
+    inside = nf.workspace.clearances(p)[0][:, 0] <= 0.0
+    assert inside.sum() > 1000 and np.all(v[inside] == 1.0) and np.all(grad[inside] == 0.0)

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 import nav
-from nav.result import STATUSES
 from tests.conftest import SCENARIOS
 
 
@@ -36,11 +35,22 @@ def test_paper_twin_is_captured_misaligned_under_the_aircraft_finish_line(paper_
 def test_v_non_increasing_along_the_paper_run(paper_result):
     v = paper_result.v
     # eq. (4) gives dV/dt <= 0 in continuous time; sampled at 50 Hz with a zero-order hold
-    # V may rise where sgn(J_I^T grad V) flips inside a step: at most 1 sample of 3783, by
-    # at most 1e-4 relative (measured: 1 sample, 1.4e-5 at t = 0.26 s while reversing)
+    # V may rise only where sgn(J_I^T grad V) flips inside a step (the held u pushes on
+    # past the switching surface): every rise is on a step whose u_raw changes sign
     rises = (v[1:] - v[:-1]) / v[:-1]
+    assert_rises_only_across_the_switching_surface(paper_result)
+    # regression bounds, measured on this implementation (not an independent value):
+    # 1 sample of 3783 rises, by 1.4e-5 relative at t = 0.26 s while reversing
     assert np.count_nonzero(rises > 1e-9) <= 1
     assert rises.max() <= 1e-4
+
+
+def assert_rises_only_across_the_switching_surface(r: nav.KinematicResult) -> None:
+    """Every sample-to-sample rise of V (beyond the V metrics' tolerance) is on a step where
+    the law's u_raw changes sign (the held command crosses J_I^T grad V = 0)."""
+    rising = np.flatnonzero(np.diff(r.v) > np.abs(r.v[:-1]) * 1e-9)
+    flips = np.sign(r.u_raw[rising]) != np.sign(r.u_raw[rising + 1])
+    assert np.all(flips), r.t[rising[~flips]]
 
 
 def test_paper_as_printed_does_not_converge_in_bank():
@@ -91,14 +101,18 @@ def _random_scenarios(paper: nav.Scenario, count: int, seed: int):
 
 def test_seeded_random_batch_has_no_collision_with_the_speed_cap(paper):
     results = [nav.simulate(s) for s in _random_scenarios(paper, 30, seed=11)]
-    statuses = [r.status for r in results]
-    assert set(statuses) <= set(STATUSES)
-    assert "collision" not in statuses and "diverged" not in statuses
-    for r in results:  # and every sampled clearance is positive
+    for r in results:  # no collision, no divergence: each reached the sphere or ran out
+        entered = bool(np.any(r.position_error <= r.finish.capture_radius))
+        assert r.status == ("arrived" if entered and r.summary()["capture"]["aligned"] else
+                            "captured" if entered else "timeout"), r.scenario.source  # fmt: skip
         assert r.clearance_obstacles.min() > 0 and r.clearance_boundary.min() > 0
+    assert {r.status for r in results} == {"arrived", "captured", "timeout"}
     # V non-increasing within the sampled-data tolerance: where the ZOH law chatters across
-    # the switching surface J_I^T grad V = 0, V may rise between samples; measured on these
-    # 30 runs: at most 7.3e-5 relative per sample. Bound: 2e-4.
+    # the switching surface J_I^T grad V = 0, V may rise between samples, and only there
+    for r in results:
+        assert_rises_only_across_the_switching_surface(r)
+    # a regression bound, measured on this implementation (not an independent value): at
+    # most 7.3e-5 relative per sample on these 30 runs
     for r in results:
         assert np.max(np.diff(r.v) / r.v[:-1]) <= 2e-4
 
