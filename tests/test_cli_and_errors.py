@@ -14,10 +14,13 @@ def dnfsim(*args, cwd=ROOT):
                           capture_output=True, text=True, timeout=600)  # fmt: skip
 
 
-def test_kinematic_cli_writes_summary_figures_and_log(tmp_path):
+def test_kinematic_cli_writes_summary_figures_and_log(tmp_path, paper_result):
     p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", tmp_path)
     assert p.returncode == 0, p.stderr
-    assert "captured" in p.stdout and "converged (paper's six states) at t = 74.42 s" in p.stdout
+    # the time the simulator reports (its own value is checked against an independent
+    # prototype in test_simulate.py), printed to the hundredth
+    converged = f"converged (paper's six states) at t = {paper_result.converged['t']:.2f} s"
+    assert "captured" in p.stdout and converged in p.stdout
     s = orjson.loads((tmp_path / "summary.json").read_bytes())
     keys = ("scenario", "model", "status", "t_end", "capture", "gate", "closest_approach",
             "converged", "final_position_error", "final_attitude_error_deg", "min_clearance",

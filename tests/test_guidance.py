@@ -169,3 +169,19 @@ def test_gamma_clip_and_front_side(c172p):
     # paper bank mode flies phi1_d, clipped
     r = _guidance(c172p, bank_mode="paper")(_cmd(phi1_d=2.0), _air())
     assert r.bank_rad == pytest.approx(env.max_bank_rad)
+
+
+def test_climb_table_is_looked_up_every_0_2_s_and_held_between(c172p):
+    """At a 20 Hz guidance rate the table is read at the 1st, 5th, 9th call (5 Hz, as the
+    TECS loop reads it); the limits read are held in between."""
+    calls = []
+
+    def table(cas, bank, alt):
+        calls.append(alt)
+        return math.radians(3.0), math.radians(1.0 + len(calls))
+
+    g = _guidance(c172p, climb_limits=table)
+    flown = [g(_cmd(phi2_d=0.5), _air(alt=1000.0 + i)).gamma_rad for i in range(9)]
+    assert calls == [1000.0, 1004.0, 1008.0]
+    assert flown == pytest.approx([math.radians(2.0)] * 4 + [math.radians(3.0)] * 4
+                                  + [math.radians(4.0)])  # fmt: skip
