@@ -1,13 +1,14 @@
 # Two entry points do all set-up on a fresh machine (Python 3.11 + pip):
 #   make demo   -- venv, install, fly the paper scenario on the c172p (and its kinematic twin)
 #   make test   -- venv, install, lint, full test suite (real JSBSim, MCAP, Dask)
+#   make mutate -- mutation testing (mutmut, not in CI: slow), kill rate per module
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/demo
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench mutate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,5 +29,12 @@ test: lint
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done
 
+# MUTANTS: mutant names or globs (e.g. "nav.finish*"); empty: every module of [tool.mutmut]
+MUTANTS ?=
+mutate: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[test,parquet,mutate]"
+	nice $(BIN)/mutmut run --max-children 2 $(MUTANTS)
+	$(BIN)/python tests/mutation_report.py
+
 clean:
-	rm -rf $(VENV) out build .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) out build mutants .pytest_cache .ruff_cache .hypothesis
