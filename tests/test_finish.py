@@ -127,3 +127,62 @@ def test_v_metrics_with_and_without_reversing(paper):
     assert behind["time_reversing"] > 0.9 * behind["t_end"]
     assert behind["v_metrics"]["increase_integral"] < 1e-4
     assert behind["v_metrics"]["mean_cos_descent"] > 0.9  # it moves down the gradient backwards
+
+
+def test_alignment_holds_on_the_tolerances_themselves():
+    """Both tolerances are inclusive, in either sign (binary-exact numbers: no rounding)."""
+    f = FinishLine(heading_tolerance=0.25, gamma_tolerance=0.125)
+    assert f.aligned(0.25, 0.125) and f.aligned(-0.25, -0.125)
+    assert not f.aligned(0.25 + 1e-12, 0.0) and not f.aligned(0.0, -0.125 - 1e-12)
+    assert not f.aligned(1.0, 1.0)
+
+
+def test_finish_line_settings_as_summary_json_writes_them():
+    assert FINISH.as_dict() == {"radius": 5.0, "heading_tolerance_deg": 15.0,
+                                "gamma_tolerance_deg": 5.0, "gate_radius": 5.0,
+                                "fly_past_s": 60.0}  # fmt: skip
+    assert repr(FinishLine(heading_tolerance=math.radians(15)).as_dict()["heading_tolerance_deg"]
+                ) == "15.0"  # fmt: skip
+
+
+def test_finish_line_takes_the_scenario_keys_then_the_defaults_passed_then_its_own(paper):
+    from nav.finish import (
+        DEFAULT_CAPTURE_RADIUS,
+        DEFAULT_GAMMA_TOLERANCE_DEG,
+        DEFAULT_HEADING_TOLERANCE_DEG,
+        finish_line,
+    )
+
+    own = finish_line(paper)
+    assert own == FinishLine(DEFAULT_CAPTURE_RADIUS, math.radians(DEFAULT_HEADING_TOLERANCE_DEG),
+                             math.radians(DEFAULT_GAMMA_TOLERANCE_DEG), DEFAULT_CAPTURE_RADIUS,
+                             paper.flight.fly_past_s)  # fmt: skip
+    passed = finish_line(paper, 7.0, 0.3, 0.1)
+    assert (passed.capture_radius, passed.heading_tolerance, passed.gamma_tolerance,
+            passed.gate_radius) == (7.0, 0.3, 0.1, 7.0)  # fmt: skip
+    s = paper.with_overrides(flight={"capture_radius": 3.0, "heading_tolerance_deg": 20.0,
+                                     "gamma_tolerance_deg": 2.0, "gate_radius": 9.0,
+                                     "fly_past_s": 12.0})  # fmt: skip
+    keys = finish_line(s, 7.0, 0.3, 0.1)
+    assert keys == FinishLine(3.0, math.radians(20.0), math.radians(2.0), 9.0, 12.0)
+
+
+def test_gate_interpolates_the_course_across_180_degrees_and_needs_two_samples():
+    """Crossing x = 0 halfway between samples whose course goes 170 -> -170 deg (through
+    180, not through 0), and gamma 2 -> 4 deg: at the gate 180 deg and 3 deg."""
+    t = np.array([0.0, 1.0])
+    n = np.array([[-1.0, 0.5, 0.0, 0.0, math.radians(2), math.radians(170)],
+                  [1.0, 0.5, 0.0, 0.0, math.radians(4), math.radians(-170)]])  # fmt: skip
+    g = gate(t, n, (0, 0, 0), 0.0, FINISH)
+    assert g["t"] == pytest.approx(0.5)
+    assert abs(g["heading_error_deg"]) == pytest.approx(180.0)
+    assert g["gamma_error_deg"] == pytest.approx(3.0)
+    assert set(g) == {"t", "lateral_miss", "vertical_miss", "miss", "heading_error_deg",
+                      "gamma_error_deg", "aligned"}  # fmt: skip
+    assert gate(t[:1], n[:1], (0, 0, 0), 0.0, FINISH) is None
+    # the first crossing within the gate radius counts, a farther one before it does not
+    t3 = np.arange(4.0)
+    n3 = np.zeros((4, 6))
+    n3[:, 0] = [-1.0, 1.0, -1.0, 1.0]
+    n3[:, 1] = [9.0, 9.0, 1.0, 1.0]  # crosses 9 off, comes back, crosses 1 off
+    assert gate(t3, n3, (0, 0, 0), 0.0, FINISH)["t"] == pytest.approx(2.5)

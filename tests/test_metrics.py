@@ -172,3 +172,83 @@ def test_bank_fade_off_the_axis(paper, offset):
     assert abs(b.phi1_d) < abs(a.phi1_d)  # towards wings level
     assert b.omega1 == pytest.approx(p.k_phi[0] * (b.phi1_d - 0.3), rel=1e-12)
     assert (b.u, b.omega2, b.omega3) == (a.u, a.omega2, a.omega3)  # only the bank fades
+
+
+# --- the comparison's other sections --------------------------------------------------------
+
+
+def test_reference_feasibility_fractions_of_a_constructed_path(paper_result):
+    """Far from the target, 1 s a sample at 36 m/unit: 10 level steps of 1 unit (36 m/s),
+    10 climbing at 10 deg (beyond the c172p's 5), 8 level steps of 2 units (72 m/s, beyond
+    its 55 m/s cruise). The c172p's cruise radius is 55 / min(g tan 45 / 55, 10 deg/s) m
+    = 8.75 units; the two 10-deg bends over 1 and 1.5 units (radius 5.7 and 8.6) are
+    tighter. Fractions of the 36-unit length: steep 10, fast 16, tight 1 + 2, any 26."""
+    from dnfsim.compare.feasibility import feasibility_warning, reference_feasibility
+
+    climb = np.array([math.cos(math.radians(10)), 0.0, -math.sin(math.radians(10))])
+    steps = [np.array([1.0, 0, 0])] * 10 + [climb] * 10 + [np.array([2.0, 0, 0])] * 8
+    p = np.cumsum(np.r_[[[-100.0, 50.0, 0.0]], steps], axis=0)
+    kin = kinematic_path(paper_result, p)
+    f = reference_feasibility(kin, load_profile("c172p"), 36.0)
+    radius = 55.0 / min(9.80665 / 55.0, math.radians(10.0)) / 36.0
+    assert f["min_turn_radius"] == pytest.approx(radius, rel=1e-12)
+    assert 1.5 / math.radians(10) < radius  # the second bend is (just) too tight
+    assert f["path_length"] == pytest.approx(36.0, rel=1e-12)
+    assert f["gamma_outside_fraction"] == pytest.approx(10 / 36, rel=1e-9)
+    assert f["speed_above_cruise_fraction"] == pytest.approx(16 / 36, rel=1e-9)
+    assert f["turn_radius_below_min_fraction"] == pytest.approx(3 / 36, rel=1e-9)
+    assert f["unflyable_fraction"] == pytest.approx(26 / 36, rel=1e-9)
+    assert f["gamma_range_deg"] == pytest.approx([-7.0, 5.0])
+    assert feasibility_warning(f, "c172p") is None  # no single share above one half
+    faster = kinematic_path(paper_result, 2.0 * p)  # 72 m/s and more all along
+    g = reference_feasibility(faster, load_profile("c172p"), 36.0)
+    assert g["speed_above_cruise_fraction"] == pytest.approx(1.0, rel=1e-12)
+    assert feasibility_warning(g, "c172p") == (
+        "the kinematic reference is mostly unflyable by the c172p: "
+        "100% of its length is faster than cruise"
+    )
+    # up to the capture only: a path ending in the sphere is judged up to its first sample in it
+    into = kinematic_path(paper_result, np.c_[np.linspace(-20.0, 0.0, 21), np.zeros((21, 2))])
+    assert reference_feasibility(into, load_profile("c172p"), 36.0)["path_length"] == 15.0
+
+
+def test_start_mismatch_wraps_the_angles(paper_result):
+    from dnfsim.compare.summary import start_mismatch
+
+    a, b = np.zeros((2, 6)), np.zeros((2, 6))
+    a[0] = [0.0, 0.0, 0.0, math.radians(175), math.radians(1), math.radians(-170)]
+    b[0] = [3.0, 4.0, 0.0, math.radians(-175), math.radians(-2), math.radians(170)]
+    ka = dataclasses.replace(paper_result, t=np.arange(2.0), state=a)
+    kb = dataclasses.replace(paper_result, t=np.arange(2.0), state=b)
+    m = start_mismatch(ka, kb, 36.0)
+    assert m == pytest.approx({"position": 5.0, "bank_deg": 10.0, "gamma_deg": -3.0,
+                               "course_deg": -20.0, "position_m": 180.0})  # fmt: skip
+    assert "position_m" not in start_mismatch(ka, kb, None)
+
+
+def test_wind_statistics_crab_head_and_cross_wind(short_flight):
+    """Flying north (course 0) with the nose 4 deg right of it, in a wind blowing towards
+    the south-east (from the north-west, (-5, 3, 0) m/s): 5 m/s on the nose, 3 m/s from
+    the left."""
+    from dnfsim.compare.summary import wind_statistics
+
+    n = len(short_flight.t)
+    euler = np.zeros((n, 3))
+    euler[:, 2] = math.radians(4.0)
+    euler[: n // 2, 2] = math.radians(-2.0)  # the first half 2 deg left
+    f = dataclasses.replace(short_flight, euler_rad=euler, course_rad=np.zeros(n),
+                            wind_ned_mps=np.tile([-5.0, 3.0, 0.0], (n, 1)))  # fmt: skip
+    w = wind_statistics(f)
+    half = n // 2
+    assert w["crab_mean_abs_deg"] == pytest.approx((2.0 * half + 4.0 * (n - half)) / n)
+    assert w["crab_max_abs_deg"] == pytest.approx(4.0)
+    assert w["headwind_mean_mps"] == pytest.approx(5.0)
+    assert w["crosswind_mean_mps"] == pytest.approx(3.0)
+
+
+def test_event_matched_time_ratio():
+    from dnfsim.compare.summary import _ratio
+
+    assert _ratio({"t": 40.0}, {"t": 50.0}) == 1.25
+    assert _ratio(None, {"t": 50.0}) is None and _ratio({"t": 40.0}, None) is None
+    assert _ratio({"t": 0.0}, {"t": 50.0}) is None
