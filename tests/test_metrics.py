@@ -252,3 +252,185 @@ def test_event_matched_time_ratio():
     assert _ratio({"t": 40.0}, {"t": 50.0}) == 1.25
     assert _ratio(None, {"t": 50.0}) is None and _ratio({"t": 40.0}, None) is None
     assert _ratio({"t": 0.0}, {"t": 50.0}) is None
+
+
+# --- the flight's summary.json section: its keys and values from the arrays ---------------
+
+FLIGHT_SUMMARY_KEYS = [
+    "aircraft",
+    "altitude_change_m",
+    "autopilot",
+    "capture",
+    "closest_approach.distance",
+    "closest_approach.distance_m",
+    "closest_approach.gamma_error_deg",
+    "closest_approach.heading_error_deg",
+    "closest_approach.t",
+    "detail",
+    "environment.gusts",
+    "environment.total_wind_max_mps",
+    "environment.total_wind_mean_mps",
+    "environment.turbulence",
+    "environment.turbulence_rms_mps.down",
+    "environment.turbulence_rms_mps.east",
+    "environment.turbulence_rms_mps.north",
+    "environment.turbulence_severity",
+    "environment.turbulence_wind_20ft_mps",
+    "environment.wind_from_deg",
+    "environment.wind_ned_mps",
+    "environment.wind_speed_mps",
+    "final_distance",
+    "finish_line.fly_past_s",
+    "finish_line.gamma_tolerance_deg",
+    "finish_line.gate_radius",
+    "finish_line.heading_tolerance_deg",
+    "finish_line.radius",
+    "gate",
+    "law",
+    "max_abs_bank_deg",
+    "max_abs_beta_deg",
+    "max_alpha_deg",
+    "max_load_factor",
+    "metres_per_unit",
+    "min_clearance.boundary",
+    "min_clearance.obstacles",
+    "min_clearance_m.boundary",
+    "min_clearance_m.obstacles",
+    "min_load_factor",
+    "model",
+    "scenario",
+    "sensors.enabled",
+    "sensors.latency_s",
+    "sensors.rms_error.airspeed_mps",
+    "sensors.rms_error.bank_deg",
+    "sensors.rms_error.course_deg",
+    "sensors.rms_error.gamma_deg",
+    "sensors.rms_error.position_m",
+    "sensors.update_rate_hz",
+    "start.calibrated_airspeed_mps",
+    "start.clipped.bank",
+    "start.clipped.gamma",
+    "start.flown_bank_deg",
+    "start.flown_course_deg",
+    "start.flown_gamma_deg",
+    "start.requested_bank_deg",
+    "start.requested_gamma_deg",
+    "start.scenario_attitude_deg",
+    "start.trim_note",
+    "start.true_airspeed_mps",
+    "status",
+    "t_end",
+    "tracking.airspeed_mps.lag_s",
+    "tracking.airspeed_mps.rms_at_lag",
+    "tracking.airspeed_mps.rms_one_step",
+    "tracking.bank_deg.lag_s",
+    "tracking.bank_deg.rms_at_lag",
+    "tracking.bank_deg.rms_one_step",
+    "tracking.course_vs_law_deg.rms",
+    "tracking.gamma_deg.lag_s",
+    "tracking.gamma_deg.rms_at_lag",
+    "tracking.gamma_deg.rms_one_step",
+    "tracking.turn_rate_dps.lag_s",
+    "tracking.turn_rate_dps.rms_at_lag",
+    "tracking.turn_rate_dps.rms_one_step",
+    "translation_time.front_side",
+    "translation_time.gamma_clipped",
+    "translation_time.rate_capped",
+    "translation_time.reversing",
+    "translation_time.speed_clipped",
+    "translation_time.surface_saturated",
+    "translation_time.throttle_saturated",
+    "translations.bank",
+    "translations.front_side",
+    "translations.gamma_range_deg",
+    "translations.lateral",
+    "translations.reversing",
+    "translations.speed",
+    "translations.turn_rate_cap_rps",
+    "v_metrics.increase_integral",
+    "v_metrics.increase_s",
+    "v_metrics.increase_while_reversing_s",
+    "v_metrics.max_excursion",
+    "v_metrics.mean_cos_descent",
+]
+
+
+def flat_keys(d: dict, prefix: str = "") -> list[str]:
+    """The keys of nested dicts as dotted paths (capture and gate, None or not, as leaves)."""
+    out = []
+    for k, v in d.items():
+        leaf = not isinstance(v, dict) or k in ("capture", "gate")
+        out += [prefix + k] if leaf else flat_keys(v, f"{prefix}{k}.")
+    return out
+
+
+def test_flight_summary_keys_and_values_from_the_arrays(c172p_approach):
+    """summary.json is an interface (the batch report, plots and users read it by name):
+    its keys exactly, and its scalar values recomputed from the flight's arrays."""
+    f = c172p_approach
+    s = f.summary()
+    assert sorted(flat_keys(s)) == sorted(FLIGHT_SUMMARY_KEYS)
+    assert set(s["capture"]) == {"t", "position_error", "heading_error_deg", "gamma_error_deg",
+                                 "aligned"}  # fmt: skip
+    assert set(s["gate"]) == {"t", "lateral_miss", "vertical_miss", "miss", "heading_error_deg",
+                              "gamma_error_deg", "aligned", "miss_m"}  # fmt: skip
+    mpu = f.metres_per_unit
+    assert s["t_end"] == f.t[-1] and s["metres_per_unit"] == mpu
+    assert s["altitude_change_m"] == pytest.approx(f.geodetic[-1, 2] - f.geodetic[0, 2])
+    assert s["max_abs_bank_deg"] == pytest.approx(np.degrees(np.abs(f.euler_rad[:, 0]).max()))
+    assert s["max_alpha_deg"] == pytest.approx(np.degrees(f.alpha_rad.max()))
+    assert s["max_abs_beta_deg"] == pytest.approx(np.degrees(np.abs(f.beta_rad).max()))
+    assert s["max_load_factor"] == pytest.approx(f.load_factor.max())
+    assert s["min_load_factor"] == pytest.approx(f.load_factor.min())
+    target = np.asarray(f.scenario.target_ned)
+    assert s["final_distance"] == pytest.approx(np.linalg.norm(f.p_ned_m[-1] / mpu - target))
+    obstacles = f.clearance_obstacles.min(axis=0)
+    assert s["min_clearance"]["obstacles"] == pytest.approx(list(obstacles))
+    assert s["min_clearance_m"]["obstacles"] == pytest.approx(list(obstacles * mpu))
+    assert s["min_clearance"]["boundary"] == pytest.approx(f.clearance_boundary.min())
+    assert s["min_clearance_m"]["boundary"] == pytest.approx(f.clearance_boundary.min() * mpu)
+    assert s["closest_approach"]["distance_m"] == pytest.approx(
+        s["closest_approach"]["distance"] * mpu
+    )
+    start = s["start"]
+    assert start["flown_bank_deg"] == pytest.approx(math.degrees(f.euler_rad[0, 0]))
+    assert start["flown_gamma_deg"] == pytest.approx(math.degrees(f.gamma_rad[0]))
+    assert start["flown_course_deg"] == pytest.approx(math.degrees(f.course_rad[0]))
+    assert start["true_airspeed_mps"] == pytest.approx(f.airspeed_mps[0, 0])
+    assert start["calibrated_airspeed_mps"] == pytest.approx(f.airspeed_mps[0, 1])
+    assert start["clipped"] == {"gamma": False, "bank": False}  # a level start, wings level
+    wind = np.linalg.norm(f.wind_ned_mps, axis=1)
+    env = s["environment"]
+    assert env["total_wind_mean_mps"] == pytest.approx(wind.mean(), abs=1e-12)
+    assert env["total_wind_max_mps"] == pytest.approx(wind.max(), abs=1e-12)
+    # no sensor model: the law saw the true state (float32 rounding only)
+    assert all(v < 1e-3 for v in s["sensors"]["rms_error"].values())
+    assert s["sensors"]["enabled"] is False
+    assert s["v_metrics"] == pytest.approx(
+        v_metrics(f.t, f.law[:, 7], f.velocity, f.law[:, 8:11], f.reversing)
+    )
+
+
+def test_a_clipped_start_is_reported(c172p_approach):
+    """A start asked at 30 deg of climb and 80 deg of bank: both clipped into the envelope."""
+    s = c172p_approach.scenario.with_overrides(start={"attitude_deg": [80.0, 30.0, 0.0]},
+                                               flight={"duration": 1.0})  # fmt: skip
+    start = fly(s, load_profile("c172p")).summary()["start"]
+    assert start["clipped"] == {"gamma": True, "bank": True}
+    assert start["requested_bank_deg"] == pytest.approx(45.0)
+    assert start["scenario_attitude_deg"] == pytest.approx([80.0, 30.0, 0.0])
+    assert 0.0 < start["requested_gamma_deg"] <= 5.0
+
+
+def test_the_references_turn_rate_is_the_coordinated_turn_of_the_bank_reference(c172p_approach):
+    """In still air, wherever the bank reference is inside the bank limit: the turn-rate
+    reference is the course rate of a coordinated turn at it, chi_dot = g tan(phi) cos(gamma)
+    cos(chi - psi) / V_gh, with the aircraft's gamma, crab and horizontal ground speed."""
+    f = c172p_approach
+    ref = f.references.astype(float)
+    inside = np.abs(ref[:, 2]) < f.profile.envelope.max_bank_rad - 1e-4
+    v_gh = np.hypot(f.v_ned_mps[:, 0], f.v_ned_mps[:, 1]).astype(float)
+    crab = np.cos(f.course_rad.astype(float) - f.euler_rad[:, 2])
+    expected = 9.80665 * np.tan(ref[:, 2]) * np.cos(f.gamma_rad.astype(float)) * crab / v_gh
+    assert inside.sum() > 0.5 * len(f.t)
+    np.testing.assert_allclose(ref[inside, 4], expected[inside], rtol=2e-4, atol=1e-6)
