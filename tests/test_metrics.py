@@ -434,3 +434,56 @@ def test_the_references_turn_rate_is_the_coordinated_turn_of_the_bank_reference(
     expected = 9.80665 * np.tan(ref[:, 2]) * np.cos(f.gamma_rad.astype(float)) * crab / v_gh
     assert inside.sum() > 0.5 * len(f.t)
     np.testing.assert_allclose(ref[inside, 4], expected[inside], rtol=2e-4, atol=1e-6)
+
+
+KINEMATIC_SUMMARY_KEYS = {
+    "scenario", "model", "law", "status", "detail", "t_end", "finish_line", "capture", "gate",
+    "closest_approach", "converged", "final_position_error", "final_attitude_error_deg",
+    "min_clearance", "v_metrics", "path_length", "max_abs_body_yaw_rate", "time_reversing",
+    "bank_against_turn", "time_speed_capped", "samples", "wind_units", "control",
+}  # fmt: skip
+
+
+def test_kinematic_summary_keys_and_values_from_the_arrays(paper_result):
+    r = paper_result
+    s = r.summary()
+    assert set(s) == KINEMATIC_SUMMARY_KEYS
+    dt = np.diff(r.t)
+    u = r.inputs[:-1, 0]
+    assert s["samples"] == len(r.t) and s["t_end"] == r.t[-1]
+    assert s["path_length"] == pytest.approx(
+        sum(math.dist(a, b) for a, b in zip(r.state[:-1, :3], r.state[1:, :3], strict=True))
+    )
+    assert s["time_reversing"] == pytest.approx(dt[u < 0].sum()) and s["time_reversing"] > 0
+    capped = dt[np.abs(r.u_raw[:-1]) > np.abs(u) + 1e-12].sum()
+    assert s["time_speed_capped"] == pytest.approx(capped) and 0 < capped < r.t[-1]
+    assert s["final_position_error"] == pytest.approx(np.linalg.norm(r.state[-1, :3]))
+    assert s["final_attitude_error_deg"] == pytest.approx(np.degrees(r.state[-1, 3:]), abs=1e-12)
+    assert s["min_clearance"]["obstacles"] == pytest.approx(list(r.clearance_obstacles.min(axis=0)))
+    assert s["min_clearance"]["boundary"] == pytest.approx(r.clearance_boundary.min())
+    assert s["control"] == {"bank_law": "faded", "u_max": 20.0, "k_u": r.scenario.control.k_u,
+                            "rate_hz": 50.0}  # fmt: skip
+    assert s["converged"] == {"converged": True, "t": r.t[-1]}
+    assert s["wind_units"] == [0.0, 0.0, 0.0] and s["model"] == "kinematic"
+
+
+def test_kinematic_outcome_sentences(paper, paper_result):
+    cap = paper_result.summary()["capture"]
+    assert paper_result.detail == (
+        f"entered the 5-unit sphere at t = {cap['t']:.2f} s with heading error "
+        f"{cap['heading_error_deg']:.1f} deg, gamma {cap['gamma_error_deg']:.1f} deg; converged "
+        f"(paper's six states) at t = {paper_result.t[-1]:.2f} s"
+    )
+    short = nav.simulate(paper.with_overrides(simulation={"duration": 10.0}))
+    ca = short.summary()["closest_approach"]
+    e = np.degrees(short.attitude_error[-1])
+    assert short.detail == (
+        f"never within the 5-unit capture sphere: closest {ca['distance']:.3g} units at "
+        f"t = {ca['t']:.1f} s; not converged at t = 10.0 s: position error "
+        f"{short.position_error[-1]:.3g}, attitude errors [{e[0]:.1f}, {e[1]:.1f}, "
+        f"{e[2]:.1f}] deg"
+    )
+    still = nav.simulate(paper.with_overrides(simulation={"duration": 2.0}),
+                         law=lambda n: nav.Command(*([0.0] * 14)))  # fmt: skip
+    assert still.detail.startswith("the vehicle did not move (path shorter than ")
+    assert "in 2 s: the law's speed is 0 units/s at the start, |grad V| = 0)" in still.detail
