@@ -185,3 +185,17 @@ def test_climb_table_is_looked_up_every_0_2_s_and_held_between(c172p):
     assert calls == [1000.0, 1004.0, 1008.0]
     assert flown == pytest.approx([math.radians(2.0)] * 4 + [math.radians(3.0)] * 4
                                   + [math.radians(4.0)])  # fmt: skip
+
+
+def test_climb_table_at_a_slow_guidance_rate_is_read_at_every_call(c172p):
+    """At 4 Hz (0.25 s, longer than the 0.2 s period) every call reads the table."""
+    calls = []
+
+    def table(cas, bank, alt):
+        calls.append(alt)
+        return math.radians(3.0), math.radians(1.0)
+
+    g = Guidance(GuidanceSettings(limits_of(c172p), MPU, 1.0, 0.25, climb_limits=table))
+    for i in range(3):
+        g(_cmd(phi2_d=0.5), _air(alt=1000.0 + i))
+    assert calls == [1000.0, 1001.0, 1002.0]

@@ -36,6 +36,17 @@ def test_paper_bank_makes_body_yaw_rate_zero():
         assert abs(r) < 1e-12
 
 
+def test_body_rates_are_j2_inverse_times_the_euler_rates():
+    """Section IV-A's J_2^-1 written out, at attitudes and rates that separate every term."""
+    rng = np.random.default_rng(5)
+    n2 = rng.uniform(-1.2, 1.2, (20, 3))
+    w = rng.normal(size=(20, 3))
+    for a, b, got in zip(n2, w, nav.body_rates(n2, w), strict=True):
+        s1, c1, s2, c2 = math.sin(a[0]), math.cos(a[0]), math.sin(a[1]), math.cos(a[1])
+        j2_inv = np.array([[1.0, 0.0, -s2], [0.0, c1, c2 * s1], [0.0, -s1, c2 * c1]])
+        np.testing.assert_allclose(got, j2_inv @ b, rtol=1e-12, atol=1e-15)
+
+
 def test_wrap_angle_range():
     assert wrap_angle(-math.pi) == math.pi
     assert wrap_angle(3 * math.pi) == math.pi

@@ -465,6 +465,16 @@ def test_kinematic_summary_keys_and_values_from_the_arrays(paper_result):
                             "rate_hz": 50.0}  # fmt: skip
     assert s["converged"] == {"converged": True, "t": r.t[-1]}
     assert s["wind_units"] == [0.0, 0.0, 0.0] and s["model"] == "kinematic"
+    assert dataclasses.replace(r, law_name="").summary()["law"] == "dnf"  # the scenario's
+    assert dataclasses.replace(r, law_name="mine").summary()["law"] == "mine"
+
+
+def test_frechet_resolution_follows_the_longer_path(paper_result):
+    """The Frechet resampling is the longer path's length / 2000: a 50-unit reference of one
+    segment against a 100-unit flight of 1-unit segments, both resampled at 0.05."""
+    ref = kinematic_path(paper_result, np.array([[0.0, 0, 0], [50.0, 0, 0]]))
+    flown = kinematic_path(paper_result, np.c_[np.linspace(0, 100, 101), np.zeros((101, 2))])
+    assert path_comparison(ref, flown, None)["frechet_resolution"] == pytest.approx(0.05)
 
 
 def test_kinematic_outcome_sentences(paper, paper_result):
