@@ -107,3 +107,47 @@ def test_the_paper_bank_points_the_down_axis_at_the_turn_centre(paper):
     flipped = coordinated.bank_against_turn()
     assert flipped["turning_time"] == turn["turning_time"]
     assert flipped["share_against"] == pytest.approx(1.0 - turn["share_against"], abs=0.01)
+
+
+def test_a_users_law_is_checked_and_completed_into_a_command():
+    """checked_law: the rates of eq. (4b) with the scenario's gains, x along the target
+    axis, u_raw = u, backwards as 0/1; a raise, a wrong shape, a non-number or a non-finite
+    command is one LawError naming the law."""
+    from nav.law import LawError, LawOutput, checked_law
+
+    psi = math.radians(30.0)
+    law = checked_law(lambda n: LawOutput(2.0, 0.5, -0.25, 3.0, 0.4, 1.0, 2.0, 3.0, True),
+                      "mine", (1.0, 2.0, 4.0), (1.0, 2.0, 3.0), psi)  # fmt: skip
+    n = (4.0, 6.0, 0.0, 0.1, 0.2, -3.0)
+    c = law(n)
+    assert c == nav.Command(
+        2.0, 1.0 * (0.5 - 0.1), 2.0 * (-0.25 - 0.2), 4.0 * wrap_angle(3.0 + 3.0),
+        0.5, -0.25, 3.0, 0.4, 1.0, 2.0, 3.0,
+        3.0 * math.cos(psi) + 4.0 * math.sin(psi), 2.0, 1.0,
+    )  # fmt: skip
+    assert math.isnan(checked_law(lambda n: (1, 0, 0, 0), "m", (1, 1, 1), (0, 0, 0), 0.0)(n).v)
+    assert checked_law(lambda n: (1, 0, 0, 0), "m", (1, 1, 1), (0, 0, 0), 0.0)(n).backwards == 0.0
+
+    def bad(out):
+        return checked_law(lambda n: out() if callable(out) else out, "mine", (1, 1, 1),
+                           (0, 0, 0), 0.0)  # fmt: skip
+
+    raised = r"^law mine: raised at n = \[4.0, 6.0, 0.0, 0.1, 0.2, -3.0\]: ZeroDivisionError: "
+    with pytest.raises(LawError, match=raised + "division by zero$"):
+        bad(lambda: 1 / 0)(n)
+    with pytest.raises(LawError, match=r"^law mine: returned \(1, 2\): expected \(u, phi1_d, "):
+        bad((1, 2))(n)
+    with pytest.raises(LawError, match=r"^law mine: returned \(1, 'a', 0, 0\): not numbers$"):
+        bad((1, "a", 0, 0))(n)
+    with pytest.raises(LawError, match=r"not numbers"):
+        bad((True, 0, 0, 0))(n)
+    with pytest.raises(LawError, match=r"^law mine: returned a non-finite command \(1, 0, inf"):
+        bad((1, 0, math.inf, 0))(n)
+
+
+def test_body_axes_are_the_unit_vectors_of_elevation_and_azimuth():
+    from nav.kinematics import body_axes
+
+    axes = body_axes(np.array([0.0, math.pi / 6, -math.pi / 2]), np.array([math.pi / 2, 0.0, 1.0]))
+    np.testing.assert_allclose(axes, [[0.0, 1.0, 0.0], [math.sqrt(3) / 2, 0.0, -0.5],
+                                      [0.0, 0.0, 1.0]], atol=1e-15)  # fmt: skip

@@ -497,3 +497,65 @@ def test_kinematic_outcome_sentences(paper, paper_result):
                          law=lambda n: nav.Command(*([0.0] * 14)))  # fmt: skip
     assert still.detail.startswith("the vehicle did not move (path shorter than ")
     assert "in 2 s: the law's speed is 0 units/s at the start, |grad V| = 0)" in still.detail
+
+
+def test_the_comparison_section_is_made_of_the_two_summaries(c172p_approach):
+    from dnfsim.compare import closed_loop_summary, compare
+    from dnfsim.compare.feasibility import reference_feasibility
+    from dnfsim.compare.summary import start_mismatch, wind_statistics
+
+    f = c172p_approach
+    kin = nav.simulate(f.scenario)
+    ks, fs = kin.summary(), f.summary()
+    c = compare(kin, f)
+    paths = path_comparison(kin, f, f.metres_per_unit)
+    assert {k: c[k] for k in paths} == paths
+    assert c["status"] == {"kinematic": kin.status, "jsbsim": f.status}
+    assert c["max_altitude_below_kinematic_m"] == paths["max_below_reference_m"]
+    assert c["capture_time_ratio"] == pytest.approx(fs["capture"]["t"] / ks["capture"]["t"])
+    assert c["gate_time_ratio"] == (
+        None if ks["gate"] is None or fs["gate"] is None else fs["gate"]["t"] / ks["gate"]["t"]
+    )
+    assert c["capture"] == {"kinematic": ks["capture"], "jsbsim": fs["capture"]}
+    assert c["gate"] == {"kinematic": ks["gate"], "jsbsim": fs["gate"]}
+    assert c["kinematic_converged"] == ks["converged"]
+    lowest = {name: min(s["min_clearance"]["obstacles"] + [s["min_clearance"]["boundary"]])
+              for name, s in (("kinematic", ks), ("jsbsim", fs))}  # fmt: skip
+    assert c["min_clearance"] == lowest
+    assert c["v_metrics"] == {"kinematic": ks["v_metrics"], "jsbsim": fs["v_metrics"]}
+    assert c["reference_feasibility"] == reference_feasibility(kin, f.profile, f.metres_per_unit)
+    assert c["start_mismatch"] == start_mismatch(kin, f, f.metres_per_unit)
+    assert c["wind"] == wind_statistics(f)
+    for key in ("tracking", "translation_time", "max_abs_beta_deg", "max_load_factor"):
+        assert c[key] == fs[key], key
+    whole = closed_loop_summary(kin, f)
+    assert whole == {"scenario": "c172p-approach", "kinematic": ks, "jsbsim": fs,
+                     "comparison": c}  # fmt: skip
+    drift = dataclasses.replace(kin, model="kinematic_drift")
+    with_drift = closed_loop_summary(kin, f, drift)
+    assert with_drift["kinematic_drift"] == drift.summary()
+    assert with_drift["comparison_drift"] == compare(drift, f) | {
+        "vs_still_air_twin": path_comparison(kin, drift, f.metres_per_unit)
+    }
+
+
+def test_an_observers_rows_are_the_results_rows():
+    """What a log streams (observer blocks through clearances and flight_row) is, row for
+    row, the flight's result."""
+    from fdm_bridge.flight import P_NED, clearances, flight_row
+
+    s = nav.load_scenario(SCENARIOS / "c172p-approach.toml").with_overrides(
+        flight={"duration": 2.0}
+    )
+    blocks: list[np.ndarray] = []
+    f = fly(s, load_profile("c172p"), observer=blocks.append)
+    samples = np.concatenate(blocks)
+    assert len(samples) == len(f.t) == 41
+    obs, bound = clearances(s, f.metres_per_unit, samples[:, P_NED])
+    for i in (0, 1, 20, 40):
+        row = flight_row(samples[i], obs[i], bound[i])
+        assert set(row) == {name for name in vars(f) if isinstance(getattr(f, name), np.ndarray)
+                            } - {"t"}  # fmt: skip
+        for name, value in row.items():
+            want = np.asarray(getattr(f, name)[i], dtype=float)
+            np.testing.assert_array_equal(np.asarray(value, dtype=float), want, name)
