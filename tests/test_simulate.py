@@ -161,3 +161,54 @@ def test_chord_clearances_equal_the_scalar_ones_bit_for_bit():
     radii_sum = list(rng.uniform(1, 20, 4))
     scalar = [segment_clearances(p, q, centers, radii_sum) for p, q in zip(a, b, strict=True)]
     assert np.array_equal(chord_clearances(a, b, centers, radii_sum), np.array(scalar))
+
+
+def _straight(speed: float):
+    def law(n):
+        return nav.Command(speed, 0.0, 0.0, 0.0, 0.0, n[4], n[5], *([float("nan")] * 5), speed,
+                           0.0)  # fmt: skip
+
+    return law
+
+
+def test_a_drifting_run_adds_the_wind_to_every_step(paper):
+    """The air-mass model: a straight run at 1 unit/s North with a wind of (0, 0.5, 0.25)
+    units/s moves by (1, 0.5, 0.25) units a second (and keeps its heading)."""
+    s = paper.with_overrides(start={"position": [-100.0, 0.0, 0.0], "attitude_deg": [0, 0, 0]},
+                             simulation={"duration": 4.0})  # fmt: skip
+    r = nav.simulate(s, law=_straight(1.0), wind_units=(0.0, 0.5, 0.25))
+    np.testing.assert_allclose(r.state[-1, :3], [-96.0, 2.0, 1.0], atol=1e-9)
+    assert r.wind_units == (0.0, 0.5, 0.25)
+    np.testing.assert_allclose(r.velocity[0], [1.0, 0.5, 0.25], atol=1e-12)
+
+
+def test_touching_the_boundary_exactly_is_a_collision(paper):
+    """Binary-exact steps of 0.25 units end exactly on the boundary (r_world - r = 148):
+    clearance 0 is a collision."""
+    s = paper.with_overrides(start={"position": [146.0, 0.0, 0.0], "attitude_deg": [0, 0, 0]})
+    r = nav.simulate(s, law=_straight(12.5))
+    assert (r.status, r.detail) == ("collision", "boundary")
+    assert r.state[-1, 0] == 148.0 and r.clearance_boundary[-1] == 0.0 and len(r.t) == 9
+
+
+def test_a_collision_with_sensors_records_what_the_law_saw(paper):
+    from nav.sensors import Sensors
+
+    s = paper.with_overrides(control={"law": "pure-pursuit"},
+                             sensors={"position_sigma_m": 1.0, "seed": 3})  # fmt: skip
+    r = nav.simulate(s, sensors=Sensors(s.sensors, 1.0 / s.control.rate_hz, 36.0, 3))
+    assert r.status == "collision" and r.detail.startswith("obstacles[")
+    assert r.law_name == "pure-pursuit"
+    assert nav.simulate(paper).law_name == "dnf"
+
+
+def test_the_result_keeps_the_laws_desired_angles(paper_result):
+    """phi_d is the command's (phi1_d, phi2_d, phi3_d); eq. (4b)'s rates come from it."""
+    r = paper_result
+    k1, k2, k3 = r.scenario.control.k_phi
+    wrap = nav.wrap_angle
+    for i in (0, 100, 1000):
+        n, w = r.state[i], r.inputs[i]
+        assert w[1] == pytest.approx(k1 * wrap(r.phi_d[i, 0] - n[3]), abs=1e-12)
+        assert w[2] == pytest.approx(k2 * wrap(r.phi_d[i, 1] - n[4]), abs=1e-12)
+        assert w[3] == pytest.approx(k3 * wrap(r.phi_d[i, 2] - n[5]), abs=1e-12)
