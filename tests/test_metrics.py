@@ -559,3 +559,18 @@ def test_an_observers_rows_are_the_results_rows():
         for name, value in row.items():
             want = np.asarray(getattr(f, name)[i], dtype=float)
             np.testing.assert_array_equal(np.asarray(value, dtype=float), want, name)
+
+
+def test_a_gust_is_flown_with_its_ramp_hold_and_decay():
+    """A 4 m/s 1-cosine updraft at t = 1 s: ramp 0.5 s, hold 1 s, decay 0.5 s, in the
+    flight's total wind (no turbulence): 0 before, -4 m/s down in the hold, 0 after."""
+    s = nav.load_scenario(SCENARIOS / "c172p-approach.toml").with_overrides(
+        environment={"gusts": [{"start_s": 1.0, "ramp_s": 0.5, "hold_s": 1.0, "decay_s": 0.5,
+                                "magnitude_mps": 4.0, "direction": [0.0, 0.0, -1.0]}]},
+        flight={"duration": 4.0},
+    )  # fmt: skip
+    f = fly(s, load_profile("c172p"))
+    t, down = f.t, f.wind_ned_mps[:, 2]
+    np.testing.assert_allclose(down[t < 0.95], 0.0, atol=1e-6)
+    np.testing.assert_allclose(down[(t > 1.6) & (t < 2.4)], -4.0, atol=0.05)
+    np.testing.assert_allclose(down[t > 3.1], 0.0, atol=1e-6)
