@@ -574,3 +574,29 @@ def test_a_gust_is_flown_with_its_ramp_hold_and_decay():
     np.testing.assert_allclose(down[t < 0.95], 0.0, atol=1e-6)
     np.testing.assert_allclose(down[(t > 1.6) & (t < 2.4)], -4.0, atol=0.05)
     np.testing.assert_allclose(down[t > 3.1], 0.0, atol=1e-6)
+
+
+def test_the_gamma_clip_is_the_climb_tables_at_the_flown_airspeed_bank_and_altitude(
+    c172p_approach,
+):
+    """TECS with the c172p's measured climb table: at each table lookup (every 4th sample,
+    5 Hz) the clipped gamma reference is the table's limit at that sample's calibrated
+    airspeed, bank and altitude (held until the next lookup)."""
+    from fdm_bridge.flight import climb_limits_of, geo_reference
+
+    f = c172p_approach
+    assert f.autopilot == "tecs" and f.profile.climb_table is not None
+    limits = climb_limits_of(f.profile, "tecs")
+    h_ref = geo_reference(f.scenario, f.profile, f.metres_per_unit).h_m
+    clipped = f.flags[:, FLIGHT_FLAGS.index("gamma_clipped")]
+    checked = banked = 0
+    for i in range(0, len(f.t), 4):
+        down, up = limits(max(float(f.airspeed_mps[i, 1]), 1.0), float(f.euler_rad[i, 0]),
+                          h_ref - float(f.p_ned_m[i, 2]))  # fmt: skip
+        for j in range(i, min(i + 4, len(f.t))):
+            if clipped[j]:
+                gamma = float(f.references[j, 1])
+                assert min(abs(gamma - up), abs(gamma + down)) < 2e-4, (j, gamma, down, up)
+                checked += 1
+                banked += abs(f.euler_rad[i, 0]) > math.radians(20.0)
+    assert checked > 100 and banked > 10
