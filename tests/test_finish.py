@@ -186,3 +186,18 @@ def test_gate_interpolates_the_course_across_180_degrees_and_needs_two_samples()
     n3[:, 0] = [-1.0, 1.0, -1.0, 1.0]
     n3[:, 1] = [9.0, 9.0, 1.0, 1.0]  # crosses 9 off, comes back, crosses 1 off
     assert gate(t3, n3, (0, 0, 0), 0.0, FINISH)["t"] == pytest.approx(2.5)
+
+
+def test_v_metrics_skip_samples_without_a_direction():
+    """A sample at rest and one with a zero gradient have no descent cosine: the mean is
+    over the others; with none left it is 0."""
+    t = np.arange(5.0)
+    v = np.array([0.5, 0.4, 0.3, 0.2, 0.1])
+    velocity = np.array([[1.0, 0, 0], [0, 0, 0], [1.0, 0, 0], [1.0, 0, 0], [1.0, 0, 0]])
+    grad = np.array([[-1.0, 0, 0], [-1.0, 0, 0], [0, 0, 0], [-1.0, 0, 0], [-1.0, 0, 0]])
+    still = np.zeros(5, dtype=bool)
+    assert v_metrics(t, v, velocity, grad, still)["mean_cos_descent"] == 1.0
+    grad[3] = [0.0, -1.0, 0.0]  # across the gradient for 1 s of the 2 s counted
+    assert v_metrics(t, v, velocity, grad, still)["mean_cos_descent"] == pytest.approx(0.5)
+    m = v_metrics(t, v, np.zeros((5, 3)), grad, still)
+    assert m["mean_cos_descent"] == 0.0 and m["increase_s"] == 0.0

@@ -151,3 +151,21 @@ def test_body_axes_are_the_unit_vectors_of_elevation_and_azimuth():
     axes = body_axes(np.array([0.0, math.pi / 6, -math.pi / 2]), np.array([math.pi / 2, 0.0, 1.0]))
     np.testing.assert_allclose(axes, [[0.0, 1.0, 0.0], [math.sqrt(3) / 2, 0.0, -0.5],
                                       [0.0, 0.0, 1.0]], atol=1e-15)  # fmt: skip
+
+
+def test_unknown_law_names_are_one_line_errors_listing_the_builtins():
+    from nav.law import BUILTIN, LawError, check_law_name
+
+    assert check_law_name("dnf", "x") == "dnf"
+    assert check_law_name("my.py:law", "x", allow_files=True) == "my.py:law"
+    builtin = ", ".join(BUILTIN)
+    assert "pure-pursuit" in BUILTIN and len(BUILTIN) >= 2
+    with pytest.raises(LawError) as err:
+        check_law_name("my.py:law", "control.law")
+    own = "your own FILE.py:OBJECT only with --law on the command line"
+    assert str(err.value) == f"control.law: unknown law 'my.py:law' (built-in: {builtin}; {own})"
+    with pytest.raises(LawError) as err:
+        check_law_name("nope", "--law", allow_files=True)
+    assert str(err.value) == (
+        f"--law: unknown law 'nope' (built-in: {builtin}; FILE.py:OBJECT for your own)"
+    )

@@ -361,3 +361,12 @@ def test_no_flight_ends_on_a_status_it_did_not_reach(near_flight):
     assert r.clearance_boundary.min() > 0.0
     assert r.alpha_rad.max() <= env.max_alpha_rad and r.h_agl_m.min() > 0.0
     assert env.min_load_factor <= r.load_factor.min() <= r.load_factor.max() <= env.max_load_factor
+
+
+def test_a_calm_wind_has_no_negative_zeros():
+    """summary.json must not read -0.0: a calm wind from the north is (0, 0, 0) exactly."""
+    from nav.environment import wind_from_meteorological
+
+    assert [math.copysign(1.0, w) for w in wind_from_meteorological(0.0, 0.0, -0.0)] == [1.0] * 3
+    north = wind_from_meteorological(10.0, 0.0)
+    assert north == pytest.approx((-10.0, 0.0, 0.0), abs=1e-12)
