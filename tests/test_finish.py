@@ -201,3 +201,10 @@ def test_v_metrics_skip_samples_without_a_direction():
     assert v_metrics(t, v, velocity, grad, still)["mean_cos_descent"] == pytest.approx(0.5)
     m = v_metrics(t, v, np.zeros((5, 3)), grad, still)
     assert m["mean_cos_descent"] == 0.0 and m["increase_s"] == 0.0
+
+
+def test_closest_approach_keys_and_errors():
+    t, n = _straight(3.0, 4.0, heading_deg=-20.0, gamma_deg=2.0)
+    assert closest_approach(t, n, (0, 0, 0), 0.0) == pytest.approx(
+        {"distance": 5.0, "t": 20.0, "heading_error_deg": -20.0, "gamma_error_deg": 2.0}
+    )

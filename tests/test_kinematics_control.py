@@ -169,3 +169,29 @@ def test_unknown_law_names_are_one_line_errors_listing_the_builtins():
     assert str(err.value) == (
         f"--law: unknown law 'nope' (built-in: {builtin}; FILE.py:OBJECT for your own)"
     )
+
+
+@pytest.mark.parametrize("x", [-30.0, 30.0], ids=["behind", "in-front"])
+def test_desired_angles_follow_the_gradient_with_the_sign_of_x(paper, x):
+    """Eq. (4b): phi3_d = atan2(s V_y, s V_x), phi2_d = atan2(-s V_z, |(V_x, V_y)|) with
+    s = sgn(x): behind the target the vehicle points down the gradient, in front of it
+    along it (and flags ``backwards``)."""
+    law, _ = _controller(paper)
+    n = (x, 12.0, -7.0, 0.2, 0.1, 0.3)
+    c = law(n)
+    s = 1.0 if x >= 0 else -1.0
+    assert c.x_along == x and c.backwards == (1.0 if s > 0 else 0.0)
+    assert c.phi3_d == pytest.approx(math.atan2(s * c.v_y, s * c.v_x), rel=1e-12)
+    assert c.phi2_d == pytest.approx(math.atan2(-s * c.v_z, math.hypot(c.v_x, c.v_y)), rel=1e-12)
+    assert c.v_z != 0.0 and c.phi2_d != 0.0
+    assert c.omega2 == pytest.approx(wrap_angle(c.phi2_d - 0.1), rel=1e-12)
+    assert c.omega3 == pytest.approx(wrap_angle(c.phi3_d - 0.3), rel=1e-12)
+
+
+def test_controller_keeps_its_parameters_and_refuses_an_unknown_bank_law(paper):
+    law, s = _controller(paper)
+    assert law.params is s.control
+    bad = dataclasses.replace(s.control, bank_law="sideways")
+    with pytest.raises(ValueError, match=r"^bank_law: must be one of \('faded', 'paper'\), got "
+                                         r"'sideways'$"):  # fmt: skip
+        nav.Controller(law.nf, bad)

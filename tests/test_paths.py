@@ -399,3 +399,13 @@ def test_aligned_time_against_dense_sampling(p, q, shift, seed):
         w[1:-1:2], w[2:-1:2] = 4.0, 2.0
         rms = math.sqrt(float(np.sum(w * err**2)) / (3.0 * (len(t) - 1)))
         assert dev.rms == pytest.approx(rms, rel=1e-3, abs=1e-6)
+
+
+def test_bad_inputs_name_the_argument():
+    good = np.zeros((2, 3))
+    with pytest.raises(ValueError, match=r"^p_ref: expected an \(N, D\) array"):
+        path_metrics([0.0], np.zeros(3), [0.0, 1.0], good)
+    with pytest.raises(ValueError, match=r"^p_flown: non-finite coordinates$"):
+        path_metrics([0.0, 1.0], good, [0.0, 1.0], np.full((2, 3), np.nan))
+    with pytest.raises(ValueError, match=r"^t_flown: expected shape \(2,\) like its path"):
+        path_metrics([0.0, 1.0], good, [0.0], good)
