@@ -21,12 +21,20 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 
 
-@pytest.fixture(scope="session")
+def shared(fixture_name: str, config: pytest.Config) -> str:
+    """The scope of a fixture that computes something: shared by the session, except while
+    mutmut traces which tests reach which function (``make mutate``): a cached fixture
+    would credit its calls to the first test using it only, and every other test using it
+    would not be run against the mutants of the functions it reaches."""
+    return "function" if os.environ.get("MUTANT_UNDER_TEST") == "stats" else "session"
+
+
+@pytest.fixture(scope=shared)
 def paper() -> nav.Scenario:
     return nav.load_scenario(SCENARIOS / "paper.toml")
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope=shared)
 def paper_result(paper) -> nav.KinematicResult:
     return nav.simulate(paper)
 

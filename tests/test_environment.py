@@ -16,13 +16,13 @@ from fdm_bridge.flight import fly
 from nav.environment import JSBSIM_SEED_RANGE, derive_seed, wind_from_meteorological
 from nav.law import LawOutput, checked_law
 from nav.sensors import SensorParams, Sensors
-from tests.conftest import ROOT, SCENARIOS
+from tests.conftest import ROOT, SCENARIOS, shared
 
 FPS = 0.3048
 MILSPEC_SIGMA_MPS = {3: 7.18 * FPS, 4: 10.44 * FPS}  # MIL-F-8785C, above 2000 ft
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared)
 def approach():
     return nav.load_scenario(SCENARIOS / "c172p-approach.toml")
 

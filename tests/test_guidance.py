@@ -10,11 +10,12 @@ import nav
 from fdm_bridge import load_profile
 from fdm_bridge.flight import limits_of
 from fdm_bridge.guidance import G0_MPS2, AirState, Guidance, GuidanceSettings
+from tests.conftest import shared
 
 MPU, DT = 36.0, 0.05
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared)
 def c172p():
     return load_profile("c172p")
 

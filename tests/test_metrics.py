@@ -20,7 +20,7 @@ from fdm_bridge.flight_result import FLIGHT_FLAGS
 from nav.control import Controller, ControlParams
 from nav.navfun import DipolarNavigationFunction
 from nav.vmetrics import REL_TOL, v_metrics
-from tests.conftest import SCENARIOS
+from tests.conftest import SCENARIOS, shared
 
 
 def kinematic_path(template: nav.KinematicResult, p: np.ndarray) -> nav.KinematicResult:
@@ -68,7 +68,7 @@ def test_cross_track_rms_max_and_height_below(paper_result, samples):
 # --- tracking and translation times: which sample is compared with which --------------------
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared)
 def short_flight():
     """A real 3 s flight (61 samples, 0.05 s apart) whose arrays the tests below replace."""
     s = nav.load_scenario(SCENARIOS / "c172p-approach.toml").with_overrides(
@@ -125,7 +125,7 @@ def test_translation_time_of_a_real_flight_recomputed_from_its_columns(c172p_app
     assert times["throttle_saturated"] == pytest.approx(float(dt[saturated[:-1]].sum()))
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared)
 def c172p_approach():
     return fly(nav.load_scenario(SCENARIOS / "c172p-approach.toml"), load_profile("c172p"))
 

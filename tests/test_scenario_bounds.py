@@ -4,12 +4,12 @@ file, the key, the bound and the value; each value on the closed side of a bound
 import pytest
 
 import nav
-from tests.conftest import SCENARIOS
+from tests.conftest import SCENARIOS, shared
 
 WHERE = str(SCENARIOS / "paper.toml")
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared)
 def base() -> nav.Scenario:
     return nav.load_scenario(SCENARIOS / "paper.toml")
 

@@ -28,17 +28,17 @@ from fdm_bridge.flight import fly, metres_per_unit, vehicle_limits
 from fdm_bridge.flight_result import FLIGHT_STATUSES
 from nav.law import make_law
 from nav.result import STATUSES
-from tests.conftest import SCENARIOS
+from tests.conftest import SCENARIOS, shared
 
 NAN = math.nan
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared)
 def c172p():
     return load_profile("c172p")
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared)
 def near(c172p) -> nav.Scenario:
     """25 units behind the target, 2 units to the side and 1 below, no obstacles: arrives
     in ~15 s, climbing."""
@@ -93,7 +93,7 @@ def test_every_status_is_listed_once():
 # --- the kinematic twin ---------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared)
 def kinematic_errors(paper_result) -> tuple[float, float]:
     assert paper_result.summary()["capture"] is not None
     heading, gamma = capture_errors(paper_result)
@@ -236,7 +236,7 @@ def test_rung_timeout(rung, near, c172p):
 # --- the JSBSim flight ----------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared)
 def near_flight(near, c172p):
     return fly(near, c172p)
 
