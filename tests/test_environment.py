@@ -268,3 +268,37 @@ def test_wind_spellings_agree():
     assert b.environment.wind_ned_mps == a.environment.wind_ned_mps
     assert b.environment.wind_from_deg == pytest.approx(135.0)
     assert "wind_speed_mps" not in b.to_dict()["environment"]  # the override replaced it
+
+
+def test_sensors_add_the_seeded_noise_and_biases_and_hold_the_fix():
+    """The sensor model in closed form: truth + bias + row i of the seeded normal draws
+    times the sigmas; the position is a fix taken every 1 / update_rate_hz = 0.25 s."""
+    params = SensorParams(position_sigma_m=3.0, attitude_sigma_deg=1.0, course_sigma_deg=2.0,
+                          airspeed_sigma_mps=0.5, position_bias_m=(1.0, 2.0, 3.0),
+                          attitude_bias_deg=(4.0, 5.0), course_bias_deg=6.0,
+                          airspeed_bias_mps=0.7, update_rate_hz=4.0)  # fmt: skip
+    sensors = Sensors(params, 0.05, 36.0, 9)
+    sigma = np.array([3.0 / 36] * 3 + [math.radians(1.0)] * 2 + [math.radians(2.0), 0.5])
+    bias = np.array([1 / 36, 2 / 36, 3 / 36, *np.radians([4.0, 5.0, 6.0]), 0.7])
+    rows = np.random.default_rng(9).standard_normal((1024, 7)) * sigma
+    fix = None
+    for i in range(8):
+        t = i * 0.05
+        truth = np.array([i, 2.0 * i, -i, 0.1 * i, 0.01, 0.2, 50.0 + i])
+        seen = np.array(sensors(t, tuple(truth)))
+        expected = truth + bias + rows[i]
+        if i in (0, 5):  # fixes at t = 0 and 0.25 s
+            fix = expected[:3]
+        np.testing.assert_allclose(seen[3:], expected[3:], rtol=1e-12)
+        np.testing.assert_allclose(seen[:3], fix, rtol=1e-12)
+
+
+def test_derived_seeds_are_the_seed_sequence_of_the_scenario_seed_and_the_stream():
+    from nav.environment import JSBSIM_SEED_RANGE, derive_seed
+
+    lo, hi = JSBSIM_SEED_RANGE
+    for seed, stream in [(None, "turbulence"), (7, "turbulence"), (7, "sensors"), (2**40, "x")]:
+        tag = int.from_bytes(stream.encode(), "little")
+        state = np.random.SeedSequence([seed or 0, tag]).generate_state(1)[0]
+        assert derive_seed(seed, stream) == int(state) % (hi - lo + 1) + lo
+    assert derive_seed(None, "sensors") == derive_seed(0, "sensors")

@@ -61,6 +61,9 @@ def test_speed_translation(c172p):
     cruise = 1.2 * env.cruise_airspeed_mps
     r = _guidance(c172p, ref=cruise)(_cmd(u=20.0), _air(tas=60.0, ratio=1.2))
     assert r.airspeed_mps == pytest.approx(cruise)
+    # u * mpu is a true airspeed: 50 m/s TAS is 41.7 m/s CAS, inside [floor, cruise]
+    r = _guidance(c172p, ref=50.0)(_cmd(u=50.0 / MPU), _air(tas=50.0, ratio=1.2))
+    assert r.airspeed_mps == pytest.approx(50.0) and not r.speed_clipped
     # reversing: forward at the floor speed, flagged as reversing, not as a speed clip
     r = _guidance(c172p, ref=v_floor)(_cmd(u=-3.0), _air())
     assert r.reversing and not r.speed_clipped and r.airspeed_mps == pytest.approx(v_floor)

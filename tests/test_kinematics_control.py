@@ -9,6 +9,7 @@ from scipy.integrate import solve_ivp
 
 import nav
 from nav.control import wrap_angle
+from tests.conftest import SCENARIOS
 
 
 def test_zoh_propagation_matches_numerical_integration():
@@ -195,3 +196,28 @@ def test_controller_keeps_its_parameters_and_refuses_an_unknown_bank_law(paper):
     with pytest.raises(ValueError, match=r"^bank_law: must be one of \('faded', 'paper'\), got "
                                          r"'sideways'$"):  # fmt: skip
         nav.Controller(law.nf, bad)
+
+
+def test_pure_pursuit_points_at_the_target(paper):
+    from nav.law import pure_pursuit
+
+    law = pure_pursuit(paper.with_overrides(target={"position": [10.0, -20.0, 5.0]}))
+    c = law((-2.0, 4.0, -3.0, 0.3, 0.0, 0.0))
+    dx, dy, dz = 12.0, -24.0, 8.0
+    assert c.u == paper.control.u_max and c.phi1_d == 0.0
+    assert c.phi3_d == pytest.approx(math.atan2(dy, dx), rel=1e-12)
+    assert c.phi2_d == pytest.approx(math.atan2(-dz, math.hypot(dx, dy)), rel=1e-12)
+    assert c.omega1 == pytest.approx(-0.3, rel=1e-12)
+
+
+def test_settings_and_the_scenario_dict():
+    from nav.scenario import parse_setting, scenario_to_dict
+
+    assert parse_setting("flight.bank=paper") == ("flight", "bank", "paper")
+    assert parse_setting("seed=5") == ("", "seed", 5)
+    assert parse_setting("obstacles.0.radius = 2.5") == ("obstacles", "0.radius", 2.5)
+    paper = nav.load_scenario(SCENARIOS / "paper.toml")
+    assert scenario_to_dict(paper)["control"]["u_max"] == 20.0
+    free = paper.with_overrides(control={"u_max": 0.0})
+    assert free.control.u_max is None and scenario_to_dict(free)["control"]["u_max"] == 0.0
+    assert not paper.sensors.enabled and paper.sensors.position_sigma_m == 0.0

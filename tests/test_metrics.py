@@ -19,6 +19,7 @@ from fdm_bridge.flight import fly
 from fdm_bridge.flight_result import FLIGHT_FLAGS
 from nav.control import Controller, ControlParams
 from nav.navfun import DipolarNavigationFunction
+from nav.result import wrap
 from nav.vmetrics import REL_TOL, v_metrics
 from tests.conftest import SCENARIOS, shared
 
@@ -59,6 +60,10 @@ def test_cross_track_rms_max_and_height_below(paper_result, samples):
     assert pc["max_below_reference"] == pytest.approx(4.0, rel=1e-12)
     assert pc["max_below_reference_m"] == pytest.approx(144.0, rel=1e-12)
     assert (pc["curve_resolution"] > 0.0) == (samples > CURVE_POINTS)
+    # the reference's far end (x = N + 10) is farthest from the flight: from its last
+    # sample (x = N - 1, 3 units below): hypot(11, 3), on the samples or on the curve
+    assert pc["hausdorff_ref_to_flown"] == pytest.approx(math.hypot(11.0, 3.0), rel=1e-9)
+    assert set(pc) == set(path_comparison(a, kinematic_path(paper_result, flown[:5]), 36.0))
     above = path_comparison(a, kinematic_path(paper_result, flown * [1, 1, -1]), None)
     assert above["max_below_reference"] == pytest.approx(6.0, rel=1e-12)
     never = path_comparison(a, kinematic_path(paper_result, flown * [1, 1, 0] - [0, 0, 1]), None)
@@ -406,6 +411,10 @@ def test_flight_summary_keys_and_values_from_the_arrays(c172p_approach):
     # no sensor model: the law saw the true state (float32 rounding only)
     assert all(v < 1e-3 for v in s["sensors"]["rms_error"].values())
     assert s["sensors"]["enabled"] is False
+    course_error = np.degrees(wrap(f.course_rad.astype(float) - f.references[:, 0]))
+    assert s["tracking"]["course_vs_law_deg"]["rms"] == pytest.approx(
+        math.sqrt(np.mean(course_error**2)), rel=1e-6
+    )
     assert s["v_metrics"] == pytest.approx(
         v_metrics(f.t, f.law[:, 7], f.velocity, f.law[:, 8:11], f.reversing)
     )
@@ -420,6 +429,42 @@ def test_a_clipped_start_is_reported(c172p_approach):
     assert start["requested_bank_deg"] == pytest.approx(45.0)
     assert start["scenario_attitude_deg"] == pytest.approx([80.0, 30.0, 0.0])
     assert 0.0 < start["requested_gamma_deg"] <= 5.0
+    east = s.with_overrides(start={"attitude_deg": [0.0, 2.0, 90.0]})
+    assert fly(east, load_profile("c172p")).summary()["start"]["clipped"] == {
+        "gamma": False,
+        "bank": False,
+    }
+
+
+def test_tracking_of_a_flight_too_short_to_have_a_lag(short_flight):
+    one = dataclasses.replace(short_flight, t=short_flight.t[:1])
+    tracking = one.tracking()
+    zero = {"rms_one_step": 0.0, "lag_s": 0.0, "rms_at_lag": 0.0}
+    assert {k: tracking[k] for k in ("bank_deg", "gamma_deg", "airspeed_mps")} == {
+        "bank_deg": zero,
+        "gamma_deg": zero,
+        "airspeed_mps": zero,
+    }
+
+
+def test_feasibility_of_a_path_at_rest_and_of_gentle_long_bends(paper_result):
+    """At rest: no length, every fraction 0. Two 10-deg bends between 2-unit segments (radius
+    11.5 units, wider than the c172p's 8.75): not tight."""
+    from dnfsim.compare.feasibility import reference_feasibility
+
+    c172p = load_profile("c172p")
+    rest = reference_feasibility(kinematic_path(paper_result, np.tile([-100.0, 0, 0], (5, 1))),
+                                 c172p, 36.0)  # fmt: skip
+    assert {k: rest[k] for k in ("gamma_outside_fraction", "turn_radius_below_min_fraction",
+                                 "speed_above_cruise_fraction", "unflyable_fraction",
+                                 "path_length")} == dict.fromkeys(
+        ("gamma_outside_fraction", "turn_radius_below_min_fraction",
+         "speed_above_cruise_fraction", "unflyable_fraction", "path_length"), 0.0)  # fmt: skip
+    a = math.radians(10.0)
+    steps = [[2.0, 0, 0], [2 * math.cos(a), 2 * math.sin(a), 0], [2.0, 0, 0]]
+    p = np.cumsum(np.r_[[[-100.0, 0.0, 0.0]], steps], axis=0)
+    bends = reference_feasibility(kinematic_path(paper_result, p * 0.5), c172p, 72.0)
+    assert bends["turn_radius_below_min_fraction"] == 0.0  # 1-unit steps at 72 m/unit
 
 
 def test_the_references_turn_rate_is_the_coordinated_turn_of_the_bank_reference(c172p_approach):

@@ -409,3 +409,10 @@ def test_bad_inputs_name_the_argument():
         path_metrics([0.0, 1.0], good, [0.0, 1.0], np.full((2, 3), np.nan))
     with pytest.raises(ValueError, match=r"^t_flown: expected shape \(2,\) like its path"):
         path_metrics([0.0, 1.0], good, [0.0], good)
+
+
+def test_frechet_names_its_bad_argument():
+    with pytest.raises(ValueError, match=r"^path_a: non-finite coordinates$"):
+        frechet(np.full((2, 3), np.nan), np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=r"^path_b: expected an \(N, D\) array"):
+        frechet(np.zeros((2, 3)), np.zeros(3))

@@ -252,6 +252,9 @@ def test_flight_arrived_or_captured_by_the_alignment_at_capture(near, near_fligh
         r = fly(s, c172p)
         assert r.status == status, (h_scale, g_scale)
         assert np.array_equal(r.p_ned_m, near_flight.p_ned_m)
+    # the loop's capture is the finish line's on the flown arrays
+    cap = near_flight.summary()["capture"]
+    assert near_flight.detail.startswith(f"entered the 5-unit sphere at t = {cap['t']:.2f} s")
 
 
 def test_flight_collision_in_a_paper_bank_turn(c172p):
@@ -349,8 +352,9 @@ def test_flight_diverged(near, c172p):
     assert len(r.t) == 1  # the non-finite sample is not kept
 
 
-def test_flight_timeout(near, c172p):
-    r = fly(near.with_overrides(flight={"duration": 3.0}), c172p)
+@pytest.mark.parametrize("lateral", ["latched", "plain"])
+def test_flight_timeout(near, c172p, lateral):
+    r = fly(near.with_overrides(flight={"duration": 3.0, "lateral": lateral}), c172p)
     assert (r.status, r.detail) == ("timeout", "duration 3 s reached")
     assert r.t[-1] == 3.0 and len(r.t) == 61
 
