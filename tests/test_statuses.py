@@ -371,7 +371,9 @@ def test_a_calm_wind_has_no_negative_zeros():
     """summary.json must not read -0.0: a calm wind from the north is (0, 0, 0) exactly."""
     from nav.environment import wind_from_meteorological
 
-    assert [math.copysign(1.0, w) for w in wind_from_meteorological(0.0, 0.0, -0.0)] == [1.0] * 3
+    for from_deg in (0.0, 90.0, 180.0, 270.0):  # cos or sin negative: 0 * it is -0.0
+        calm = wind_from_meteorological(0.0, from_deg, -0.0)
+        assert [math.copysign(1.0, w) for w in calm] == [1.0] * 3, from_deg
     north = wind_from_meteorological(10.0, 0.0)
     assert north == pytest.approx((-10.0, 0.0, 0.0), abs=1e-12)
 
