@@ -208,3 +208,14 @@ def test_closest_approach_keys_and_errors():
     assert closest_approach(t, n, (0, 0, 0), 0.0) == pytest.approx(
         {"distance": 5.0, "t": 20.0, "heading_error_deg": -20.0, "gamma_error_deg": 2.0}
     )
+
+
+def test_mean_descent_cosine_is_time_weighted():
+    """Samples 1 s and 2 s long, moving straight down the gradient and then at 60 deg off
+    it: (1 * 1 + 0.5 * 2) / 3."""
+    t = np.array([0.0, 1.0, 3.0])
+    v = np.array([0.5, 0.4, 0.3])
+    grad = np.tile([-1.0, 0.0, 0.0], (3, 1))
+    velocity = np.array([[1.0, 0, 0], [0.5, math.sqrt(3) / 2, 0], [1.0, 0, 0]])
+    m = v_metrics(t, v, velocity, grad, np.zeros(3, dtype=bool))
+    assert m["mean_cos_descent"] == pytest.approx(2.0 / 3.0, rel=1e-12)

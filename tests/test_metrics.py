@@ -98,6 +98,12 @@ def test_tracking_compares_the_state_one_step_after_its_reference(short_flight):
     assert bank["rms_one_step"] == pytest.approx(1.5, rel=1e-5)  # float32 storage
     assert bank["lag_s"] == pytest.approx(0.2, rel=1e-12)
     assert bank["rms_at_lag"] == pytest.approx(0.0, abs=1e-4)
+    # 0.1 deg off besides: the best lag keeps that error (no lag past the series' end)
+    euler[:, 0] += math.radians(0.1)
+    bank = dataclasses.replace(f, references=references, euler_rad=euler).tracking()["bank_deg"]
+    assert bank["rms_one_step"] == pytest.approx(1.4, rel=1e-5)
+    assert bank["lag_s"] == pytest.approx(0.2, rel=1e-12)
+    assert bank["rms_at_lag"] == pytest.approx(0.1, rel=1e-4)
 
 
 def test_translation_time_holds_a_flag_until_the_next_sample(short_flight):
@@ -465,6 +471,14 @@ def test_feasibility_of_a_path_at_rest_and_of_gentle_long_bends(paper_result):
     p = np.cumsum(np.r_[[[-100.0, 0.0, 0.0]], steps], axis=0)
     bends = reference_feasibility(kinematic_path(paper_result, p * 0.5), c172p, 72.0)
     assert bends["turn_radius_below_min_fraction"] == 0.0  # 1-unit steps at 72 m/unit
+    # a 6-deg climb is beyond the c172p's 5-deg climb, a 6-deg descent within its 7
+    a = math.radians(6.0)
+    up = np.cumsum(np.r_[[[-100.0, 0.0, 0.0]], [[math.cos(a), 0.0, -math.sin(a)]] * 4], axis=0)
+    assert reference_feasibility(kinematic_path(paper_result, up), c172p, 36.0)[
+        "gamma_outside_fraction"] == pytest.approx(1.0)  # fmt: skip
+    down = up * [1, 1, -1]
+    assert reference_feasibility(kinematic_path(paper_result, down), c172p, 36.0)[
+        "gamma_outside_fraction"] == 0.0  # fmt: skip
 
 
 def test_the_references_turn_rate_is_the_coordinated_turn_of_the_bank_reference(c172p_approach):

@@ -200,6 +200,8 @@ def test_a_collision_with_sensors_records_what_the_law_saw(paper):
     assert r.status == "collision" and r.detail.startswith("obstacles[")
     assert r.law_name == "pure-pursuit"
     assert nav.simulate(paper).law_name == "dnf"
+    unnamed = nav.simulate(paper.with_overrides(simulation={"duration": 1.0}), law=_straight(1.0))
+    assert unnamed.law_name == "dnf"  # a law without a name: the scenario's law is named
 
 
 def test_the_result_keeps_the_laws_desired_angles(paper_result):

@@ -420,3 +420,15 @@ def test_a_workspace_just_inside_its_limits_is_valid():
     nav.Workspace(10.0, 0.0, obstacles).validate()
     with pytest.raises(nav.ScenarioError, match=r"^scenario: obstacles\[0\]: obstacle at"):
         nav.Workspace(10.0, 0.0, (nav.Obstacle((0.0, 6.0, 8.0), 0.001),)).validate()
+
+
+def test_the_capture_sphere_is_three_dimensional(near, c172p):
+    """Started 4 units below the target's height, the c172p climbs into the sphere: the
+    loop's capture time is the finish line's on the flown positions (height included)."""
+    r = fly(near.with_overrides(start={"position": [-25.0, 0.0, 4.0]}), c172p)
+    cap = r.summary()["capture"]
+    assert r.status == "arrived" and cap["gamma_error_deg"] > 1.0
+    assert r.detail.startswith(f"entered the 5-unit sphere at t = {cap['t']:.2f} s")
+    i = int(np.searchsorted(r.t, cap["t"]))
+    below = r.p_ned_m[i, 2] / r.metres_per_unit
+    assert below > 0.5  # still below the target when it enters the sphere
