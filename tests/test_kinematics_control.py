@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 import nav
 from nav.control import wrap_angle
-from tests.conftest import SCENARIOS
+from tests.conftest import ROOT, SCENARIOS
 
 
 def test_zoh_propagation_matches_numerical_integration():
@@ -221,3 +221,21 @@ def test_settings_and_the_scenario_dict():
     free = paper.with_overrides(control={"u_max": 0.0})
     assert free.control.u_max is None and scenario_to_dict(free)["control"]["u_max"] == 0.0
     assert not paper.sensors.enabled and paper.sensors.position_sigma_m == 0.0
+
+
+def test_a_law_from_a_file_is_loaded_named_and_checked(tmp_path, paper):
+    from nav.law import LawError, make_law
+
+    law = make_law(f"{ROOT / 'examples' / 'gate_law.py'}:make", paper)
+    assert law.name.endswith("gate_law.py:make") and isinstance(law((-50.0, 5, 0, 0, 0, 0)),
+                                                                 nav.Command)  # fmt: skip
+    broken = tmp_path / "broken.py"
+    broken.write_text("raise RuntimeError('no')\n")
+    with pytest.raises(LawError, match=r"^law .*broken.py:make: importing .*broken.py failed: "
+                                       r"RuntimeError: no$"):  # fmt: skip
+        make_law(f"{broken}:make", paper)
+    (tmp_path / "empty.py").write_text("x = 1\n")
+    with pytest.raises(LawError, match=r"empty.py has no 'make'$"):
+        make_law(f"{tmp_path / 'empty.py'}:make", paper)
+    with pytest.raises(LawError, match=r"empty.py: x is not callable$"):
+        make_law(f"{tmp_path / 'empty.py'}:x", paper)

@@ -214,3 +214,15 @@ def test_the_result_keeps_the_laws_desired_angles(paper_result):
         assert w[1] == pytest.approx(k1 * wrap(r.phi_d[i, 0] - n[3]), abs=1e-12)
         assert w[2] == pytest.approx(k2 * wrap(r.phi_d[i, 1] - n[4]), abs=1e-12)
         assert w[3] == pytest.approx(k3 * wrap(r.phi_d[i, 2] - n[5]), abs=1e-12)
+
+
+def test_touching_an_obstacle_exactly_is_a_collision(paper):
+    """Binary-exact steps of 0.25 units end exactly on the surface of an obstacle (vehicle
+    0.5 + obstacle 0.5 from its centre 1 unit ahead of the 16th step): clearance 0."""
+    s = paper.with_overrides(
+        workspace={"vehicle_radius": 0.5}, obstacles=[{"center": [-5.0, 0.0, 0.0], "radius": 0.5}],
+        start={"position": [-10.0, 0.0, 0.0], "attitude_deg": [0, 0, 0]},
+    )  # fmt: skip
+    r = nav.simulate(s, law=_straight(12.5))
+    assert (r.status, r.detail) == ("collision", "obstacles[0]")
+    assert r.state[-1, 0] == -6.0 and r.clearance_obstacles[-1, 0] == 0.0 and len(r.t) == 17
