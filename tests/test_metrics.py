@@ -158,7 +158,7 @@ def test_v_rise_tolerance_is_1e_9_relative():
 # --- the bank fade of the law, off the axis -------------------------------------------------
 
 
-@pytest.mark.parametrize("offset", [0.004, 0.01, 0.018])
+@pytest.mark.parametrize("offset", [0.004, 0.01, 0.018, 0.03])
 def test_bank_fade_off_the_axis(paper, offset):
     """Off the target axis, with the heading and elevation ``offset`` rad from the law's
     demands, the rates m = |(omega2, cos(phi2) omega3)| are below ``bank_fade``: the faded
@@ -177,6 +177,9 @@ def test_bank_fade_off_the_axis(paper, offset):
     c2 = math.cos(n[4])
     assert a.phi1_d == pytest.approx(math.atan2(-c2 * a.omega3, -a.omega2), rel=1e-12)
     c = math.hypot(a.omega2, c2 * a.omega3) / p.bank_fade
+    if offset > 0.02:  # rates above bank_fade: no fade, the printed bank
+        assert c > 1.1 and b.phi1_d == pytest.approx(a.phi1_d, rel=1e-12)
+        return
     assert 0.05 < c < 0.95
     expected = math.atan2(c * math.sin(a.phi1_d), 1.0 - c + c * math.cos(a.phi1_d))
     assert b.phi1_d == pytest.approx(expected, rel=1e-12)
