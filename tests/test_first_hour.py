@@ -5,10 +5,12 @@ import fcntl
 import math
 import os
 import pty
+import select
 import struct
 import subprocess
 import sys
 import termios
+import time
 import tomllib
 
 import orjson
@@ -82,15 +84,23 @@ def test_progress_on_a_terminal_only(tmp_path):
                             stdout=subprocess.DEVNULL, stderr=follower)  # fmt: skip
     os.close(follower)
     seen = b""
-    while True:
-        try:
-            chunk = os.read(leader, 4096)
-        except OSError:
-            break
-        if not chunk:
-            break
-        seen += chunk
-    assert proc.wait(timeout=600) == 0
+    deadline = time.monotonic() + 600.0
+    try:
+        while (left := deadline - time.monotonic()) > 0:
+            if not select.select([leader], [], [], left)[0]:
+                continue  # the deadline passed
+            try:
+                chunk = os.read(leader, 4096)
+            except OSError:
+                break
+            if not chunk:
+                break
+            seen += chunk
+        assert left > 0, "the run printed nothing for 600 s"
+        assert proc.wait(timeout=600) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
     os.close(leader)
     assert b"jsbsim: " in seen and b"s simulated" in seen
 
@@ -133,8 +143,10 @@ def test_info_prints_text_and_summaries_have_no_float_noise(demo_run):
 def test_the_flight_reports_throttle_saturation(demo_run):
     out, _ = demo_run
     s = orjson.loads((out / "summary.json").read_bytes())
-    assert s["jsbsim"]["translation_time"]["throttle_saturated"] >= 0.0
-    assert set(s["jsbsim"]["translation_time"]) >= {"throttle_saturated", "surface_saturated"}
+    times = s["jsbsim"]["translation_time"]
+    assert set(times) >= {"throttle_saturated", "surface_saturated"}
+    # the paper's start climbs at full throttle for a few seconds, not the whole flight
+    assert 0.0 < times["throttle_saturated"] < 0.1 * s["jsbsim"]["t_end"]
 
 
 # --- help ---------------------------------------------------------------------------------

@@ -10,11 +10,12 @@ import nav
 from fdm_bridge import load_profile
 from fdm_bridge.flight import limits_of
 from fdm_bridge.guidance import G0_MPS2, AirState, Guidance, GuidanceSettings
+from tests.conftest import shared
 
 MPU, DT = 36.0, 0.05
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared)
 def c172p():
     return load_profile("c172p")
 
@@ -60,6 +61,9 @@ def test_speed_translation(c172p):
     cruise = 1.2 * env.cruise_airspeed_mps
     r = _guidance(c172p, ref=cruise)(_cmd(u=20.0), _air(tas=60.0, ratio=1.2))
     assert r.airspeed_mps == pytest.approx(cruise)
+    # u * mpu is a true airspeed: 50 m/s TAS is 41.7 m/s CAS, inside [floor, cruise]
+    r = _guidance(c172p, ref=50.0)(_cmd(u=50.0 / MPU), _air(tas=50.0, ratio=1.2))
+    assert r.airspeed_mps == pytest.approx(50.0) and not r.speed_clipped
     # reversing: forward at the floor speed, flagged as reversing, not as a speed clip
     r = _guidance(c172p, ref=v_floor)(_cmd(u=-3.0), _air())
     assert r.reversing and not r.speed_clipped and r.airspeed_mps == pytest.approx(v_floor)
@@ -169,3 +173,33 @@ def test_gamma_clip_and_front_side(c172p):
     # paper bank mode flies phi1_d, clipped
     r = _guidance(c172p, bank_mode="paper")(_cmd(phi1_d=2.0), _air())
     assert r.bank_rad == pytest.approx(env.max_bank_rad)
+
+
+def test_climb_table_is_looked_up_every_0_2_s_and_held_between(c172p):
+    """At a 20 Hz guidance rate the table is read at the 1st, 5th, 9th call (5 Hz, as the
+    TECS loop reads it); the limits read are held in between."""
+    calls = []
+
+    def table(cas, bank, alt):
+        calls.append(alt)
+        return math.radians(3.0), math.radians(1.0 + len(calls))
+
+    g = _guidance(c172p, climb_limits=table)
+    flown = [g(_cmd(phi2_d=0.5), _air(alt=1000.0 + i)).gamma_rad for i in range(9)]
+    assert calls == [1000.0, 1004.0, 1008.0]
+    assert flown == pytest.approx([math.radians(2.0)] * 4 + [math.radians(3.0)] * 4
+                                  + [math.radians(4.0)])  # fmt: skip
+
+
+def test_climb_table_at_a_slow_guidance_rate_is_read_at_every_call(c172p):
+    """At 4 Hz (0.25 s, longer than the 0.2 s period) every call reads the table."""
+    calls = []
+
+    def table(cas, bank, alt):
+        calls.append(alt)
+        return math.radians(3.0), math.radians(1.0)
+
+    g = Guidance(GuidanceSettings(limits_of(c172p), MPU, 1.0, 0.25, climb_limits=table))
+    for i in range(3):
+        g(_cmd(phi2_d=0.5), _air(alt=1000.0 + i))
+    assert calls == [1000.0, 1001.0, 1002.0]

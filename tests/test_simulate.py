@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 import nav
-from nav.result import STATUSES
 from tests.conftest import SCENARIOS
 
 
@@ -36,11 +35,22 @@ def test_paper_twin_is_captured_misaligned_under_the_aircraft_finish_line(paper_
 def test_v_non_increasing_along_the_paper_run(paper_result):
     v = paper_result.v
     # eq. (4) gives dV/dt <= 0 in continuous time; sampled at 50 Hz with a zero-order hold
-    # V may rise where sgn(J_I^T grad V) flips inside a step: at most 1 sample of 3783, by
-    # at most 1e-4 relative (measured: 1 sample, 1.4e-5 at t = 0.26 s while reversing)
+    # V may rise only where sgn(J_I^T grad V) flips inside a step (the held u pushes on
+    # past the switching surface): every rise is on a step whose u_raw changes sign
     rises = (v[1:] - v[:-1]) / v[:-1]
+    assert_rises_only_across_the_switching_surface(paper_result)
+    # regression bounds, measured on this implementation (not an independent value):
+    # 1 sample of 3783 rises, by 1.4e-5 relative at t = 0.26 s while reversing
     assert np.count_nonzero(rises > 1e-9) <= 1
     assert rises.max() <= 1e-4
+
+
+def assert_rises_only_across_the_switching_surface(r: nav.KinematicResult) -> None:
+    """Every sample-to-sample rise of V (beyond the V metrics' tolerance) is on a step where
+    the law's u_raw changes sign (the held command crosses J_I^T grad V = 0)."""
+    rising = np.flatnonzero(np.diff(r.v) > np.abs(r.v[:-1]) * 1e-9)
+    flips = np.sign(r.u_raw[rising]) != np.sign(r.u_raw[rising + 1])
+    assert np.all(flips), r.t[rising[~flips]]
 
 
 def test_paper_as_printed_does_not_converge_in_bank():
@@ -91,14 +101,18 @@ def _random_scenarios(paper: nav.Scenario, count: int, seed: int):
 
 def test_seeded_random_batch_has_no_collision_with_the_speed_cap(paper):
     results = [nav.simulate(s) for s in _random_scenarios(paper, 30, seed=11)]
-    statuses = [r.status for r in results]
-    assert set(statuses) <= set(STATUSES)
-    assert "collision" not in statuses and "diverged" not in statuses
-    for r in results:  # and every sampled clearance is positive
+    for r in results:  # no collision, no divergence: each reached the sphere or ran out
+        entered = bool(np.any(r.position_error <= r.finish.capture_radius))
+        assert r.status == ("arrived" if entered and r.summary()["capture"]["aligned"] else
+                            "captured" if entered else "timeout"), r.scenario.source  # fmt: skip
         assert r.clearance_obstacles.min() > 0 and r.clearance_boundary.min() > 0
+    assert {r.status for r in results} == {"arrived", "captured", "timeout"}
     # V non-increasing within the sampled-data tolerance: where the ZOH law chatters across
-    # the switching surface J_I^T grad V = 0, V may rise between samples; measured on these
-    # 30 runs: at most 7.3e-5 relative per sample. Bound: 2e-4.
+    # the switching surface J_I^T grad V = 0, V may rise between samples, and only there
+    for r in results:
+        assert_rises_only_across_the_switching_surface(r)
+    # a regression bound, measured on this implementation (not an independent value): at
+    # most 7.3e-5 relative per sample on these 30 runs
     for r in results:
         assert np.max(np.diff(r.v) / r.v[:-1]) <= 2e-4
 
@@ -147,3 +161,68 @@ def test_chord_clearances_equal_the_scalar_ones_bit_for_bit():
     radii_sum = list(rng.uniform(1, 20, 4))
     scalar = [segment_clearances(p, q, centers, radii_sum) for p, q in zip(a, b, strict=True)]
     assert np.array_equal(chord_clearances(a, b, centers, radii_sum), np.array(scalar))
+
+
+def _straight(speed: float):
+    def law(n):
+        return nav.Command(speed, 0.0, 0.0, 0.0, 0.0, n[4], n[5], *([float("nan")] * 5), speed,
+                           0.0)  # fmt: skip
+
+    return law
+
+
+def test_a_drifting_run_adds_the_wind_to_every_step(paper):
+    """The air-mass model: a straight run at 1 unit/s North with a wind of (0, 0.5, 0.25)
+    units/s moves by (1, 0.5, 0.25) units a second (and keeps its heading)."""
+    s = paper.with_overrides(start={"position": [-100.0, 0.0, 0.0], "attitude_deg": [0, 0, 0]},
+                             simulation={"duration": 4.0})  # fmt: skip
+    r = nav.simulate(s, law=_straight(1.0), wind_units=(0.0, 0.5, 0.25))
+    np.testing.assert_allclose(r.state[-1, :3], [-96.0, 2.0, 1.0], atol=1e-9)
+    assert r.wind_units == (0.0, 0.5, 0.25)
+    np.testing.assert_allclose(r.velocity[0], [1.0, 0.5, 0.25], atol=1e-12)
+
+
+def test_touching_the_boundary_exactly_is_a_collision(paper):
+    """Binary-exact steps of 0.25 units end exactly on the boundary (r_world - r = 148):
+    clearance 0 is a collision."""
+    s = paper.with_overrides(start={"position": [146.0, 0.0, 0.0], "attitude_deg": [0, 0, 0]})
+    r = nav.simulate(s, law=_straight(12.5))
+    assert (r.status, r.detail) == ("collision", "boundary")
+    assert r.state[-1, 0] == 148.0 and r.clearance_boundary[-1] == 0.0 and len(r.t) == 9
+
+
+def test_a_collision_with_sensors_records_what_the_law_saw(paper):
+    from nav.sensors import Sensors
+
+    s = paper.with_overrides(control={"law": "pure-pursuit"},
+                             sensors={"position_sigma_m": 1.0, "seed": 3})  # fmt: skip
+    r = nav.simulate(s, sensors=Sensors(s.sensors, 1.0 / s.control.rate_hz, 36.0, 3))
+    assert r.status == "collision" and r.detail.startswith("obstacles[")
+    assert r.law_name == "pure-pursuit"
+    assert nav.simulate(paper).law_name == "dnf"
+    unnamed = nav.simulate(paper.with_overrides(simulation={"duration": 1.0}), law=_straight(1.0))
+    assert unnamed.law_name == "dnf"  # a law without a name: the scenario's law is named
+
+
+def test_the_result_keeps_the_laws_desired_angles(paper_result):
+    """phi_d is the command's (phi1_d, phi2_d, phi3_d); eq. (4b)'s rates come from it."""
+    r = paper_result
+    k1, k2, k3 = r.scenario.control.k_phi
+    wrap = nav.wrap_angle
+    for i in (0, 100, 1000):
+        n, w = r.state[i], r.inputs[i]
+        assert w[1] == pytest.approx(k1 * wrap(r.phi_d[i, 0] - n[3]), abs=1e-12)
+        assert w[2] == pytest.approx(k2 * wrap(r.phi_d[i, 1] - n[4]), abs=1e-12)
+        assert w[3] == pytest.approx(k3 * wrap(r.phi_d[i, 2] - n[5]), abs=1e-12)
+
+
+def test_touching_an_obstacle_exactly_is_a_collision(paper):
+    """Binary-exact steps of 0.25 units end exactly on the surface of an obstacle (vehicle
+    0.5 + obstacle 0.5 from its centre 1 unit ahead of the 16th step): clearance 0."""
+    s = paper.with_overrides(
+        workspace={"vehicle_radius": 0.5}, obstacles=[{"center": [-5.0, 0.0, 0.0], "radius": 0.5}],
+        start={"position": [-10.0, 0.0, 0.0], "attitude_deg": [0, 0, 0]},
+    )  # fmt: skip
+    r = nav.simulate(s, law=_straight(12.5))
+    assert (r.status, r.detail) == ("collision", "obstacles[0]")
+    assert r.state[-1, 0] == -6.0 and r.clearance_obstacles[-1, 0] == 0.0 and len(r.t) == 17
