@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 from nav.control import Command, Controller, wrap_angle
 from nav.errors import InputError
+from nav.fixedwing import fixedwing_law
 from nav.navfun import DipolarNavigationFunction
 
 if TYPE_CHECKING:
@@ -126,6 +127,7 @@ def pure_pursuit(scenario: Scenario, vehicle: VehicleLimits | None = None) -> La
 BUILTIN: dict[str, Callable[..., Law]] = {
     "dnf": paper_law,
     "pure-pursuit": pure_pursuit,
+    "dnf-fixedwing": fixedwing_law,
 }
 """Built-in laws by name (``dnf-fixedwing`` registers itself from :mod:`nav.fixedwing`)."""
 

@@ -1,4 +1,4 @@
-r"""The dipolar navigation function V of eq. (3) and its analytic gradient.
+r"""The dipolar navigation function V of eq. (3), its analytic gradient and Hessian.
 
 .. math::
 
@@ -26,8 +26,22 @@ so everything is computed in log space. With ``a = k log gamma_d``,
     \nabla b = \frac{2 x J_{Id}}{H} + \sum_i \frac{2 (n_1 - n_{oi})}{g_i}
     - \frac{2 n_1}{\beta_0}.
 
-Outside free space (some ``g_i <= 0`` or ``beta_0 <= 0``) V is defined as 1 and the
-gradient as 0.
+The Hessian follows from the same log form. With ``u = grad log V = -(w_b / k)(grad b -
+grad a)`` (``grad a = 2 k (n_1 - n_{1d}) / gamma_d``):
+
+.. math::
+
+    \nabla^2 V = V\,(u u^T + \nabla u), \qquad
+    \nabla u = -\tfrac{1}{k}\left[w_b (1 - w_b)\, c\, c^T + w_b (\nabla^2 b - \nabla^2 a)\right],
+    \quad c = \nabla b - \nabla a,
+
+    \nabla^2 a = k\left(\frac{2 I}{\gamma_d} - \frac{4 d d^T}{\gamma_d^2}\right), \quad
+    \nabla^2 b = \frac{2(\epsilon_{nh} - x^2)}{H^2} J_{Id} J_{Id}^T
+    + \sum_i \left(\frac{2 I}{g_i} - \frac{4 e_i e_i^T}{g_i^2}\right)
+    - \frac{2 I}{\beta_0} - \frac{4 n_1 n_1^T}{\beta_0^2},
+
+with ``d = n_1 - n_{1d}`` and ``e_i = n_1 - n_{oi}``. Outside free space V is defined as 1
+and the gradient and Hessian as 0; at the target itself (``gamma_d = 0``) they are 0 too.
 """
 
 from __future__ import annotations
@@ -133,6 +147,47 @@ class DipolarNavigationFunction:
         v = np.exp(log_v)
         grad = w_b[:, None] * (2.0 * d * e_l[:, None] - (v / self.k)[:, None] * grad_b)
         return np.where(free[:, None], grad, 0.0)
+
+    def hessian(self, points: np.ndarray) -> np.ndarray:
+        """Analytic d^2V/dn1^2 at (N, 3) points, (N, 3, 3) (see the module docstring); zero
+        outside free space and at the target."""
+        d, free, log_v, w_b, _, grad_b = self._log_terms(points)
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        eye = np.eye(3)
+        gamma = np.einsum("ij,ij->i", d, d)
+        at_target = gamma == 0.0
+        gamma = np.where(at_target, 1.0, gamma)
+        jid = self.target_axis
+        x = d @ jid
+        h = self.eps_nh + x * x
+        hess_b = (2.0 * (self.eps_nh - x * x) / h**2)[:, None, None] * np.outer(jid, jid)
+        r = self.workspace.vehicle_radius
+        for ob in self.workspace.obstacles:
+            e = p - np.asarray(ob.center_ned)
+            g = np.einsum("ij,ij->i", e, e) - (r + ob.radius) ** 2
+            g = np.where(g > 0, g, 1.0)
+            hess_b += (2.0 / g)[:, None, None] * eye - (4.0 / g**2)[:, None, None] * (
+                e[:, :, None] * e[:, None, :]
+            )
+        beta = self.workspace.radius**2 - np.einsum("ij,ij->i", p, p) - r**2
+        beta = np.where(beta > 0, beta, 1.0)
+        hess_b -= (2.0 / beta)[:, None, None] * eye + (4.0 / beta**2)[:, None, None] * (
+            p[:, :, None] * p[:, None, :]
+        )
+        grad_a = (2.0 * self.k / gamma)[:, None] * d
+        hess_a = self.k * (
+            (2.0 / gamma)[:, None, None] * eye
+            - (4.0 / gamma**2)[:, None, None] * (d[:, :, None] * d[:, None, :])
+        )
+        c = grad_b - grad_a
+        u = -(w_b / self.k)[:, None] * c
+        grad_u = -(1.0 / self.k) * (
+            (w_b * (1.0 - w_b))[:, None, None] * (c[:, :, None] * c[:, None, :])
+            + w_b[:, None, None] * (hess_b - hess_a)
+        )
+        hess = np.exp(log_v)[:, None, None] * (u[:, :, None] * u[:, None, :] + grad_u)
+        keep = free & ~at_target
+        return np.where(keep[:, None, None], hess, 0.0)
 
     def scalar_gradient(self):
         """A plain-float closure ``f(x, y, z) -> (V, Vx, Vy, Vz)`` for the guidance hot path.

@@ -1,0 +1,220 @@
+r"""``dnf-fixedwing``: a guidance law on the dipolar navigation function V of eq. (3) that a
+constant-speed, turn-limited aircraft can fly (docs/dnf-fixedwing.md).
+
+The paper's law (eq. 4) asks for what only its vehicle can do: a speed ``u ~ |grad V|^2``
+that vanishes at the target, reversing on the front side, and turning on the spot. This law
+keeps V -- its dipolar term, obstacle and boundary terms -- as the only source of guidance
+and changes how it is flown:
+
+* **direction** -- the unit field ``f = -grad V / |grad V|``: its field lines avoid the
+  obstacles and the boundary (V = 1 there) and arrive at the target along its axis (the
+  dipolar term ``H_nh``).
+* **speed** -- the vehicle's cruise, constant (no ``u ~ |grad V|^2``, never negative,
+  ``backwards`` never set): a fixed-wing holds its speed.
+* **course and flight path** -- the course ``chi_d`` and flight-path angle ``gamma_d`` of
+  ``f``; the rates fed forward from the curvature of the field line along ``f``,
+  ``kappa = (df/dn1) f = -(I - f f^T) (grad^2 V) f / |grad V|`` (the analytic Hessian,
+  :meth:`nav.navfun.DipolarNavigationFunction.hessian`), plus a proportional term, both
+  within the turn-rate cap and the climb/descent limits by construction.
+* **terminal shaping: the approach gate** -- a dipole's field lines arrive curved: a line
+  through the capture sphere of radius ``r_c`` at angle ``theta`` from the axis crosses it
+  about ``1.5 theta`` off the axis heading. Only lines that are already close to the axis a
+  few turn radii out arrive aligned. The law therefore flies the field of V with its target
+  moved back along the axis to a gate ``D = GATE_TURN_RADII * R_min`` behind the target
+  (``V_g``, the same obstacles and boundary), whose lines arrive at the gate along the axis;
+  past the gate, near the axis, it flies the field of the scenario's own V, whose lines from
+  there reach the target nearly straight. ``D`` is shortened where an obstacle stands on the
+  axis segment behind the target.
+* **flight-path limit** -- ``|gamma_d| <= min(max_climb, max_descent)``: the symmetric
+  limit is what the finish line tolerates at the target (its gamma tolerance is the smaller
+  of the two), so that the aircraft arrives within it whenever it arrives.
+
+With ``vehicle = None`` (the paper's kinematic model) the law flies a vehicle with the
+defaults ``KINEMATIC_*`` (the c172p's numbers).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from nav.control import Command, clamp, wrap_angle
+from nav.navfun import DipolarNavigationFunction
+
+if TYPE_CHECKING:
+    from nav.law import VehicleLimits
+    from nav.scenario import Scenario
+
+GATE_TURN_RADII = 2.5
+"""Gate distance behind the target, in minimum turn radii."""
+FINAL_CONE = 0.5
+"""Final mode: within ``FINAL_CONE * D`` of the axis between the gate and the target."""
+PROPORTIONAL_REGION = math.radians(30.0)
+"""Course (and flight-path) error at which the proportional rate reaches the cap (as the
+guidance adapter's latched lateral law)."""
+GATE_CLEARANCE = 2.0
+"""Margin (units) kept between the axis segment behind the target and an obstacle."""
+
+KINEMATIC_SPEED = 1.5
+KINEMATIC_TURN_RATE = math.radians(10.0)
+KINEMATIC_GAMMA = math.radians(5.0)
+"""The vehicle flown on the kinematic model (no limits given): the c172p's cruise (units/s),
+turn-rate cap and climb at 36 m per unit, rounded."""
+
+
+@dataclass(frozen=True)
+class FixedWingParams:
+    """The law's parameters, all from the vehicle's envelope (units, rad, s).
+
+    Attributes
+    ----------
+    speed : the commanded speed (the cruise).
+    max_turn_rate : course-rate cap.
+    max_gamma : symmetric flight-path-angle limit ``min(max_climb, max_descent)``.
+    gate_distance : D, the gate's distance behind the target along its axis.
+    """
+
+    speed: float
+    max_turn_rate: float
+    max_gamma: float
+    gate_distance: float
+
+
+def gate_distance(nf: DipolarNavigationFunction, preferred: float) -> float:
+    """The largest ``D <= preferred`` whose axis segment behind the target
+    ``[n_1d - D J_Id, n_1d]`` stays ``GATE_CLEARANCE`` clear of every obstacle (vehicle
+    radius included)."""
+    target = np.asarray(nf.target_ned, dtype=float)
+    axis = nf.target_axis
+    r = nf.workspace.vehicle_radius
+    d = preferred
+    for ob in nf.workspace.obstacles:
+        rel = np.asarray(ob.center_ned, dtype=float) - target
+        s = -float(rel @ axis)  # distance behind the target of the obstacle's foot point
+        lateral2 = float(rel @ rel) - s * s
+        reach2 = (r + ob.radius + GATE_CLEARANCE) ** 2 - lateral2
+        if reach2 > 0.0:  # the axis passes through the obstacle's clearance sphere
+            entry = s - math.sqrt(reach2)
+            if entry > 0.0:
+                d = min(d, entry)
+    return max(d, 0.0)
+
+
+def params_of(nf: DipolarNavigationFunction, vehicle: VehicleLimits | None) -> FixedWingParams:
+    """The law's parameters for ``vehicle`` on the field ``nf`` (``None``: the kinematic
+    defaults)."""
+    if vehicle is None:
+        speed, rate, gamma = KINEMATIC_SPEED, KINEMATIC_TURN_RATE, KINEMATIC_GAMMA
+        radius = speed / rate
+    else:
+        speed, rate, radius = vehicle.cruise_speed, vehicle.max_turn_rate, vehicle.min_turn_radius
+        gamma = min(vehicle.max_climb, vehicle.max_descent)
+    return FixedWingParams(speed, rate, gamma, gate_distance(nf, GATE_TURN_RADII * radius))
+
+
+@dataclass(frozen=True)
+class FieldDemand:
+    """The unit field at a point and what it asks of the vehicle (rad, rad/s per unit/s)."""
+
+    direction: np.ndarray  # f = -grad V / |grad V|, (3,)
+    course: float
+    gamma: float
+    course_curvature: float  # d chi / ds along f, rad/unit
+    gamma_curvature: float  # d gamma / ds along f, rad/unit
+
+
+def field_demand(nf: DipolarNavigationFunction, p_ned: np.ndarray) -> FieldDemand | None:
+    """The unit field of ``nf`` at ``p_ned`` (units) with its curvature along itself, or
+    ``None`` where grad V vanishes (the target, outside free space)."""
+    grad = nf.gradient(p_ned)[0]
+    norm = float(np.linalg.norm(grad))
+    if norm == 0.0 or not math.isfinite(norm):
+        return None
+    f = -grad / norm
+    hess = nf.hessian(p_ned)[0]
+    kappa = -(hess @ f - f * float(f @ hess @ f)) / norm  # (I - f f^T) H f / |grad V|
+    horizontal2 = f[0] * f[0] + f[1] * f[1]
+    horizontal = math.sqrt(horizontal2)
+    if horizontal2 > 1e-12:
+        course = math.atan2(f[1], f[0])
+        course_curvature = (f[0] * kappa[1] - f[1] * kappa[0]) / horizontal2
+        gamma_curvature = -kappa[2] / horizontal
+    else:  # the field points straight up or down: no course
+        course, course_curvature, gamma_curvature = math.nan, 0.0, 0.0
+    return FieldDemand(f, course, math.atan2(-f[2], horizontal), course_curvature,
+                       gamma_curvature)  # fmt: skip
+
+
+class FixedWingLaw:
+    """The law of one scenario and vehicle: ``law(n) -> Command`` (see the module docstring).
+
+    Stateless: the command depends on ``n`` only.
+    """
+
+    def __init__(self, nf: DipolarNavigationFunction, params: FixedWingParams, k_phi1: float):
+        self.nf = nf
+        self.params = params
+        self.k_phi1 = k_phi1
+        d = params.gate_distance
+        gate = np.asarray(nf.target_ned) - d * nf.target_axis
+        self.gate_nf = replace(nf, target_ned=tuple(float(c) for c in gate))
+        self._target = np.asarray(nf.target_ned, dtype=float)
+
+    def field_for(self, p_ned: np.ndarray) -> DipolarNavigationFunction:
+        """The field flown at ``p_ned``: the scenario's V between the gate and the target
+        within ``FINAL_CONE * D`` of the axis, the gate's V_g elsewhere."""
+        d = self.params.gate_distance
+        rel = p_ned - self._target
+        x = float(rel @ self.nf.target_axis)
+        off_axis = math.sqrt(max(float(rel @ rel) - x * x, 0.0))
+        if -d <= x <= 0.0 and off_axis <= FINAL_CONE * d:
+            return self.nf
+        return self.gate_nf
+
+    def __call__(self, n: Sequence[float]) -> Command:
+        x, y, z, phi1, phi2, phi3 = n
+        prm = self.params
+        p = np.array([x, y, z], dtype=float)
+        nf = self.field_for(p)
+        demand = field_demand(nf, p)
+        cap, gmax = prm.max_turn_rate, prm.max_gamma
+        k_rate = cap / PROPORTIONAL_REGION
+        if demand is None or math.isnan(demand.course):
+            chi_d, gamma_d, ff_chi, ff_gamma = phi3, 0.0, 0.0, 0.0
+        else:
+            chi_d = demand.course
+            gamma_d = clamp(demand.gamma, -gmax, gmax)
+            ff_chi = prm.speed * demand.course_curvature
+            ff_gamma = prm.speed * demand.gamma_curvature if abs(demand.gamma) < gmax else 0.0
+        omega3 = clamp(ff_chi + k_rate * wrap_angle(chi_d - phi3), -cap, cap)
+        omega2 = clamp(ff_gamma + k_rate * wrap_angle(gamma_d - phi2), -cap, cap)
+        # the elevation stays within the limit: no rate that would carry it past
+        omega2 = clamp(omega2, (-gmax - phi2) * k_rate, (gmax - phi2) * k_rate)
+        v, g = self._diagnostics(p)
+        rel = p - self._target
+        return Command(
+            prm.speed,
+            self.k_phi1 * wrap_angle(-phi1),  # wings level: the bank is the adapter's
+            omega2, omega3,
+            0.0, gamma_d, chi_d,
+            v, float(g[0]), float(g[1]), float(g[2]),
+            float(rel @ self.nf.target_axis),
+            prm.speed,
+            0.0,
+        )  # fmt: skip
+
+    def _diagnostics(self, p: np.ndarray) -> tuple[float, np.ndarray]:
+        """V and grad V of the scenario's navigation function at ``p`` (for the logs)."""
+        return float(self.nf.value(p)[0]), self.nf.gradient(p)[0]
+
+
+def fixedwing_law(scenario: Scenario, vehicle: VehicleLimits | None = None) -> FixedWingLaw:
+    """``dnf-fixedwing`` for ``scenario`` and ``vehicle`` (the kinematic defaults when
+    ``None``)."""
+    nf = DipolarNavigationFunction.from_scenario(scenario)
+    params = params_of(nf, vehicle)
+    return FixedWingLaw(nf, params, scenario.control.k_phi[0])
