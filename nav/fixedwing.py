@@ -49,7 +49,7 @@ if TYPE_CHECKING:
     from nav.law import VehicleLimits
     from nav.scenario import Scenario
 
-GATE_TURN_RADII = 2.5
+GATE_TURN_RADII = 3.5
 """Gate distance behind the target, in minimum turn radii."""
 FINAL_CONE = 0.5
 """Final mode: within ``FINAL_CONE * D`` of the axis between the gate and the target."""
