@@ -163,6 +163,7 @@ class FixedWingLaw:
         gate = np.asarray(nf.target_ned) - d * nf.target_axis
         self.gate_nf = replace(nf, target_ned=tuple(float(c) for c in gate))
         self._target = np.asarray(nf.target_ned, dtype=float)
+        self._v_and_gradient = nf.scalar_gradient()  # the logged V and grad V
 
     def field_for(self, p_ned: np.ndarray) -> DipolarNavigationFunction:
         """The field flown at ``p_ned``: the scenario's V between the gate and the target
@@ -194,22 +195,18 @@ class FixedWingLaw:
         omega2 = clamp(ff_gamma + k_rate * wrap_angle(gamma_d - phi2), -cap, cap)
         # the elevation stays within the limit: no rate that would carry it past
         omega2 = clamp(omega2, (-gmax - phi2) * k_rate, (gmax - phi2) * k_rate)
-        v, g = self._diagnostics(p)
+        v, v_x, v_y, v_z = self._v_and_gradient(x, y, z)
         rel = p - self._target
         return Command(
             prm.speed,
             self.k_phi1 * wrap_angle(-phi1),  # wings level: the bank is the adapter's
             omega2, omega3,
             0.0, gamma_d, chi_d,
-            v, float(g[0]), float(g[1]), float(g[2]),
+            v, v_x, v_y, v_z,
             float(rel @ self.nf.target_axis),
             prm.speed,
             0.0,
         )  # fmt: skip
-
-    def _diagnostics(self, p: np.ndarray) -> tuple[float, np.ndarray]:
-        """V and grad V of the scenario's navigation function at ``p`` (for the logs)."""
-        return float(self.nf.value(p)[0]), self.nf.gradient(p)[0]
 
 
 def fixedwing_law(scenario: Scenario, vehicle: VehicleLimits | None = None) -> FixedWingLaw:
