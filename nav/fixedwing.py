@@ -56,6 +56,7 @@ FINAL_CONE = 0.5
 PROPORTIONAL_REGION = math.radians(30.0)
 """Course (and flight-path) error at which the proportional rate reaches the cap (as the
 guidance adapter's latched lateral law)."""
+LEVEL_COURSE = True
 GATE_CLEARANCE = 2.0
 """Margin (units) kept between the axis segment behind the target and an obstacle."""
 
@@ -76,12 +77,14 @@ class FixedWingParams:
     max_turn_rate : course-rate cap.
     max_gamma : symmetric flight-path-angle limit ``min(max_climb, max_descent)``.
     gate_distance : D, the gate's distance behind the target along its axis.
+    turn_radius : the minimum turn radius at ``speed``.
     """
 
     speed: float
     max_turn_rate: float
     max_gamma: float
     gate_distance: float
+    turn_radius: float
 
 
 def gate_distance(nf: DipolarNavigationFunction, preferred: float) -> float:
@@ -113,7 +116,9 @@ def params_of(nf: DipolarNavigationFunction, vehicle: VehicleLimits | None) -> F
     else:
         speed, rate, radius = vehicle.cruise_speed, vehicle.max_turn_rate, vehicle.min_turn_radius
         gamma = min(vehicle.max_climb, vehicle.max_descent)
-    return FixedWingParams(speed, rate, gamma, gate_distance(nf, GATE_TURN_RADII * radius))
+    return FixedWingParams(
+        speed, rate, gamma, gate_distance(nf, GATE_TURN_RADII * radius), radius
+    )
 
 
 @dataclass(frozen=True)
@@ -164,6 +169,10 @@ class FixedWingLaw:
         self.gate_nf = replace(nf, target_ned=tuple(float(c) for c in gate))
         self._target = np.asarray(nf.target_ned, dtype=float)
         self._v_and_gradient = nf.scalar_gradient()  # the logged V and grad V
+        ws = nf.workspace
+        self._obstacles = tuple(
+            (o.center_ned, o.radius + ws.vehicle_radius + params.turn_radius) for o in ws.obstacles
+        )
 
     def field_for(self, p_ned: np.ndarray) -> DipolarNavigationFunction:
         """The field flown at ``p_ned``: the scenario's V between the gate and the target
@@ -176,12 +185,27 @@ class FixedWingLaw:
             return self.nf
         return self.gate_nf
 
+    def _column_clear(self, x: float, y: float, z: float) -> bool:
+        """The vertical segment from ``(x, y, z)`` to the target's altitude stays a minimum
+        turn radius clear of every obstacle (vehicle radius included)."""
+        zt = float(self._target[2])
+        lo, hi = min(z, zt), max(z, zt)
+        for (cx, cy, cz), reach in self._obstacles:
+            dz = cz - clamp(cz, lo, hi)
+            if (x - cx) ** 2 + (y - cy) ** 2 + dz * dz < reach * reach:
+                return False
+        return True
+
     def __call__(self, n: Sequence[float]) -> Command:
         x, y, z, phi1, phi2, phi3 = n
         prm = self.params
         p = np.array([x, y, z], dtype=float)
         nf = self.field_for(p)
         demand = field_demand(nf, p)
+        if LEVEL_COURSE and demand is not None and self._column_clear(x, y, z):
+            level = field_demand(nf, np.array([x, y, self._target[2]]))
+            if level is not None and not math.isnan(level.course):
+                demand = replace(demand, course=level.course, course_curvature=level.course_curvature)
         cap, gmax = prm.max_turn_rate, prm.max_gamma
         k_rate = cap / PROPORTIONAL_REGION
         if demand is None or math.isnan(demand.course):
