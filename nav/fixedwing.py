@@ -57,6 +57,7 @@ PROPORTIONAL_REGION = math.radians(30.0)
 """Course (and flight-path) error at which the proportional rate reaches the cap (as the
 guidance adapter's latched lateral law)."""
 LEVEL_COURSE = True
+ALTITUDE_BUDGET = 0.8
 GATE_CLEARANCE = 2.0
 """Margin (units) kept between the axis segment behind the target and an obstacle."""
 
@@ -185,6 +186,16 @@ class FixedWingLaw:
             return self.nf
         return self.gate_nf
 
+    def _altitude_budget(self, p: np.ndarray, to_gate: bool) -> float:
+        """The flight-path angle that closes the altitude error to the target over the
+        shortest horizontal path left (through the gate when flying to it), rad (> 0:
+        climb)."""
+        rel = p - self._target
+        if to_gate:
+            rel = rel + self.params.gate_distance * self.nf.target_axis
+        left = math.hypot(rel[0], rel[1]) + (self.params.gate_distance if to_gate else 0.0)
+        return math.atan2(rel[2], max(left, 1e-9))
+
     def _column_clear(self, x: float, y: float, z: float) -> bool:
         """The vertical segment from ``(x, y, z)`` to the target's altitude stays a minimum
         turn radius clear of every obstacle (vehicle radius included)."""
@@ -213,6 +224,9 @@ class FixedWingLaw:
         else:
             chi_d = demand.course
             gamma_d = clamp(demand.gamma, -gmax, gmax)
+            budget = self._altitude_budget(p, nf is self.gate_nf)
+            if abs(budget) >= ALTITUDE_BUDGET * gmax:
+                gamma_d = math.copysign(gmax, budget)
             ff_chi = prm.speed * demand.course_curvature
             ff_gamma = prm.speed * demand.gamma_curvature if abs(demand.gamma) < gmax else 0.0
         omega3 = clamp(ff_chi + k_rate * wrap_angle(chi_d - phi3), -cap, cap)
