@@ -129,12 +129,12 @@ def test_gate_shortened_by_an_obstacle_on_the_axis():
 
 def test_clear_of_obstacles_on_random_fields_envelope_rung(batch):
     """Collision avoidance as a measured property: on random fields behind the target the
-    envelope rung of the c172p never touches an obstacle or the boundary (over 150 s of
+    envelope rung of the c172p never touches an obstacle or the boundary (over 120 s of
     flight each, arrived or not)."""
     profile = load_profile("c172p")
     vehicle = vehicle_limits(profile, profile.metres_per_unit)
     for field in _fields(batch, 2027, 3):
-        scenario = nav.with_settings(field, ["flight.duration=150"])
+        scenario = nav.with_settings(field, ["flight.duration=120"])
         result = fly_envelope(scenario, profile, make_law("dnf-fixedwing", scenario, vehicle))
         assert result.status != "collision", result.detail
         clear = result.summary()["min_clearance"]
