@@ -28,6 +28,21 @@ and changes how it is flown:
 * **flight-path limit** -- ``|gamma_d| <= min(max_climb, max_descent)``: the symmetric
   limit is what the finish line tolerates at the target (its gamma tolerance is the smaller
   of the two), so that the aircraft arrives within it whenever it arrives.
+* **the level course** -- an aircraft climbs a few degrees but turns freely, so it closes a
+  vertical offset from the axis far more slowly than a lateral one. Near the target the 3-D
+  field of a point above or below the axis points mostly down or up, and its horizontal
+  part -- the course -- swings with small lateral offsets (the captures 20-35 deg off
+  heading, all at the gamma limit, of the first cut). The course is therefore taken from
+  the field at the same (x, y) at the target's altitude, wherever the vertical column
+  between the two stays a minimum turn radius clear of every obstacle (there the
+  obstacle terms are the same at both altitudes to within that margin); elsewhere from the
+  field at the vehicle itself. The flight-path demand is always the field's at the vehicle.
+* **the altitude budget** -- when the altitude error to the target needs at least
+  ``ALTITUDE_BUDGET`` of the flight-path limit over the shortest horizontal path left
+  (through the gate), the elevation demand is the whole limit towards the target's
+  altitude: the field does not know how little an aircraft can climb, and an aircraft that
+  leaves the vertical correction to the field's own pace passes above or below the capture
+  sphere.
 
 With ``vehicle = None`` (the paper's kinematic model) the law flies a vehicle with the
 defaults ``KINEMATIC_*`` (the c172p's numbers).
@@ -56,8 +71,8 @@ FINAL_CONE = 0.5
 PROPORTIONAL_REGION = math.radians(30.0)
 """Course (and flight-path) error at which the proportional rate reaches the cap (as the
 guidance adapter's latched lateral law)."""
-LEVEL_COURSE = True
 ALTITUDE_BUDGET = 0.8
+"""Share of the flight-path limit at which the altitude budget takes over the elevation."""
 GATE_CLEARANCE = 2.0
 """Margin (units) kept between the axis segment behind the target and an obstacle."""
 
@@ -117,9 +132,7 @@ def params_of(nf: DipolarNavigationFunction, vehicle: VehicleLimits | None) -> F
     else:
         speed, rate, radius = vehicle.cruise_speed, vehicle.max_turn_rate, vehicle.min_turn_radius
         gamma = min(vehicle.max_climb, vehicle.max_descent)
-    return FixedWingParams(
-        speed, rate, gamma, gate_distance(nf, GATE_TURN_RADII * radius), radius
-    )
+    return FixedWingParams(speed, rate, gamma, gate_distance(nf, GATE_TURN_RADII * radius), radius)
 
 
 @dataclass(frozen=True)
@@ -213,22 +226,24 @@ class FixedWingLaw:
         p = np.array([x, y, z], dtype=float)
         nf = self.field_for(p)
         demand = field_demand(nf, p)
-        if LEVEL_COURSE and demand is not None and self._column_clear(x, y, z):
+        if demand is not None and self._column_clear(x, y, z):  # the level course
             level = field_demand(nf, np.array([x, y, self._target[2]]))
             if level is not None and not math.isnan(level.course):
-                demand = replace(demand, course=level.course, course_curvature=level.course_curvature)
+                demand = replace(demand, course=level.course,
+                                 course_curvature=level.course_curvature)  # fmt: skip
         cap, gmax = prm.max_turn_rate, prm.max_gamma
         k_rate = cap / PROPORTIONAL_REGION
         if demand is None or math.isnan(demand.course):
             chi_d, gamma_d, ff_chi, ff_gamma = phi3, 0.0, 0.0, 0.0
         else:
             chi_d = demand.course
-            gamma_d = clamp(demand.gamma, -gmax, gmax)
-            budget = self._altitude_budget(p, nf is self.gate_nf)
-            if abs(budget) >= ALTITUDE_BUDGET * gmax:
-                gamma_d = math.copysign(gmax, budget)
             ff_chi = prm.speed * demand.course_curvature
-            ff_gamma = prm.speed * demand.gamma_curvature if abs(demand.gamma) < gmax else 0.0
+            budget = self._altitude_budget(p, nf is self.gate_nf)
+            if abs(budget) >= ALTITUDE_BUDGET * gmax:  # all the climb (descent) it has
+                gamma_d, ff_gamma = math.copysign(gmax, budget), 0.0
+            else:
+                gamma_d = clamp(demand.gamma, -gmax, gmax)
+                ff_gamma = prm.speed * demand.gamma_curvature if abs(demand.gamma) < gmax else 0.0
         omega3 = clamp(ff_chi + k_rate * wrap_angle(chi_d - phi3), -cap, cap)
         omega2 = clamp(ff_gamma + k_rate * wrap_angle(gamma_d - phi2), -cap, cap)
         # the elevation stays within the limit: no rate that would carry it past
