@@ -129,7 +129,7 @@ BUILTIN: dict[str, Callable[..., Law]] = {
     "pure-pursuit": pure_pursuit,
     "dnf-fixedwing": fixedwing_law,
 }
-"""Built-in laws by name (``dnf-fixedwing`` registers itself from :mod:`nav.fixedwing`)."""
+"""Built-in laws by name (``dnf-fixedwing``: :mod:`nav.fixedwing`)."""
 
 
 def check_law_name(name: str, where: str, allow_files: bool = False) -> str:
