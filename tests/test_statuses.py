@@ -84,6 +84,22 @@ def capture_errors(result) -> tuple[float, float]:
     return abs(cap["heading_error_deg"]), abs(cap["gamma_error_deg"])
 
 
+def assert_the_alignment_decides(first, scenario, fly_with, whole: bool = False) -> None:
+    """``first`` flown again with the heading and gamma tolerances at twice and half its
+    capture errors: arrived only when both are inside, and the same path every time (the
+    whole path where ``whole``, else up to ``first``'s end)."""
+    assert first.status in ("arrived", "captured")
+    heading, gamma = capture_errors(first)
+    assert heading > 0.1 and gamma > 0.01
+    for h_scale, g_scale, status in [(2, 2, "arrived"), (0.5, 2, "captured"),
+                                     (2, 0.5, "captured")]:  # fmt: skip
+        s = scenario.with_overrides(flight={"heading_tolerance_deg": heading * h_scale,
+                                            "gamma_tolerance_deg": gamma * g_scale})  # fmt: skip
+        r = fly_with(s)
+        assert r.status == status, (h_scale, g_scale)
+        assert np.array_equal(r.p_ned_m if whole else r.p_ned_m[: len(first.t)], first.p_ned_m)
+
+
 def test_every_status_is_listed_once():
     assert sorted(STATUSES) == sorted({"arrived", "captured", "collision", "timeout",
                                        "diverged"})  # fmt: skip
@@ -190,17 +206,9 @@ RUNGS = ["envelope", "reduced"]
 
 @pytest.mark.parametrize("rung", RUNGS)
 def test_rung_arrived_or_captured_by_the_alignment_at_capture(rung, near, c172p):
-    first = fly_rung(rung, near, c172p)
-    assert first.status in ("arrived", "captured")
-    heading, gamma = capture_errors(first)
-    assert heading > 0.1 and gamma > 0.01
-    for h_scale, g_scale, status in [(2, 2, "arrived"), (0.5, 2, "captured"),
-                                     (2, 0.5, "captured")]:  # fmt: skip
-        s = near.with_overrides(flight={"heading_tolerance_deg": heading * h_scale,
-                                        "gamma_tolerance_deg": gamma * g_scale})  # fmt: skip
-        r = fly_rung(rung, s, c172p)
-        assert r.status == status, (h_scale, g_scale)
-        assert np.array_equal(r.p_ned_m[: len(first.t)], first.p_ned_m)
+    assert_the_alignment_decides(
+        fly_rung(rung, near, c172p), near, lambda s: fly_rung(rung, s, c172p)
+    )
 
 
 @pytest.mark.parametrize("rung", RUNGS)
@@ -242,16 +250,7 @@ def near_flight(near, c172p):
 
 
 def test_flight_arrived_or_captured_by_the_alignment_at_capture(near, near_flight, c172p):
-    assert near_flight.status in ("arrived", "captured")
-    heading, gamma = capture_errors(near_flight)
-    assert heading > 0.1 and gamma > 0.01
-    for h_scale, g_scale, status in [(2, 2, "arrived"), (0.5, 2, "captured"),
-                                     (2, 0.5, "captured")]:  # fmt: skip
-        s = near.with_overrides(flight={"heading_tolerance_deg": heading * h_scale,
-                                        "gamma_tolerance_deg": gamma * g_scale})  # fmt: skip
-        r = fly(s, c172p)
-        assert r.status == status, (h_scale, g_scale)
-        assert np.array_equal(r.p_ned_m, near_flight.p_ned_m)
+    assert_the_alignment_decides(near_flight, near, lambda s: fly(s, c172p), whole=True)
     # the loop's capture is the finish line's on the flown arrays
     cap = near_flight.summary()["capture"]
     assert near_flight.detail.startswith(f"entered the 5-unit sphere at t = {cap['t']:.2f} s")
