@@ -8,6 +8,7 @@ import hashlib
 import math
 import re
 import signal
+import struct
 import subprocess
 import sys
 import textwrap
@@ -415,6 +416,26 @@ def test_garbage_empty_truncated_missing(paper_log, tmp_path):
     cut.write_bytes(paper_log[0].read_bytes()[:40])
     assert "truncated" in one_line_error(cut)
     assert "cannot read" in one_line_error(tmp_path / "missing.mcap")
+
+
+def test_a_chunk_whose_length_is_not_written_yet_ends_the_read(paper_log, tmp_path):
+    """A log read while it is written may end in a chunk header whose data length is still
+    2**64 - 1: the read stops there, as at any truncation (the run killed mid-chunk)."""
+    data = paper_log[0].read_bytes()
+    pos, chunks = 8, []
+    while pos < len(data) - 8:  # the records, between the magic bytes at both ends
+        opcode, length = struct.unpack_from("<BQ", data, pos)
+        if opcode == 0x06:
+            chunks.append(pos)
+        pos += 9 + length
+    head = data[: chunks[len(chunks) // 2]]  # the first half of the chunks
+    body = struct.pack("<QQQI", 0, 0, 0, 0) + struct.pack("<I", 4) + b"zstd" + b"\xff" * 8
+    cut = tmp_path / "being-written.mcap"
+    cut.write_bytes(head + struct.pack("<BQ", 0x06, len(body)) + body)
+    whole, part = load_channels(paper_log[0]), load_channels(cut)
+    topic = "/kinematic/state"
+    assert 0 < len(part[topic]["t"]) < len(whole[topic]["t"])
+    assert np.array_equal(part[topic]["t"], whole[topic]["t"][: len(part[topic]["t"])])
 
 
 def test_foxglove_layout_paths_exist():

@@ -46,6 +46,7 @@ _TRUNCATION_ERRORS = (
     zstandard.ZstdError,
     UnicodeDecodeError,
     EOFError,
+    OverflowError,  # a chunk whose length field is not written yet (a log being written)
 )
 
 
