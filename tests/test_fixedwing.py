@@ -23,7 +23,7 @@ from nav.fixedwing import (
     fixedwing_law,
     gate_distance,
 )
-from nav.law import BUILTIN, make_law
+from nav.law import BUILTIN, VehicleLimits, make_law
 from tests.conftest import ROOT
 
 BATCH = ROOT / "scenarios" / "batch" / "flyable-c172p.toml"
@@ -165,3 +165,83 @@ def test_c172p_arrives_aligned_where_the_paper_law_only_captures(batch):
     assert result.status == "arrived", result.detail
     capture = result.summary()["capture"]
     assert abs(capture["heading_error_deg"]) <= 15.0 and abs(capture["gamma_error_deg"]) <= 5.0
+
+
+# --- the law's parts against closed forms (paper.toml: target at the origin, axis north) ----
+
+LIMITS = VehicleLimits(floor_speed=1.2, cruise_speed=1.5, max_turn_rate=0.3,
+                       min_turn_radius=5.0, max_climb=0.087, max_descent=0.12)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def paper_law():
+    return fixedwing_law(nav.load_scenario(ROOT / "scenarios" / "paper.toml"), LIMITS)
+
+
+def test_the_gate_and_the_final_region(paper_law):
+    d = paper_law.params.gate_distance
+    assert d == pytest.approx(3.5 * 5.0)  # no obstacle on the axis of paper.toml
+    assert paper_law.gate_nf.target_ned == pytest.approx((-d, 0.0, 0.0))
+    at = paper_law.field_for
+    assert at(np.array([-d / 2, 0.0, 0.0])) is paper_law.nf
+    assert at(np.array([-d, 0.5 * d, 0.0])) is paper_law.nf  # the cone's edges belong to it
+    assert at(np.array([0.0, 0.0, 0.5 * d])) is paper_law.nf
+    for outside in ([-d - 0.01, 0.0, 0.0], [0.01, 0.0, 0.0], [-d / 2, 0.0, 0.5 * d + 0.01]):
+        assert at(np.array(outside)) is paper_law.gate_nf, outside
+
+
+def test_the_altitude_budget_closes_the_height_over_the_path_left(paper_law):
+    d = paper_law.params.gate_distance
+    p = np.array([-10.0, 3.0, 5.0])  # 5 units below the target
+    assert paper_law._altitude_budget(p, False) == pytest.approx(math.atan2(5.0, math.hypot(10, 3)))
+    via_gate = math.hypot(-10.0 + d, 3.0) + d
+    assert paper_law._altitude_budget(p, True) == pytest.approx(math.atan2(5.0, via_gate))
+    assert paper_law._altitude_budget(p * [1, 1, -1], True) == pytest.approx(
+        -math.atan2(5.0, via_gate)
+    )
+
+
+def test_the_column_to_the_targets_altitude_clears_obstacles_by_a_turn_radius(paper_law):
+    """Obstacle 0 of paper.toml: centre (-60, 60, 20), radius 15, vehicle radius 2: reach 22."""
+    clear = paper_law._column_clear
+    assert not clear(-60.0, 60.0 + 21.9, 20.0) and clear(-60.0, 60.0 + 22.1, 20.0)
+    # from above (z < 0): the column down to z = 0 passes 20 units above the centre
+    assert not clear(-60.0, 60.0, -30.0)  # 20 < 22
+    assert clear(-60.0, 70.0, -30.0)  # 10^2 + 20^2 = 500 > 22^2
+
+
+def _command(law, n):
+    cmd = law(n)
+    return cmd, cmd[5], cmd[6]  # the command, gamma_d, chi_d
+
+
+def test_the_command_flies_the_envelope_and_the_budget(paper_law):
+    gmax, cap = 0.087, 0.3
+    # 40 units below the target, far behind the gate: the budget asks for the whole climb
+    cmd, gamma_d, _ = _command(paper_law, (-60.0, -20.0, 40.0, 0.3, 0.0, 0.0))
+    assert gamma_d == gmax and cmd.u == 1.5 and cmd.u_raw == 1.5 and cmd.backwards == 0.0
+    assert cmd.omega1 == pytest.approx(-0.3)  # wings level: k_phi1 wrap(-phi1), k_phi1 = 1
+    assert cmd.x_along == pytest.approx(-60.0)
+    # at the limit already: no rate that would carry the elevation past it
+    cmd, _, _ = _command(paper_law, (-60.0, -20.0, 40.0, 0.0, gmax, 0.0))
+    assert cmd.omega2 <= 0.0
+    # 40 units above: the whole descent the symmetric limit allows
+    _, gamma_d, _ = _command(paper_law, (-60.0, -20.0, -40.0, 0.0, 0.0, 0.0))
+    assert gamma_d == -gmax
+    # a course error of 180 deg: the rate cap
+    cmd, _, chi_d = _command(paper_law, (-60.0, -20.0, 0.0, 0.0, 0.0, math.pi))
+    assert abs(cmd.omega3) == pytest.approx(cap)
+
+
+def test_the_course_is_the_fields_at_the_targets_altitude_where_the_column_is_clear(paper_law):
+    p = (-100.0, -50.0, 3.0)
+    assert paper_law._column_clear(*p)
+    level = field_demand(paper_law.gate_nf, np.array([p[0], p[1], 0.0]))
+    own = field_demand(paper_law.gate_nf, np.array(p))
+    _, gamma_d, chi_d = _command(paper_law, (*p, 0.0, 0.0, 0.0))
+    assert chi_d == level.course and chi_d != own.course
+    assert gamma_d == pytest.approx(max(-0.087, min(0.087, own.gamma)))  # 3 units: no budget
+    blocked = (-60.0, 60.0 + 21.0, 20.0)  # beside obstacle 0: its own course
+    assert not paper_law._column_clear(*blocked)
+    _, _, chi_d = _command(paper_law, (*blocked, 0.0, 0.0, 0.0))
+    assert chi_d == field_demand(paper_law.field_for(np.array(blocked)), np.array(blocked)).course
