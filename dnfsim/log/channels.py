@@ -466,8 +466,8 @@ def result_arrays(model: ModelSpec, result: Any) -> dict[str, np.ndarray]:
 def shortest_decimals(values: np.ndarray) -> np.ndarray:
     """float32 ``values`` as float64 arrays of their shortest decimals: ``float32(x)``
     again, which orjson writes as ``0.3`` where the float32 itself, widened, would be
-    ``0.30000001192092896``: a flight log 36 % smaller after zstd and faster to encode
-    (``benchmarks/bench_mcap.py``). Readers get the same float32 back
+    ``0.30000001192092896``: a flight's channels 36 % smaller after zstd (the whole
+    ``make demo`` log 7.63 -> 6.45 MB). Readers get the same float32 back
     (:func:`fdm_bridge.flight_result.as_stored`). NaN stays NaN."""
     widened = orjson.loads(
         orjson.dumps(np.ascontiguousarray(values, dtype=np.float32), option=_JSON_OPTS)
