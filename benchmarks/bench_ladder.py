@@ -29,7 +29,7 @@ from dnfsim.models.envelope import fly_envelope
 from dnfsim.models.reduced import fly_reduced
 from fdm_bridge import load_profile
 from fdm_bridge.flight import fly
-from fdm_bridge.setup import Setup, autopilot_of, vehicle_limits
+from fdm_bridge.setup import Setup, vehicle_limits
 from nav.law import make_law
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "paper.toml"
@@ -41,7 +41,7 @@ def main() -> None:
     args = parser.parse_args()
     scenario = nav.load_scenario(SCENARIO)
     profile = load_profile("c172p")
-    autopilot = autopilot_of(scenario, profile)
+    autopilot = profile.autopilot_settings.kind
     start = time.perf_counter()
     identify(profile, autopilot, use_cache=False)
     identify_s = time.perf_counter() - start

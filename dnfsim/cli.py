@@ -29,6 +29,7 @@ try:
         from dnfsim import __version__, commands
         from dnfsim.log import live
         from fdm_bridge import JSBSIM_VERSION, list_profiles
+        from fdm_bridge.profile_types import AUTOPILOT_KINDS
         from nav.law import BUILTIN
     finally:
         if _HOLD:
@@ -228,7 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--autopilot",
         default=None,
-        choices=nav.scenario.AUTOPILOTS,
+        choices=AUTOPILOT_KINDS,
         help="the inner loop (default: the profile's)",
     )
     p.add_argument("--out", type=Path, default=Path("out/identify"), help="output folder")

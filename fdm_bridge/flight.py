@@ -126,7 +126,7 @@ def fly(
     if law is None:
         law = setup.make_law()
     own = aircraft is None
-    ac = Aircraft(profile, autopilot=scenario.flight.autopilot) if own else aircraft
+    ac = Aircraft(profile) if own else aircraft
     store = SampleStore()
     try:
         ac.start(setup.initial_condition)

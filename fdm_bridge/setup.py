@@ -86,7 +86,7 @@ class Setup:
             )
             duration = scenario.flight.duration or DEFAULT_FLIGHT_DURATION_S
             vehicle = vehicle_limits(profile, mpu)
-            autopilot = autopilot_of(scenario, profile)
+            autopilot = profile.autopilot_settings.kind
         if (env.has_wind or params.enabled) and not mpu:
             raise ScenarioError(
                 f"{scenario.source}: flight.metres_per_unit: a kinematic run in wind or with "
@@ -224,7 +224,7 @@ def initial_condition(scenario: Scenario, profile: AircraftProfile, mpu: float,
     bank, gamma, course = scenario.start_attitude
     bank = clamp(wrap_angle(bank), -env.max_bank_rad, env.max_bank_rad)
     cas = profile.trim.calibrated_airspeed_kts * 1852.0 / 3600.0
-    limits = climb_limits_of(profile, autopilot_of(scenario, profile))
+    limits = climb_limits_of(profile, profile.autopilot_settings.kind)
     descent, climb = limits(cas, bank, ref.h_m - scenario.start_ned[2] * mpu)
     return InitialCondition(
         ref=ref,
@@ -252,12 +252,6 @@ def vehicle_limits(profile: AircraftProfile, mpu: float) -> VehicleLimits:
         max_climb=climb,
         max_descent=descent,
     )
-
-
-def autopilot_of(scenario: Scenario, profile: AircraftProfile) -> str:
-    """The inner loop that flies ``scenario`` on ``profile``: the scenario's, else the
-    profile's default."""
-    return scenario.flight.autopilot or profile.autopilot_settings.kind
 
 
 def climb_limits_of(profile: AircraftProfile, autopilot: str) -> ClimbLimits:

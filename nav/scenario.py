@@ -33,7 +33,6 @@ from nav.tomlcheck import Interval, Table, toml_text
 from nav.workspace import Obstacle, Workspace
 
 BANK_MODES = ("coordinated", "paper")
-AUTOPILOTS = ("tecs", "classic")  # fdm_bridge's inner loops
 MAX_SAMPLES = 1e6  # per run and model: the result arrays (and rows) stay below ~1 GB
 DEFAULT_FLIGHT_DURATION_S = 600.0  # [flight] duration when the scenario gives none
 DEFAULT_FLY_PAST_S = 60.0  # [flight] fly_past_s: the longest flight past the capture
@@ -62,24 +61,26 @@ class SimulationParams:
 
 @dataclass(frozen=True)
 class FlightParams:
-    """JSBSim run options.
+    """The aircraft models' run: every model's finish line and stop rule, the scale, and
+    the guidance adapter (nothing in it is JSBSim's: the inner loop is the aircraft
+    profile's ``[autopilot] kind``).
 
     ``capture_radius`` (units) and the heading / flight-path-angle tolerances (deg) define
     ``arrived`` vs ``captured`` (``None``: the aircraft profile's ``[capture]`` values, else
     5 units, 15 deg and the smaller of the envelope's sustained climb and descent);
-    ``bank`` is the bank translation (``coordinated`` or ``paper``); ``duration`` (s)
-    bounds the flight (``None``: 600 s);
-    ``metres_per_unit`` ``None`` takes the aircraft profile's; ``autopilot`` is the inner
-    loop (:data:`AUTOPILOTS`; ``None``: the aircraft profile's).
-
+    ``duration`` (s) bounds the flight (``None``: 600 s).
     The capture sphere, its tolerances, ``gate_radius`` (units, ``None``: the capture
     radius) and ``fly_past_s`` are the finish line of every model (:mod:`nav.finish`):
     a vehicle that cannot stop flies on past its capture until it leaves the capture
-    sphere again, at most ``fly_past_s`` seconds. ``twin_start`` is where the kinematic
-    twin of a flight starts: ``scenario`` (the scenario's start) or ``flown`` (the
-    aircraft's trimmed start: its position, flight-path angle, course and bank).
-    ``lateral`` is the guidance adapter's course-to-turn-rate law (``latched`` or ``plain``,
-    :mod:`fdm_bridge.guidance`).
+    sphere again, at most ``fly_past_s`` seconds.
+
+    ``metres_per_unit`` (``None``: the aircraft profile's) scales the workspace for the
+    aircraft models; ``guidance_rate_hz`` is the rate the law and the adapter run at;
+    ``bank`` is the adapter's bank translation (``coordinated`` or ``paper``) and
+    ``lateral`` its course-to-turn-rate law (``latched`` or ``plain``,
+    :mod:`fdm_bridge.guidance`); ``twin_start`` is where the kinematic twin of a flight
+    starts: ``scenario`` (the scenario's start) or ``flown`` (the aircraft's trimmed start:
+    its position, flight-path angle, course and bank).
     """
 
     capture_radius: float | None = None
@@ -89,7 +90,6 @@ class FlightParams:
     metres_per_unit: float | None = None
     duration: float | None = None
     guidance_rate_hz: float = 20.0
-    autopilot: str | None = None
     gate_radius: float | None = None
     fly_past_s: float = DEFAULT_FLY_PAST_S
     twin_start: str = "scenario"
@@ -169,8 +169,8 @@ _KEYS: dict[str, tuple[str, ...]] = {
                 "bank_law", "bank_fade", "law", "safety", "safety_margin", "safety_turn_lag_s"),
     "simulation": ("duration", "position_tolerance", "angle_tolerance_deg"),
     "flight": ("capture_radius", "heading_tolerance_deg", "gamma_tolerance_deg", "bank",
-               "metres_per_unit", "duration", "guidance_rate_hz", "autopilot", "gate_radius",
-               "fly_past_s", "twin_start", "lateral"),
+               "metres_per_unit", "duration", "guidance_rate_hz", "gate_radius", "fly_past_s",
+               "twin_start", "lateral"),
     "environment": ("wind_speed_mps", "wind_from_deg", "wind_down_mps", "wind_ned_mps",
                     "turbulence", "turbulence_severity", "turbulence_wind_20ft_mps",
                     "turbulence_seed", "gusts"),
@@ -231,6 +231,12 @@ def load_scenario(path: str | Path) -> Scenario:
 
 def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: str = "") -> Scenario:
     """Validate a parsed scenario (the TOML file's tables as dicts)."""
+    if isinstance(data.get("flight"), dict) and "autopilot" in data["flight"]:
+        raise ScenarioError(
+            f"{where}: flight.autopilot: the inner loop is the aircraft profile's "
+            "[autopilot] kind: set aircraft.autopilot.kind instead "
+            "(--set aircraft.autopilot.kind=classic; in a batch, a sweep key)"
+        )
     top = _table(where, "", {k: v for k, v in data.items() if k not in (*_TABLES, *_ARRAYS)})
     tables = {t: _table(where, t, data.get(t, {})) for t in _TABLES}
     whole = Table(where, "", data, None, ScenarioError)
@@ -318,7 +324,6 @@ def scenario_from_dict(data: dict[str, Any], where: str = "<scenario>", text: st
         metres_per_unit=fl.optional("metres_per_unit", "(0, inf)"),
         duration=fl.optional("duration", "(0, 1e5]"),
         guidance_rate_hz=fl.number("guidance_rate_hz", FlightParams.guidance_rate_hz, "(0, 1000]"),
-        autopilot=fl.choice("autopilot", AUTOPILOTS) if fl.has("autopilot") else None,
         gate_radius=fl.optional("gate_radius", "(0, inf)"),
         fly_past_s=fl.number("fly_past_s", DEFAULT_FLY_PAST_S, "[0, 1e4]"),
         twin_start=fl.choice("twin_start", TWIN_STARTS, FlightParams.twin_start),

@@ -59,7 +59,6 @@ KINEMATIC_IGNORES_FLIGHT = (
     "bank",
     "duration",
     "guidance_rate_hz",
-    "autopilot",
     "twin_start",
     "lateral",
 )

@@ -36,12 +36,12 @@ def _flown_start(profile_name, attitude_deg):
 def _sustained(profile, scenario):
     """The start's sustained range: the climb table at the trim airspeed, wings level and
     the start altitude (what the adapter and TECS clip to)."""
-    from fdm_bridge.setup import autopilot_of, climb_limits_of, geo_reference
+    from fdm_bridge.setup import climb_limits_of, geo_reference
 
     mpu = profile.metres_per_unit
     h = geo_reference(scenario, profile, mpu).h_m - scenario.start_ned[2] * mpu
     cas = profile.trim.calibrated_airspeed_kts * 1852 / 3600
-    descent, climb = climb_limits_of(profile, autopilot_of(scenario, profile))(cas, 0.0, h)
+    descent, climb = climb_limits_of(profile, profile.autopilot_settings.kind)(cas, 0.0, h)
     return -descent, climb
 
 

@@ -59,3 +59,12 @@ def test_a_gust_needs_its_start_and_an_override_reaches_one_obstacle(base):
     assert s.environment.gusts[0].start_s == 0.0
     s = base.with_overrides(obstacles={"1.radius": 4.0})
     assert [o.radius for o in s.workspace.obstacles] == [15.0, 4.0, 8.0]
+
+
+def test_the_inner_loop_is_the_aircraft_profiles_not_the_scenarios(base):
+    """``flight.autopilot`` left the scenario (nav holds no JSBSim run option): the old key
+    is one line that says where the setting lives now."""
+    with pytest.raises(nav.ScenarioError) as err:
+        base.with_overrides(flight={"autopilot": "classic"})
+    assert str(err.value).startswith(f"{WHERE}: flight.autopilot: the inner loop is the aircraft")
+    assert "aircraft.autopilot.kind" in str(err.value)

@@ -96,7 +96,6 @@ def flight_table(draw) -> dict:
     maybe(draw, fl, "metres_per_unit", floats(0.1, 1000.0))
     maybe(draw, fl, "duration", floats(1.0, 1000.0))
     maybe(draw, fl, "guidance_rate_hz", st.sampled_from([10.0, 20.0, 30.0, 40.0, 60.0]))
-    maybe(draw, fl, "autopilot", st.sampled_from(nav.scenario.AUTOPILOTS))
     maybe(draw, fl, "gate_radius", floats(0.1, 50.0))
     maybe(draw, fl, "fly_past_s", floats(0.0, 1e4))
     maybe(draw, fl, "twin_start", st.sampled_from(nav.scenario.TWIN_STARTS))

@@ -35,7 +35,6 @@ IGNORED = [
     {"flight": {"bank": "paper"}},
     {"flight": {"duration": 33.0}},
     {"flight": {"guidance_rate_hz": 10.0}},
-    {"flight": {"autopilot": "tecs"}},
     {"flight": {"twin_start": "flown"}},
     {"flight": {"lateral": "plain"}},
     {"flight": {"metres_per_unit": 50.0}},  # no sensor errors: nothing is in metres

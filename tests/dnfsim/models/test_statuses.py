@@ -337,10 +337,10 @@ def _with_envelope(profile, **changes):
 def test_flight_stall(near, c172p):
     """The classic loop has no alpha protection: a 90 deg turn at 100 kt needs more than
     a 3 deg angle of attack (TECS would protect it)."""
-    s = near.with_overrides(start={"position": [-25.0, 0.0, 0.0], "attitude_deg": [0, 0, 90]},
-                            flight={"autopilot": "classic"})  # fmt: skip
+    s = near.with_overrides(start={"position": [-25.0, 0.0, 0.0], "attitude_deg": [0, 0, 90]})
     limit = math.radians(3.0)
-    r = fly(s, _with_envelope(c172p, max_alpha_rad=limit))
+    classic = c172p.with_overrides({"autopilot.kind": "classic"})
+    r = fly(s, _with_envelope(classic, max_alpha_rad=limit))
     assert r.status == "stall" and r.detail.startswith("alpha 3.0 deg")
     assert_first_crossing_is_the_end(r.alpha_rad, lambda a: a > limit)
 
