@@ -47,6 +47,9 @@ _STATE_VECTOR = tuple(
 _RECORD_TO_SI = tuple(RECORD_TO_SI.tolist())  # plain floats, for single records
 _STATE_VECTOR_TO_SI = tuple(_RECORD_TO_SI[i] for i in _STATE_VECTOR)
 
+GUST_FRAME_CODES = {"body": 1, "wind": 2, "ned": 3}
+"""Gust frame name -> JSBSim's ``atmosphere/cosine-gust/frame`` code."""
+
 
 @dataclass(frozen=True)
 class References:
@@ -320,17 +323,17 @@ class Aircraft:
         decay_s: float,
         magnitude_mps: float,
         direction: tuple[float, float, float],
-        frame: int,
+        frame: str,
     ) -> None:
         """Start a 1-cosine gust now: ``magnitude_mps`` along ``direction`` (normalised by
-        JSBSim) in ``frame`` (1 body, 2 wind, 3 local NED), ramping up over ``ramp_s``,
+        JSBSim) in ``frame`` (:data:`nav.environment.GUST_FRAMES`), ramping up over ``ramp_s``,
         holding ``hold_s``, decaying over ``decay_s``. JSBSim runs one gust at a time."""
         for name, value in (
             (ENV.cosine_startup_sec, ramp_s),
             (ENV.cosine_steady_sec, hold_s),
             (ENV.cosine_end_sec, decay_s),
             (ENV.cosine_magnitude_fps, magnitude_mps / FT_TO_M),
-            (ENV.cosine_frame, frame),
+            (ENV.cosine_frame, GUST_FRAME_CODES[frame]),
             (ENV.cosine_x, direction[0]),
             (ENV.cosine_y, direction[1]),
             (ENV.cosine_z, direction[2]),

@@ -39,7 +39,7 @@ from fdm_bridge.samples import (
 )
 from fdm_bridge.setup import Setup, guidance_period, guidance_settings
 from nav import Scenario
-from nav.environment import GUST_FRAMES, derive_seed
+from nav.environment import derive_seed
 from nav.law import Law, law_name
 from nav.loop import run, samples
 from nav.monitor import FinishMonitor, path_clearances
@@ -218,7 +218,7 @@ class JSBSimVehicle:
             while gusts and gusts[0].start_s <= t + 1e-9:
                 g = gusts.pop(0)
                 ac.start_gust(g.ramp_s, g.hold_s, g.decay_s, g.magnitude_mps, g.direction,
-                              GUST_FRAMES[g.frame])  # fmt: skip
+                              g.frame)  # fmt: skip
             n = (
                 rec[i_n] * inv_mpu,
                 rec[i_n + 1] * inv_mpu,

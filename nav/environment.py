@@ -29,11 +29,11 @@ import numpy as np
 
 TURBULENCE_LEVELS = {"none": 0, "light": 3, "moderate": 4, "severe": 6}
 """Level name -> JSBSim Milspec severity (MIL-F-8785C: 1e-2, 1e-3, 1e-5 exceedance)."""
-GUST_FRAMES = {"body": 1, "wind": 2, "ned": 3}
-"""Gust frame name -> JSBSim's ``atmosphere/cosine-gust/frame`` code."""
-JSBSIM_SEED_RANGE = (1, 2**31 - 2)
-"""Seeds JSBSim's turbulence generator distinguishes (0, 1 and 2**31 - 1 give the same
-sequence; larger values saturate)."""
+GUST_FRAMES = ("body", "wind", "ned")
+"""The frames a gust's direction may be given in."""
+TURBULENCE_SEED_RANGE = (1, 2**31 - 2)
+"""Seeds the flight model's turbulence generator distinguishes (0, 1 and 2**31 - 1 give the
+same sequence; larger values saturate)."""
 MAX_WIND_MPS = 60.0
 
 
@@ -111,8 +111,8 @@ def wind_from_meteorological(
 def derive_seed(scenario_seed: int | None, stream: str) -> int:
     """A seed for one random stream (``"turbulence"``, ``"sensors"``) of a scenario: a pure
     function of the scenario seed (``None`` counts as 0) and the stream's name, in
-    :data:`JSBSIM_SEED_RANGE`."""
+    :data:`TURBULENCE_SEED_RANGE`."""
     tag = int.from_bytes(stream.encode(), "little")
     state = np.random.SeedSequence([scenario_seed or 0, tag]).generate_state(1)[0]
-    lo, hi = JSBSIM_SEED_RANGE
+    lo, hi = TURBULENCE_SEED_RANGE
     return int(state) % (hi - lo + 1) + lo

@@ -17,9 +17,9 @@ from typing import Any
 from nav.control import BANK_LAWS, ControlParams
 from nav.environment import (
     GUST_FRAMES,
-    JSBSIM_SEED_RANGE,
     MAX_WIND_MPS,
     TURBULENCE_LEVELS,
+    TURBULENCE_SEED_RANGE,
     EnvironmentParams,
     Gust,
     wind_from_meteorological,
@@ -420,7 +420,7 @@ def _environment(env: Table) -> EnvironmentParams:
                 magnitude_mps=g.number("magnitude_mps", within=Interval(0.0, MAX_WIND_MPS,
                                                                         hi_closed=True)),
                 direction=direction,  # type: ignore[arg-type]
-                frame=g.choice("frame", tuple(GUST_FRAMES), "ned"),
+                frame=g.choice("frame", GUST_FRAMES, "ned"),
             )
         )  # fmt: skip
     order = sorted(range(len(gusts)), key=lambda i: gusts[i].start_s)
@@ -429,14 +429,14 @@ def _environment(env: Table) -> EnvironmentParams:
             raise env.fail(
                 f"gusts.{b}.start_s",
                 f"starts at {gusts[b].start_s:g} s, before gusts.{a} ends at "
-                f"{gusts[a].end_s:g} s (JSBSim runs one 1-cosine gust at a time)",
+                f"{gusts[a].end_s:g} s (the flight model runs one 1-cosine gust at a time)",
             )
     return EnvironmentParams(
         wind_ned_mps=wind,  # type: ignore[arg-type]
         turbulence=level,
         turbulence_severity=severity,
         turbulence_wind_20ft_mps=wind_20ft,
-        turbulence_seed=env.integer("turbulence_seed", None, Interval(*JSBSIM_SEED_RANGE,
+        turbulence_seed=env.integer("turbulence_seed", None, Interval(*TURBULENCE_SEED_RANGE,
                                                                       True, True)),
         gusts=tuple(gusts[i] for i in order),
     )  # fmt: skip

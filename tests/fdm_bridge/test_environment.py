@@ -14,7 +14,7 @@ from dnfsim.runner import run_case
 from fdm_bridge import Aircraft, GeoReference, InitialCondition, load_profile
 from fdm_bridge.flight import fly
 from fdm_bridge.samples import RECORD_FIELDS
-from nav.environment import JSBSIM_SEED_RANGE, derive_seed, wind_from_meteorological
+from nav.environment import TURBULENCE_SEED_RANGE, derive_seed, wind_from_meteorological
 from nav.law import LawOutput, checked_law
 from nav.sensors import SensorParams, Sensors
 from tests.conftest import ROOT, SCENARIOS, shared
@@ -193,7 +193,7 @@ def test_same_seeds_same_flight_other_seeds_other_flight(approach, c172p):
 
 
 def test_seeds_are_derived_and_mapped_into_jsbsims_range():
-    lo, hi = JSBSIM_SEED_RANGE
+    lo, hi = TURBULENCE_SEED_RANGE
     seeds = {derive_seed(s, "turbulence") for s in (None, 0, 1, 2, 2**40)}
     assert all(lo <= x <= hi for x in seeds) and len(seeds) == 4  # None and 0 are the same
     assert derive_seed(7, "turbulence") != derive_seed(7, "sensors")
@@ -317,9 +317,9 @@ def test_sensors_add_the_seeded_noise_and_biases_and_hold_the_fix():
 
 
 def test_derived_seeds_are_the_seed_sequence_of_the_scenario_seed_and_the_stream():
-    from nav.environment import JSBSIM_SEED_RANGE, derive_seed
+    from nav.environment import TURBULENCE_SEED_RANGE, derive_seed
 
-    lo, hi = JSBSIM_SEED_RANGE
+    lo, hi = TURBULENCE_SEED_RANGE
     for seed, stream in [(None, "turbulence"), (7, "turbulence"), (7, "sensors"), (2**40, "x")]:
         tag = int.from_bytes(stream.encode(), "little")
         state = np.random.SeedSequence([seed or 0, tag]).generate_state(1)[0]

@@ -16,7 +16,7 @@ import nav
 from dnfsim.batch.cases import prepare_cases
 from dnfsim.batch.file import BatchError, load_batch
 from fdm_bridge import check_guidance_rate
-from nav.environment import GUST_FRAMES, JSBSIM_SEED_RANGE, TURBULENCE_LEVELS
+from nav.environment import GUST_FRAMES, TURBULENCE_LEVELS, TURBULENCE_SEED_RANGE
 from nav.law import BUILTIN
 from nav.scenario_edit import scenario_to_dict
 from tests.conftest import SCENARIOS
@@ -119,7 +119,7 @@ def environment_table(draw) -> dict:
     else:
         maybe(draw, env, "turbulence_severity", st.integers(0, 7))
         maybe(draw, env, "turbulence_wind_20ft_mps", floats(0.0, 60.0))
-    maybe(draw, env, "turbulence_seed", st.integers(*JSBSIM_SEED_RANGE))
+    maybe(draw, env, "turbulence_seed", st.integers(*TURBULENCE_SEED_RANGE))
     gusts, t = [], 0.0
     for _ in range(draw(st.integers(0, 3))):
         gust = {"start_s": t + draw(floats(0.0, 100.0)), "ramp_s": draw(floats(0.01, 10.0)),
