@@ -8,10 +8,13 @@ is computed from the arrays, so a log that holds the arrays reproduces the summa
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from nav.control import Command
 from nav.finish import FinishLine, finish_summary
 from nav.kinematics import body_rates
 from nav.monitor import STATUSES as ALL_STATUSES
@@ -29,6 +32,38 @@ def wrap(a: np.ndarray) -> np.ndarray:
     """Wrap angles to (-pi, pi]."""
     w = np.remainder(np.asarray(a, dtype=float) + np.pi, 2 * np.pi) - np.pi
     return np.where(w == -np.pi, np.pi, w)
+
+
+COMMAND_ARRAYS: dict[str, tuple[str, ...]] = {
+    "inputs": ("u", "omega1", "omega2", "omega3"),  # eq. (4a), (4b)
+    "phi_d": ("phi1_d", "phi2_d", "phi3_d"),
+    "v": ("v",),  # eq. (3)
+    "grad_v": ("v_x", "v_y", "v_z"),
+    "u_raw": ("u_raw",),
+}
+"""Result array -> the :class:`~nav.control.Command` fields it holds, by name (a 1-field
+entry is a 1-D array). :func:`command_arrays`, the log's rows and its reader use it."""
+_COMMAND_COLUMNS = {
+    attr: [Command._fields.index(f) for f in fields] for attr, fields in COMMAND_ARRAYS.items()
+}
+
+
+def command_arrays(commands: np.ndarray) -> dict[str, np.ndarray]:
+    """The result arrays of ``commands``, an (N, len(Command._fields)) array of
+    :class:`~nav.control.Command` rows (:data:`COMMAND_ARRAYS`)."""
+    return {
+        attr: commands[:, cols[0]] if len(cols) == 1 else commands[:, cols]
+        for attr, cols in _COMMAND_COLUMNS.items()
+    }
+
+
+def command_row(command: Sequence[float]) -> dict[str, Any]:
+    """The values of one command by result array: ``{"inputs": [u, omega1, ...], "v": V,
+    ...}`` (:data:`COMMAND_ARRAYS`), the part of a log's sample row the law makes."""
+    return {
+        attr: command[cols[0]] if len(cols) == 1 else [command[i] for i in cols]
+        for attr, cols in _COMMAND_COLUMNS.items()
+    }
 
 
 TURNING_RATE_RPS = 0.05  # what counts as turning in :meth:`KinematicResult.bank_against_turn`

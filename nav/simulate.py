@@ -21,7 +21,7 @@ from nav.kinematics import propagate
 from nav.law import Law, law_name, make_law
 from nav.loop import run, samples
 from nav.monitor import FinishMonitor, path_clearances, segment_clearances
-from nav.result import KinematicResult
+from nav.result import KinematicResult, command_arrays
 from nav.scenario import Scenario
 from nav.sensors import Sensors
 
@@ -162,11 +162,7 @@ def _to_result(scenario: Scenario, rows: list, geometry, finish, model: str, win
         detail="",
         t=t,
         state=state,
-        inputs=cmds[:, 0:4],
-        phi_d=cmds[:, 4:7],
-        v=cmds[:, 7],
-        grad_v=cmds[:, 8:11],
-        u_raw=cmds[:, 12],
+        **command_arrays(cmds),
         clearance_obstacles=clear_obs.reshape(len(rows), len(geometry[1])),
         clearance_boundary=clear_bound,
         finish=finish,

@@ -33,6 +33,7 @@ import nav
 import nav.finish
 from dnfsim.models import RUNGS
 from fdm_bridge import samples
+from nav.result import command_row
 
 _JSON_OPTS = orjson.OPT_SERIALIZE_NUMPY
 
@@ -366,20 +367,38 @@ MODELS: dict[str, ModelSpec] = {
 assert set(_SPECS) == set(MODELS)  # a spec for every rung of the registry, and no other
 
 
+KINEMATIC_PACKED: tuple[tuple[str, int | None], ...] = (
+    ("t", 1),
+    ("state", 6),
+    ("command", len(nav.Command._fields)),
+    ("clearance_obstacles", None),  # one per obstacle
+    ("clearance_boundary", 1),
+)
+"""A packed kinematic sample, as :class:`~dnfsim.log.proc.BackgroundRunLog`'s observer
+packs it: ``(t, *n, *command, *clearance_obstacles, clearance_boundary)``, part -> width."""
+
+
+def kinematic_packing(obstacles: int) -> dict[str, slice]:
+    """Each part of :data:`KINEMATIC_PACKED` -> its slice of a packed sample, for a
+    workspace of ``obstacles`` obstacles (the last entry, ``"width"``, spans the sample)."""
+    parts, at = {}, 0
+    for name, width in KINEMATIC_PACKED:
+        n = obstacles if width is None else width
+        parts[name], at = slice(at, at + n), at + n
+    return parts | {"width": slice(0, at)}
+
+
 def kinematic_row(
     n: Sequence[float],
-    cmd: nav.Command,
+    cmd: Sequence[float],
     clear_obs: Sequence[float],
     clear_bound: float,
 ) -> dict[str, Any]:
-    """The sample row of one ``nav.simulate`` observer call (see the module docstring)."""
+    """The sample row of one ``nav.simulate`` observer call (see the module docstring):
+    the command's values by result array (:data:`nav.result.COMMAND_ARRAYS`)."""
     return {
         "state": n,
-        "inputs": cmd[0:4],
-        "phi_d": cmd[4:7],
-        "v": cmd.v,
-        "grad_v": cmd[8:11],
-        "u_raw": cmd.u_raw,
+        **command_row(cmd),
         "clearance_obstacles": clear_obs,
         "clearance_boundary": clear_bound,
     }

@@ -28,8 +28,6 @@ from dnfsim.log import live as lv
 from dnfsim.log.writer import RunLog
 from fdm_bridge.flight import SAMPLE_FIELDS
 
-N_COMMAND = len(nav.Command._fields)  # width of the law's part of a packed kinematic sample
-
 
 def serve(conn, parent_end, path: Path, scenario: nav.Scenario, kwargs: dict, live) -> None:
     """The child's body (the target of its process): a RunLog fed by the pipe ``conn``
@@ -62,11 +60,14 @@ def serve(conn, parent_end, path: Path, scenario: nav.Scenario, kwargs: dict, li
 
 
 def _kinematic_rows(packed: bytes, m: int) -> Iterator[tuple[float, dict[str, Any]]]:
-    """The ``(t, row)`` of a batch of packed kinematic samples (exact: no rounding)."""
-    width = 1 + 6 + N_COMMAND + m + 1
+    """The ``(t, row)`` of a batch of packed kinematic samples (exact: no rounding), their
+    parts by :func:`~dnfsim.log.channels.kinematic_packing`."""
+    at = ch.kinematic_packing(m)
+    t, state, command = at["t"].start, at["state"], at["command"]
+    clear_obs, clear_bound = at["clearance_obstacles"], at["clearance_boundary"].start
+    width = at["width"].stop
     for v in np.frombuffer(packed, dtype=np.float64).reshape(-1, width).tolist():
-        cmd = nav.Command(*v[7 : 7 + N_COMMAND])
-        yield v[0], ch.kinematic_row(v[1:7], cmd, v[7 + N_COMMAND : -1], v[-1])
+        yield v[t], ch.kinematic_row(v[state], v[command], v[clear_obs], v[clear_bound])
 
 
 class _Writer:

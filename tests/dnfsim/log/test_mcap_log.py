@@ -385,13 +385,13 @@ def test_ctrl_c_finishes_the_file(tmp_path):
 ABANDONED_SCRIPT = textwrap.dedent(
     """
     import sys
-    import nav
     from dnfsim.log.proc import open_log
-    from dnfsim.log.writer_process import N_COMMAND
+    import nav
 
     scenario = nav.load_scenario(sys.argv[1])
     log = open_log(sys.argv[2], scenario)  # as a Ctrl-C between its start and the with block
-    log.kinematic_observer()(0.0, scenario.start_state, [0.0] * N_COMMAND, [1.0] * 3, 1.0)
+    command = [0.0] * len(nav.Command._fields)
+    log.kinematic_observer()(0.0, scenario.start_state, command, [1.0] * 3, 1.0)
     sys.exit(3)  # never closed
     """
 )
