@@ -98,8 +98,15 @@ def _wrap(a: np.ndarray | float) -> np.ndarray:
     return np.where(w == -np.pi, np.pi, w)
 
 
-def _errors(n_row: np.ndarray, target_azimuth: float) -> tuple[float, float]:
-    return float(np.degrees(_wrap(n_row[5] - target_azimuth))), float(np.degrees(n_row[4]))
+def _errors(n_row: np.ndarray, target_azimuth: float, finish: FinishLine | None = None) -> dict:
+    """``{"heading_error_deg", "gamma_error_deg"}`` of a state row, and ``"aligned"`` on
+    ``finish`` when given."""
+    heading = float(np.degrees(_wrap(n_row[5] - target_azimuth)))
+    gamma = float(np.degrees(n_row[4]))
+    out = {"heading_error_deg": heading, "gamma_error_deg": gamma}
+    if finish is not None:
+        out["aligned"] = finish.aligned(math.radians(heading), math.radians(gamma))
+    return out
 
 
 def capture(
@@ -113,13 +120,10 @@ def capture(
     if inside.size == 0:
         return None
     i = int(inside[0])
-    heading, gamma = _errors(n[i], target_azimuth)
     return {
         "t": float(t[i]),
         "position_error": float(d[i]),
-        "heading_error_deg": heading,
-        "gamma_error_deg": gamma,
-        "aligned": finish.aligned(math.radians(heading), math.radians(gamma)),
+        **_errors(n[i], target_azimuth, finish),
     }
 
 
@@ -144,15 +148,12 @@ def gate(
             continue
         row = n[i] + s * np.r_[n[i + 1, :3] - n[i, :3], n[i + 1, 3:] - n[i, 3:]]
         row[5] = n[i, 5] + s * float(_wrap(n[i + 1, 5] - n[i, 5]))
-        heading, gamma = _errors(row, target_azimuth)
         return {
             "t": float(t[i] + s * (t[i + 1] - t[i])),
             "lateral_miss": lateral,
             "vertical_miss": vertical,
             "miss": math.hypot(lateral, vertical),
-            "heading_error_deg": heading,
-            "gamma_error_deg": gamma,
-            "aligned": finish.aligned(math.radians(heading), math.radians(gamma)),
+            **_errors(row, target_azimuth, finish),
         }
     return None
 
@@ -162,13 +163,7 @@ def closest_approach(t: np.ndarray, n: np.ndarray, target_ned, target_azimuth: f
     "gamma_error_deg"}``."""
     d = np.linalg.norm(n[:, :3] - np.asarray(target_ned, dtype=float), axis=1)
     i = int(np.argmin(d))
-    heading, gamma = _errors(n[i], target_azimuth)
-    return {
-        "distance": float(d[i]),
-        "t": float(t[i]),
-        "heading_error_deg": heading,
-        "gamma_error_deg": gamma,
-    }
+    return {"distance": float(d[i]), "t": float(t[i]), **_errors(n[i], target_azimuth)}
 
 
 def finish_summary(

@@ -58,7 +58,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from nav.control import Command, clamp, wrap_angle
 from nav.law import Law, VehicleLimits, law_name
@@ -476,25 +476,14 @@ def safe_law(
     margin: float,
     *,
     period: float,
-    floor_down: float | None = None,
-    wind_units: Sequence[float] = (0.0, 0.0, 0.0),
-    hysteresis: float | None = None,
-    dwell: float = 1.0,
-    radius_factor: float = 1.2,
-    level_gain: float | None = None,
-    g_units: float | None = None,
-    turn_lag: float = 0.0,
-    true_per_calibrated: Callable[[float], float] | None = None,
+    **options: Any,
 ) -> SafeLaw:
     """``law`` made safe for ``scenario``'s workspace and ``vehicle``: a :class:`SafeLaw`
-    over a :class:`BackupFilter` (its parameters) with the scenario's obstacles, boundary
-    and ``k_phi``. ``period``: the loop's guidance period (``1 / flight.guidance_rate_hz``
-    on an aircraft, ``1 / control.rate_hz`` on the kinematic model)."""
+    over a :class:`BackupFilter` with the scenario's obstacles, boundary and ``k_phi``.
+    ``period``: the loop's guidance period (``1 / flight.guidance_rate_hz`` on an aircraft,
+    ``1 / control.rate_hz`` on the kinematic model); ``options``: the filter's keyword-only
+    parameters (``floor_down``, ``wind_units``, ``g_units``, ``turn_lag``, ...)."""
     centers, radii_sum, r_bound = scenario.workspace.chord_geometry()
-    backup = BackupFilter(
-        centers, radii_sum, r_bound, vehicle, margin, period, scenario.control.k_phi,
-        floor_down=floor_down, wind_units=wind_units, hysteresis=hysteresis, dwell=dwell,
-        radius_factor=radius_factor, level_gain=level_gain, g_units=g_units, turn_lag=turn_lag,
-        true_per_calibrated=true_per_calibrated,
-    )  # fmt: skip
+    k_phi = scenario.control.k_phi
+    backup = BackupFilter(centers, radii_sum, r_bound, vehicle, margin, period, k_phi, **options)
     return SafeLaw(law, backup, f"{law_name(law, scenario.law)}+backup")

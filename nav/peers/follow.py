@@ -89,14 +89,16 @@ def default_path(scenario: Scenario, fl: Flight) -> Path:
                          EXTENSION_TURN_RADII * radius, grades, scenario.workspace)  # fmt: skip
 
 
+@dataclass(eq=False)
 class _Follower:
     """Progress along the path (monotone within the search window)."""
 
-    def __init__(self, path: Path, fl: Flight, finisher: Finisher):
-        self.path = path
-        self.fl = fl
-        self.finisher = finisher
-        self.window = WINDOW_TURN_RADII * fl.turn_radius
+    path: Path
+    fl: Flight
+    finisher: Finisher
+
+    def __post_init__(self) -> None:
+        self.window = WINDOW_TURN_RADII * self.fl.turn_radius
         self._s = 0.0
 
     def progress(self, q: Sequence[float]) -> float:
@@ -105,12 +107,11 @@ class _Follower:
         return self._s
 
 
+@dataclass(eq=False)
 class L1Law(_Follower):
     """``l1``: see the module docstring."""
 
-    def __init__(self, path: Path, fl: Flight, finisher: Finisher, l1_distance: float):
-        super().__init__(path, fl, finisher)
-        self.l1_distance = l1_distance
+    l1_distance: float
 
     def __call__(self, n: Sequence[float]) -> Command:
         x, y, z, _, gamma, chi = n
@@ -165,12 +166,11 @@ def orbit_field(center, rho: float, direction: float, q, chi: float, speed: floa
     return chi_d, rate
 
 
+@dataclass(eq=False)
 class VectorFieldLaw(_Follower):
     """``vector-field``: see the module docstring."""
 
-    def __init__(self, path: Path, fl: Flight, finisher: Finisher, gains: FieldGains):
-        super().__init__(path, fl, finisher)
-        self.gains = gains
+    gains: FieldGains
 
     def __call__(self, n: Sequence[float]) -> Command:
         x, y, z, _, gamma, chi = n
