@@ -7,22 +7,13 @@ from pathlib import Path
 import numpy as np
 
 import nav
-from dnfsim.plots.common import (
-    Figure,
-    Track,
-    body_axes,
-    model_color,
-    rates_legend,
-    save,
-    subplots,
-    trajectory_views,
-)
+from dnfsim.plots import common
 from dnfsim.plots.data import DEFAULT_STYLE, Ending, Style, ending, prepared
 
 
-def kinematic_rates(result: nav.KinematicResult) -> Figure:
+def kinematic_rates(result: nav.KinematicResult) -> common.Figure:
     """Fig. 6: earth-fixed rotation rates omega1..3 and the body yaw rate r."""
-    fig, ax = subplots(figsize=(10, 4.5))
+    fig, ax = common.subplots(figsize=(10, 4.5))
     labels = (r"$\omega_1$ (bank)", r"$\omega_2$ (elevation)", r"$\omega_3$ (azimuth)")
     for i, label in enumerate(labels):
         ax.step(result.t, result.inputs[:, i + 1], where="post", lw=1.0, label=label)
@@ -32,17 +23,17 @@ def kinematic_rates(result: nav.KinematicResult) -> Figure:
     ax.set_ylabel("rate [rad/s]")
     ax.set_title("Fig. 6: rotation rates history")
     ax.grid(alpha=0.3)
-    rates_legend(ax)
+    common.rates_legend(ax)
     fig.tight_layout()
     return fig
 
 
-def kinematic_diagnostics(result: nav.KinematicResult) -> Figure:
+def kinematic_diagnostics(result: nav.KinematicResult) -> common.Figure:
     """V(t), speed u, attitude vs demand, clearances, and how the bank sits in the turns
     of a kinematic run."""
-    fig, axs = subplots(3, 2, figsize=(13, 11), sharex=True)
+    fig, axs = common.subplots(3, 2, figsize=(13, 11), sharex=True)
     t = result.t
-    color = model_color(result.model)
+    color = common.model_color(result.model)
     ax = axs[0, 0]
     ax.semilogy(t, np.maximum(result.v, 1e-300), color=color)
     ax.set_ylabel("V [-]")
@@ -117,11 +108,11 @@ def draw_kinematic_figures(
     ``end``: where the full run ended on a surface (:func:`ending`); ``out`` is created."""
     out.mkdir(parents=True, exist_ok=True)
     s = result.scenario
-    paths = [Track(result.model, result.state[:, :3], body_axes(result.state), end)]
+    paths = [common.Track(result.model, result.state[:, :3], common.body_axes(result.state), end)]
     title = f"{s.name}: trajectory ({result.status})"
     return [
-        save(trajectory_views(s.workspace, s.target_ned, paths, title),
+        common.save(common.trajectory_views(s.workspace, s.target_ned, paths, title),
              out / "fig3-5_trajectory.png", style),
-        save(kinematic_rates(result), out / "fig6_rates.png", style),
-        save(kinematic_diagnostics(result), out / "kinematic_diagnostics.png", style),
+        common.save(kinematic_rates(result), out / "fig6_rates.png", style),
+        common.save(kinematic_diagnostics(result), out / "kinematic_diagnostics.png", style),
     ]  # fmt: skip

@@ -28,6 +28,16 @@ def base() -> nav.Scenario:
          "environment.wind_speed_mps: must be in [0, 60], got 60.5"),
         ("sensors", "position_sigma_m", -1.0,
          "sensors.position_sigma_m: must be in [0, 1000], got -1"),
+        # a radian key beyond ±2π names its _deg spelling
+        ("target", "azimuth", 90.0, "target.azimuth: 90 rad is beyond ±2π; "
+         "did you mean azimuth_deg = 90?"),
+        ("target", "azimuth", -7, "target.azimuth: -7 rad is beyond ±2π; "
+         "did you mean azimuth_deg = -7?"),
+        ("start", "attitude", [0.0, 0.0, 45.0], "start.attitude: [0, 0, 45] rad is beyond ±2π; "
+         "did you mean attitude_deg = [0, 0, 45]?"),
+        ("target", "azimuth_deg", 400.0, "target.azimuth_deg: must be in [-360, 360], got 400"),
+        ("start", "attitude_deg", [0.0, 0.0, -361.0],
+         "start.attitude_deg.2: must be in [-360, 360], got -361"),
     ],
 )  # fmt: skip
 def test_a_value_beyond_its_bound_is_one_line(base, table, key, value, message):

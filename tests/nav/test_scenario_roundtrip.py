@@ -186,26 +186,6 @@ def test_wind_sensors_and_law_survive_the_writer(tmp_path):
 # --- radians and their _deg spelling ------------------------------------------------------
 
 
-@pytest.mark.parametrize(
-    ("table", "key", "value", "problem"),
-    [
-        ("target", "azimuth", 90.0, "target.azimuth: 90 rad is beyond ±2π; "
-         "did you mean azimuth_deg = 90?"),
-        ("target", "azimuth", -7, "target.azimuth: -7 rad is beyond ±2π; "
-         "did you mean azimuth_deg = -7?"),
-        ("start", "attitude", [0.0, 0.0, 45.0], "start.attitude: [0, 0, 45] rad is beyond ±2π; "
-         "did you mean attitude_deg = [0, 0, 45]?"),
-        ("target", "azimuth_deg", 400.0, "target.azimuth_deg: must be in [-360, 360], got 400"),
-        ("start", "attitude_deg", [0.0, 0.0, -361.0],
-         "start.attitude_deg.2: must be in [-360, 360], got -361"),
-    ],
-)  # fmt: skip
-def test_a_radian_key_beyond_two_pi_names_the_deg_spelling(paper, table, key, value, problem):
-    with pytest.raises(nav.ScenarioError) as err:
-        paper.with_overrides(**{table: {key: value}})
-    assert str(err.value) == f"{paper.source}: {problem}"
-
-
 def test_angles_on_the_bounds_are_read(paper):
     assert paper.with_overrides(target={"azimuth": -2 * math.pi}).target_azimuth == -2 * math.pi
     assert paper.with_overrides(target={"azimuth_deg": 360}).target_azimuth == 2 * math.pi
