@@ -367,27 +367,6 @@ MODELS: dict[str, ModelSpec] = {
 assert set(_SPECS) == set(MODELS)  # a spec for every rung of the registry, and no other
 
 
-KINEMATIC_PACKED: tuple[tuple[str, int | None], ...] = (
-    ("t", 1),
-    ("state", 6),
-    ("command", len(nav.Command._fields)),
-    ("clearance_obstacles", None),  # one per obstacle
-    ("clearance_boundary", 1),
-)
-"""A packed kinematic sample, as :class:`~dnfsim.log.proc.BackgroundRunLog`'s observer
-packs it: ``(t, *n, *command, *clearance_obstacles, clearance_boundary)``, part -> width."""
-
-
-def kinematic_packing(obstacles: int) -> dict[str, slice]:
-    """Each part of :data:`KINEMATIC_PACKED` -> its slice of a packed sample, for a
-    workspace of ``obstacles`` obstacles (the last entry, ``"width"``, spans the sample)."""
-    parts, at = {}, 0
-    for name, width in KINEMATIC_PACKED:
-        n = obstacles if width is None else width
-        parts[name], at = slice(at, at + n), at + n
-    return parts | {"width": slice(0, at)}
-
-
 def kinematic_row(
     n: Sequence[float],
     cmd: Sequence[float],

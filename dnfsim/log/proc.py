@@ -224,7 +224,8 @@ class BackgroundRunLog(LogBase):
 
         def observe(t, n, cmd, clear_obs, clear_bound) -> None:
             # one extend per sample: a Ctrl-C (raised between bytecodes, never inside the C
-            # call) cannot leave half a sample in the buffer for the close to send
+            # call) cannot leave half a sample in the buffer for the close to send; the
+            # layout is writer_process.KINEMATIC_PACKED
             extend((t, *n, *cmd, *clear_obs, clear_bound))
             sent(t)
 

@@ -59,10 +59,32 @@ def serve(conn, parent_end, path: Path, scenario: nav.Scenario, kwargs: dict, li
         os._exit(code)
 
 
+KINEMATIC_PACKED: tuple[tuple[str, int | None], ...] = (
+    ("t", 1),
+    ("state", 6),
+    ("command", len(nav.Command._fields)),
+    ("clearance_obstacles", None),  # one per obstacle
+    ("clearance_boundary", 1),
+)
+"""A packed kinematic sample, part -> width: what
+:meth:`~dnfsim.log.proc.BackgroundRunLog.kinematic_observer` packs,
+``(t, *n, *command, *clearance_obstacles, clearance_boundary)``, and this process unpacks."""
+
+
+def kinematic_packing(obstacles: int) -> dict[str, slice]:
+    """Each part of :data:`KINEMATIC_PACKED` -> its slice of a packed sample, for a
+    workspace of ``obstacles`` obstacles (the last entry, ``"width"``, spans the sample)."""
+    parts, at = {}, 0
+    for name, width in KINEMATIC_PACKED:
+        n = obstacles if width is None else width
+        parts[name], at = slice(at, at + n), at + n
+    return parts | {"width": slice(0, at)}
+
+
 def _kinematic_rows(packed: bytes, m: int) -> Iterator[tuple[float, dict[str, Any]]]:
     """The ``(t, row)`` of a batch of packed kinematic samples (exact: no rounding), their
-    parts by :func:`~dnfsim.log.channels.kinematic_packing`."""
-    at = ch.kinematic_packing(m)
+    parts by :func:`kinematic_packing`."""
+    at = kinematic_packing(m)
     t, state, command = at["t"].start, at["state"], at["command"]
     clear_obs, clear_bound = at["clearance_obstacles"], at["clearance_boundary"].start
     width = at["width"].stop
