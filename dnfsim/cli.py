@@ -199,14 +199,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=commands.run)
 
     p = command(
-        "envelope",
+        "climb-table",
         "measure an aircraft's sustained climb and descent on JSBSim and write them into its "
         "profile",
-        "  dnfsim envelope --aircraft c172p --out out/envelope-c172p\n"
-        "  dnfsim envelope --aircraft my-c172p.toml --no-write",
+        "  dnfsim climb-table --aircraft c172p --out out/climb-table-c172p\n"
+        "  dnfsim climb-table --aircraft my-c172p.toml --no-write",
     )
     aircraft_option(p)
-    p.add_argument("--out", type=Path, default=Path("out/envelope"), help="figures folder")
+    p.add_argument("--out", type=Path, default=Path("out/climb-table"), help="figures folder")
     p.add_argument(
         "--no-write",
         action="store_true",
@@ -217,7 +217,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="skip the step responses and the climbing turn flown with the table",
     )
-    p.set_defaults(func=commands.envelope)
+    p.set_defaults(func=commands.climb_table)
 
     p = command(
         "identify",

@@ -160,10 +160,10 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def envelope(args: argparse.Namespace) -> int:
-    from dnfsim.measure_climb import run_envelope
+def climb_table(args: argparse.Namespace) -> int:
+    from dnfsim.measure_climb import run_climb_table
 
-    for path in run_envelope(args.aircraft, args.out, write=not args.no_write,
+    for path in run_climb_table(args.aircraft, args.out, write=not args.no_write,
                              fly_checks=not args.no_checks):  # fmt: skip
         print(path)
     return 0

@@ -1,4 +1,4 @@
-"""``dnfsim envelope``: measure an aircraft's sustained climb and descent on JSBSim, write
+"""``dnfsim climb-table``: measure an aircraft's sustained climb and descent on JSBSim, write
 the table into its profile file, draw it, and fly the inner loops' checks with it."""
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ def _say(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-def run_envelope(
+def run_climb_table(
     aircraft: str,
     out_dir: Path,
     write: bool = True,

@@ -8,7 +8,7 @@ descending turn): ``max_climb`` with the throttle at most the profile's ``max_th
 the specific excess power at full throttle is ``V_true * sin(max_climb)``. Where JSBSim
 cannot hold level flight at full throttle (above the ceiling, or faster than the top
 speed at that altitude) ``max_climb`` is negative. :mod:`fdm_bridge.climb_measure` measures it,
-``dnfsim envelope`` writes it into the profile file.
+``dnfsim climb-table`` writes it into the profile file.
 
 :meth:`ClimbTable.limits` runs at every guidance step: trilinear interpolation on plain
 floats, clamped to the grid (a few microseconds).
@@ -28,7 +28,7 @@ from nav.tomlcheck import Table, is_number, toml_text
 
 SECTION = "climb_table"
 HEADER = (
-    "[climb_table]            # measured on JSBSim by `dnfsim envelope --aircraft NAME`: "
+    "[climb_table]            # measured on JSBSim by `dnfsim climb-table --aircraft NAME`: "
     "do not edit by hand"
 )
 

@@ -1,4 +1,4 @@
-"""The figures of ``dnfsim envelope``: the measured climb table (sustained climb and
+"""The figures of ``dnfsim climb-table``: the measured climb table (sustained climb and
 descent against calibrated airspeed, one panel per altitude, one line per bank) and the
 inner loops' checks flown with it (step responses, the climbing turn)."""
 

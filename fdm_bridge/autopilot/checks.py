@@ -4,7 +4,7 @@ level flight held in turbulence.
 Each check starts the aircraft trimmed in level flight at a calibrated airspeed (the
 floor speed of the guidance or the cruise speed), writes references the way the closed
 loop does (course gain off: the bank is flown directly) and records the response at
-20 Hz. Results are data (:class:`Response`); tests assert on them, ``dnfsim envelope``
+20 Hz. Results are data (:class:`Response`); tests assert on them, ``dnfsim climb-table``
 draws them.
 
 Metrics: rise time 10 % -> 90 % of the step, overshoot = the peak beyond the step in

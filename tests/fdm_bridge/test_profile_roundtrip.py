@@ -1,5 +1,5 @@
 """The profile's writers: a profile re-written with overrides (what batch sweeps and
-``dnfsim envelope`` do) reads back equal, and the ``[climb_table]`` section that ``dnfsim
+``dnfsim climb-table`` do) reads back equal, and the ``[climb_table]`` section that ``dnfsim
 envelope`` writes reads back as written (a fixed point after its one rounding to six
 significant digits, tested with hypothesis)."""
 
