@@ -13,8 +13,10 @@ from hypothesis import settings
 import nav
 from dnfsim.log.reader import LogError, load_channels
 
-# property tests draw the same examples on every run (CI included): a failure reproduces
-settings.register_profile("dnfsim", derandomize=True, print_blob=True)
+# property tests draw the same examples on every run (CI included): a failure reproduces;
+# no deadline: hypothesis's per-example deadline is a wall-clock assertion, and this shared
+# machine's load made test_frechet_bounds_are_consistent miss its 200 ms once
+settings.register_profile("dnfsim", derandomize=True, print_blob=True, deadline=None)
 settings.load_profile("dnfsim")
 
 ROOT = Path(__file__).resolve().parents[1]

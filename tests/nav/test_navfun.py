@@ -106,7 +106,7 @@ def _random_nf(seed, m, k, eps):
     return _nf(obstacles, k=k, eps=eps, azimuth=azimuth), rng
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(workspaces)
 def test_gradient_matches_central_differences(params):
     """Analytic grad V / V vs central differences of log V (1e-5 relative)."""
@@ -123,7 +123,7 @@ def test_gradient_matches_central_differences(params):
     assert np.all(err < 1e-5), err.max()
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(workspaces)
 def test_value_in_unit_interval_and_scalar_path_agrees(params):
     nf, rng = _random_nf(*params)
