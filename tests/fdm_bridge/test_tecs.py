@@ -28,6 +28,7 @@ pytestmark = pytest.mark.jsbsim  # flies JSBSim (`make test-fast` leaves it out)
 PROFILES = ("J3Cub", "c172p", "f16", "t6texan2")
 SPEEDS = ("floor", "cruise")
 DEG = math.radians
+PA_PER_PSF = 47.880259  # JSBSim's dynamic pressure is in psf
 
 
 @functools.cache
@@ -266,6 +267,54 @@ def test_load_factor_protection_on_a_hard_pull_and_push(name, gamma_deg):
                                                         s0.airspeed_mps, False), 30.0)  # fmt: skip
     print(f"{name} gamma {gamma_deg}: n_z {n_min:.2f} .. {n_max:.2f} g")
     assert env.min_load_factor < n_min and n_max < env.max_load_factor
+
+
+# -- the gain schedule ---------------------------------------------------------------
+# the schedule's gain -> (its [autopilot] setting, the sign the loop applies, the power of
+# f = sqrt(qbar_ref / qbar) it scales with on a "surfaces" FCS; docs/autopilot.md)
+SCHEDULED = {
+    "bank-kp": ("bank_kp", 1.0, 1), "bank-ki": ("bank_ki", 1.0, 1),
+    "roll-kd": ("roll_rate_kd", -1.0, 1), "balance-kp": ("balance_kp", 1.0, 1),
+    "balance-ki": ("balance_ki", 1.0, 1), "pitch-kd": ("pitch_rate_kd", 1.0, 1),
+    "turn-compensation": ("turn_compensation", -1.0, 2),
+    "sideslip-kp": ("sideslip_kp", 1.0, 1), "sideslip-ki": ("sideslip_ki", 1.0, 1),
+    "yaw-kd": ("yaw_rate_kd", 1.0, 1),
+}  # fmt: skip
+# every gain non-zero (a zero gain is never scheduled): the f16's damping and sideslip loops
+# switched on as a user's fbw profile would, the c172p's roll and yaw dampers
+DAMPED = {"autopilot.roll_rate_kd": 0.1, "autopilot.yaw_rate_kd": 0.1}
+USER_FBW = DAMPED | {"autopilot.pitch_rate_kd": 0.2, "autopilot.sideslip_kp": 1.0,
+                     "autopilot.sideslip_ki": 0.2}  # fmt: skip
+
+
+@pytest.mark.parametrize(("name", "overrides"), [("c172p", DAMPED), ("f16", USER_FBW)])
+def test_gains_scale_with_dynamic_pressure_on_surfaces_and_not_on_a_fbw_stick(name, overrides):
+    """At the floor speed, a second after the trim: on the c172p's surfaces every loop gain
+    JSBSim applies is the profile's times ``f = sqrt(qbar_ref / qbar)`` (the turn
+    compensation ``f**2``), ``f`` from the dynamic pressure of the reference airspeed; the
+    f16's fbw stick (pitch damping and the sideslip loop on) has no scheduled gain: its
+    loops apply the profile's numbers at any airspeed, although ``f`` is far from 1."""
+    profile = _profile(name).with_overrides(overrides)
+    ap = profile.autopilot_settings
+    aircraft, _ = checks._start(profile, "tecs", checks.floor_airspeed_mps(profile))
+    with aircraft:
+        aircraft.run(120)
+        fdm = aircraft._fdm
+        has = fdm.get_property_manager().hasNode
+        f = fdm["dnf/sched/speed-factor"]
+        qbar_pa = fdm["aero/qbar-psf"] * PA_PER_PSF
+        applied = {g: fdm[f"dnf/sched/{g}"] for g in SCHEDULED if has(f"dnf/sched/{g}")}
+    qbar_ref_pa = 0.5 * 1.225 * ap.reference_airspeed_mps**2
+    print(f"{name}: f {f:.3f}, scheduled {sorted(applied)}")
+    assert f == pytest.approx(math.sqrt(qbar_ref_pa / qbar_pa), rel=0.01)
+    assert f > 1.2  # below the reference airspeed: a schedule would show
+    if profile.fcs_kind == "fbw":
+        assert applied == {}
+        return
+    assert set(applied) == set(SCHEDULED)
+    for gain, (setting, sign, power) in SCHEDULED.items():
+        expected = sign * getattr(ap, setting) * f**power
+        assert applied[gain] == pytest.approx(expected, rel=1e-9), gain
 
 
 # -- start, choice, fingerprint ------------------------------------------------------
