@@ -129,6 +129,28 @@ def test_the_thrust_map_inverts_on_its_rising_branch():
     assert idle < ENERGY.thrust(0.0, 30.0, 0.8) and full == ENERGY.thrust(1.0, 30.0, 0.8)
 
 
+# (t_dd, the slope t_d + t_dV V at idle at 30 m/s), N: the c172p's fit (convex, bottoming
+# out at 0.13), a map nearly linear in the throttle bottoming out at 0.6, rising ones
+# (convex, linear, concave)
+MAP_SHAPES = [(2682.0, None), (1.0, -1.2), (1.0, 5.0), (0.0, 5.0), (-0.5, 5.0)]
+
+
+@pytest.mark.parametrize(("tdd", "slope"), MAP_SHAPES)
+def test_the_least_thrust_is_the_maps_minimum_over_the_throttles_range(tdd, slope):
+    """``thrust_range``: the least thrust is the map's minimum over the throttle's range (a
+    grid of 10001 throttles), wherever the quadratic bottoms out and however flat it is; the
+    most is the thrust at the cap."""
+    v, sigma = 30.0, 0.8
+    t0, tv, tvv, td, tdv, _ = ENERGY.thrust_n
+    if slope is not None:
+        td = slope - tdv * v
+    model = dataclasses.replace(ENERGY, thrust_n=(t0, tv, tvv, td, tdv, tdd))
+    grid = [model.thrust(d, v, sigma) for d in np.linspace(0.0, 1.0, 10001)]
+    idle, full = model.thrust_range(v, sigma)
+    assert idle == pytest.approx(min(grid), abs=1e-3)
+    assert full == model.thrust(1.0, v, sigma)
+
+
 @pytest.mark.jsbsim
 def test_the_energy_model_from_real_jsbsim_trims():
     """A few c172p trims: each trim's forces balance (T = D + W sin(gamma), L = W cos(gamma)
