@@ -107,6 +107,8 @@ def test_toml_round_trip_keeps_the_table_to_six_digits():
     np.testing.assert_allclose(back.max_descent_rad, TABLE.max_descent_rad, rtol=1e-5, atol=1e-7)
     np.testing.assert_allclose(back.bank_rad, TABLE.bank_rad, rtol=1e-5)
     np.testing.assert_allclose(back.true_airspeed_mps, TABLE.true_airspeed_mps, rtol=1e-5)
+    unnoted = _table(note="")  # the field's default: a table measured without a note
+    assert from_toml(tomllib.loads(unnoted.to_toml())["climb_table"], "here").note == ""
 
 
 def test_section_replaced_in_place_every_other_line_kept():
