@@ -32,6 +32,7 @@ def test_the_twin_is_judged_by_the_profiles_finish_line(approach, c172p):
     profile = c172p.with_overrides({"capture.radius": 7.5, "capture.heading_tolerance_deg": 25.0})
     setup = Setup.of(approach, profile)
     r = fly_kinematic(setup)
+    assert r.model == "kinematic"  # its name in results and logs when none is given
     assert r.finish == setup.finish
     assert r.finish.capture_radius == 7.5 and round(np.degrees(r.finish.heading_tolerance)) == 25
 
