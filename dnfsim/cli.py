@@ -338,6 +338,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=commands.suite)
 
     p = command(
+        "cards",
+        "rebuild the scoreboard and the law cards of a suite's folder (nothing is flown)",
+        "  dnfsim cards out/suite",
+    )
+    p.add_argument("dir", type=Path, help="suite output folder")
+    p.set_defaults(func=commands.cards)
+
+    p = command(
         "scenarios",
         "list the bundled scenarios, batch files and aircraft (a name instead of a path)",
         "  dnfsim scenarios\n  dnfsim run paper --aircraft c172p --out out/demo",

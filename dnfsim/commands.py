@@ -338,10 +338,22 @@ def suite(args: argparse.Namespace) -> int:
     print(result)
     for skipped in result.skipped:
         _warn(f"not sized: {skipped['reason']}")
-    print(f"scoreboard in {args.out}/scoreboard.md (and .json, .html)")
+    print(f"scoreboard in {args.out}/scoreboard.md (and .json, .html), law cards in "
+          f"{args.out}/cards/")  # fmt: skip
     if result.errors:
         print(f"dnfsim: {result.errors} run(s) ended in an error", file=sys.stderr)
         return 1
+    return 0
+
+
+def cards(args: argparse.Namespace) -> int:
+    from dnfsim.suite.cards import check_suite_folder, write_cards
+    from dnfsim.suite.scoreboard import write_scoreboard
+
+    check_suite_folder(args.dir)
+    print(write_scoreboard(args.dir))
+    for path in write_cards(args.dir):
+        print(path)
     return 0
 
 

@@ -10,7 +10,8 @@ ended on a surface ends in a cross.
 
 Every model is drawn in its one colour (:func:`dnfsim.plots.common.model_color`), as in
 the run's own figures; each status has its own colour, none of a model's
-(:data:`STATUS_COLORS`).
+(:data:`STATUS_COLORS`). A law card's worst case (:func:`case_figure`) is a top view beside
+the altitude along the path.
 """
 
 from __future__ import annotations
@@ -298,6 +299,55 @@ def top_view(
         xlim=(centre[1] - half, centre[1] + half),
         ylim=(centre[0] - half, centre[0] + half),
     )
+
+
+def case_figure(
+    title: str, scenario: nav.Scenario, tracks: dict[str, list], flown: str, status: str
+) -> Figure:
+    """One case of a law card: the top view (:func:`top_view`) beside the altitude along
+    the path (:func:`altitude_view`)."""
+    fig = Figure(figsize=(9.6, 4.2), layout="constrained")
+    top, side = fig.subplots(1, 2, width_ratios=(1, 1.25))
+    top_view(top, scenario, tracks, flown, status)
+    altitude_view(side, scenario, tracks, flown, status)
+    handles, names = top.get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside lower center", ncols=len(names), fontsize="small")
+    fig.suptitle(title, fontsize="medium")
+    return fig
+
+
+def altitude_view(
+    ax: Any, scenario: nav.Scenario, tracks: dict[str, list], flown: str, status: str
+) -> None:
+    """Altitude (units, -z) against the distance along each path of ``tracks``; the flown
+    path solid, its twins dashed. Each obstacle is drawn at the point of the flown path
+    nearest to it, as the altitudes it fills there (a sphere's chord at that point's
+    horizontal distance from its centre; nothing when the path passes beside it). The start
+    is a green dot, the target's altitude a red dotted line."""
+    paths = {name: np.asarray(p, dtype=float).reshape(-1, 3) for name, p in tracks.items()}
+    along = {n: np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
+             for n, p in paths.items() if len(p)}  # fmt: skip
+    main = paths.get(flown)
+    if main is not None and len(main):
+        for ob in scenario.workspace.obstacles:
+            c = np.asarray(ob.center_ned)
+            i = int(np.argmin(np.linalg.norm(main - c, axis=1)))
+            horizontal = float(np.linalg.norm(main[i, :2] - c[:2]))
+            if horizontal < ob.radius:
+                half = math.sqrt(ob.radius**2 - horizontal**2)
+                ax.plot([along[flown][i]] * 2, [-c[2] - half, -c[2] + half], color="tab:grey",
+                        lw=5, alpha=0.55, solid_capstyle="butt")  # fmt: skip
+    for name, p in paths.items():
+        if len(p):
+            ls = {"kinematic": "--", "kinematic-drift": ":"}.get(name, "-")
+            ax.plot(along[name], -p[:, 2], color=model_color(name), ls=ls,
+                    lw=1.3 if ls == "-" else 1.0, label=name)  # fmt: skip
+    if status in COLLISION_STATUSES and main is not None and len(main):
+        mark_end(ax, (along[flown][-1], -main[-1, 2]), status, model_color(flown))
+    ax.plot(0.0, -scenario.start_ned[2], "o", color="tab:green", ms=4)
+    ax.axhline(-scenario.target_ned[2], color="tab:red", ls=":", lw=1.0)
+    ax.set(xlabel="distance along the path (units)", ylabel="altitude (units)")
+    ax.grid(alpha=0.3)
 
 
 def _finite(values: list[Any]) -> np.ndarray:

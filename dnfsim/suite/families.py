@@ -21,6 +21,7 @@ cases are the first cases of the full split.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -94,6 +95,15 @@ class SizedBatch:
     seed: int
     batch_text: str
     base_text: str
+
+
+def slug(text: str) -> str:
+    """A folder name for a law or a family (``clutter:4-6`` -> ``clutter-4-6``; a law file
+    -> its file name and object, ``gate_law.py-make``)."""
+    if ".py:" in text:
+        path, _, obj = text.rpartition(":")
+        text = f"{Path(path).name}-{obj}"
+    return re.sub(r"[^A-Za-z0-9.+-]+", "-", text).strip("-")
 
 
 def family_paths(folder: Path = SUITE_DIR) -> list[Path]:

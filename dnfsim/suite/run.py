@@ -8,6 +8,7 @@ Output folder ``DIR``::
     DIR/runs/<aircraft>/<family>/<law>/          that batch's output folder, flown by one law
                                                  (dnfsim.batch.run: batch.json, cases/...)
     DIR/scoreboard.json, .md, .html              the scoreboard (dnfsim.suite.scoreboard)
+    DIR/cards/<law>.md, .html, figures/          one card per law (dnfsim.suite.cards)
 
 Every batch's runs go to one pool of local workers, or one Dask cluster
 (:func:`dnfsim.batch.run.execute`); rerunning into ``DIR`` skips finished runs, as a batch
@@ -17,7 +18,6 @@ the cases of one family are the same under every law (a pairing by case).
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,6 +27,7 @@ from dnfsim.batch.run import Plan, execute, plan_batch
 from dnfsim.jsonio import write_json
 from dnfsim.models import RUNGS
 from dnfsim.suite import families as fam
+from dnfsim.suite.cards import write_cards
 from dnfsim.suite.scoreboard import write_scoreboard
 from fdm_bridge import BridgeError, load_profile
 from nav.law import BUILTIN, check_law_name
@@ -70,15 +71,6 @@ def law_spec(law: str) -> str:
     return f"{Path(path).resolve()}:{obj}"
 
 
-def slug(text: str) -> str:
-    """A folder name for a law or a family (``clutter:4-6`` -> ``clutter-4-6``; a law file
-    -> its file name and object, ``gate_law.py-make``)."""
-    if ".py:" in text:
-        path, _, obj = text.rpartition(":")
-        text = f"{Path(path).name}-{obj}"
-    return re.sub(r"[^A-Za-z0-9.+-]+", "-", text).strip("-")
-
-
 def _rungs(rungs: list[str]) -> list[str]:
     for rung in rungs:
         if rung not in FLOWN_RUNGS:
@@ -114,7 +106,7 @@ def run_suite(
     folder: Path = fam.SUITE_DIR,
 ) -> SuiteRun:
     """Fly every family of ``folder`` on every aircraft and rung with every law, into
-    ``out`` (resumably), and write the scoreboard.
+    ``out`` (resumably), and write the scoreboard and the law cards.
 
     Raises
     ------
@@ -146,9 +138,9 @@ def run_suite(
                 continue
             for batch in sized:
                 batch_file = fam.write_batch(batch, out / "batches" / profile.name /
-                                             slug(batch.family))  # fmt: skip
+                                             fam.slug(batch.family))  # fmt: skip
                 for law in laws:
-                    run_dir = out / "runs" / profile.name / slug(batch.family) / slug(law)
+                    run_dir = out / "runs" / profile.name / fam.slug(batch.family) / fam.slug(law)
                     result.batches.append(
                         {
                             "family": batch.family,
@@ -168,4 +160,5 @@ def run_suite(
     execute(result.plans, workers=workers, scheduler=scheduler, progress=progress,
             desc="suite")  # fmt: skip
     write_scoreboard(out)
+    write_cards(out)
     return result

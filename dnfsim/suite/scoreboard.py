@@ -1,6 +1,7 @@
 """The suite's scoreboard: per law x aircraft x rung x family, from a suite's folder alone.
 
-``scoreboard.json`` holds, per cell (law, aircraft, rung, family): the run count; every
+``scoreboard.json`` holds, per cell (law, aircraft, rung, family), and pooled over the
+families per law x aircraft x rung (``pooled``, what the law cards show): the run count; every
 status's count and rate with its 95 % Wilson interval; the 5th percentile of the minimum
 clearance to the obstacles (m and turn radii; ``null`` without obstacles); flown length
 over the obstacle-free Dubins-airplane optimum (median, 95th percentile); the time to
@@ -156,6 +157,9 @@ def scoreboard(out: str | Path) -> dict[str, Any]:
     suite, cells, seeds = collect(Path(out))
     board = [{"law": law, "aircraft": ac, "rung": rung, "family": family} | cell_scores(rows)
              for (law, ac, rung, family), rows in cells.items()]  # fmt: skip
+    pooled: dict[tuple[str, str, str], list[Row]] = {}
+    for (law, ac, rung, _), rows in cells.items():
+        pooled.setdefault((law, ac, rung), []).extend(rows)
     paired = []
     groups = sorted({(ac, rung, family) for _, ac, rung, family in cells})
     for ac, rung, family in groups:
@@ -171,24 +175,52 @@ def scoreboard(out: str | Path) -> dict[str, Any]:
     return {
         "suite_version": suite["suite_version"], "split": suite["split"],
         "quick": suite["quick"], "laws": suite["laws"], "aircraft": suite["aircraft"],
-        "rungs": suite["rungs"], "cells": board, "paired": paired,
+        "rungs": suite["rungs"], "cells": board,
+        "pooled": [{"law": law, "aircraft": ac, "rung": rung} | cell_scores(rows)
+                   for (law, ac, rung), rows in pooled.items()],
+        "paired": paired,
         "not_sized": suite["not_sized"],
     }  # fmt: skip
 
 
-def _num(x: float | None, scale: float = 1.0, unit: str = "") -> str:
+def number_cell(x: float | None, scale: float = 1.0, unit: str = "") -> str:
+    """A score as a table shows it (``-``: none)."""
     return "-" if x is None else f"{labels.number(scale * x)}{unit}"
 
 
-def _rate(s: dict[str, Any]) -> str:
+def rate_cell(s: dict[str, Any]) -> str:
+    """A status's count with its rate and Wilson interval (``0`` alone when none)."""
     if not s["count"]:
         return "0"
     return f"{s['count']} ({100 * s['rate']:.0f} % [{100 * s['low']:.0f}–{100 * s['high']:.0f}])"
 
 
-def _law(law: str) -> str:
+def law_label(law: str) -> str:
+    """A law as tables name it (a law file by its file name and object)."""
     return Path(law.rpartition(":")[0]).name + ":" + law.rpartition(":")[2] if ".py:" in law \
         else law  # fmt: skip
+
+
+STATUS_HEADER = ["runs", *SHOWN]
+SCORE_HEADER = ["clearance p5 m (R)", "flown / Dubins med / p95", "arrival s",
+                "bank travel deg", "throttle travel", "n p99 (g)", "saturated"]  # fmt: skip
+
+
+def status_cells(c: dict[str, Any]) -> list[Any]:
+    """A cell's run count and :data:`SHOWN` statuses, as the tables show them."""
+    return [c["runs"], *(rate_cell(c["statuses"][s]) for s in SHOWN)]
+
+
+def score_cells(c: dict[str, Any]) -> list[str]:
+    """A cell's scores under :data:`SCORE_HEADER`, as the tables show them."""
+    n = number_cell
+    return [
+        f"{n(c['min_clearance_p5_m'])} ({n(c['min_clearance_p5_turn_radii'])})",
+        f"{n(c['flown_over_dubins_median'])} / {n(c['flown_over_dubins_p95'])}",
+        n(c["arrival_time_s_median"]), n(c["bank_travel_deg_median"]),
+        n(c["throttle_travel_median"]), n(c["load_factor_p99_median"]),
+        n(c["saturated_share_median"], 100, " %"),
+    ]  # fmt: skip
 
 
 def _est(e: dict[str, Any], percent: bool = False) -> str:
@@ -203,7 +235,7 @@ def document(board: dict[str, Any]) -> Document:
     split = board["split"] + (", quick" if board["quick"] else "")
     doc = Document(f"Suite scoreboard (suite v{board['suite_version']}, {split} seeds)")
     doc.paragraph(
-        f"Laws {', '.join(f'`{_law(x)}`' for x in board['laws'])} on "
+        f"Laws {', '.join(f'`{law_label(x)}`' for x in board['laws'])} on "
         f"{', '.join(board['aircraft'])}, rungs {', '.join(board['rungs'])}. Rates with 95 % "
         "Wilson intervals; clearance to the obstacles (5th percentile over the runs, m and "
         "turn radii R); flown length over the Dubins-airplane optimum (median / 95th "
@@ -217,18 +249,12 @@ def document(board: dict[str, Any]) -> Document:
         if not cells:
             continue
         doc.heading(f"{ac}, {rung} rung")
-        doc.table(["law", "family", "runs", *SHOWN],
-                  [[f"`{_law(c['law'])}`", c["family"], c["runs"],
-                    *(_rate(c["statuses"][s]) for s in SHOWN)] for c in cells])  # fmt: skip
-        doc.table(
-            ["law", "family", "clearance p5 m (R)", "flown / Dubins med / p95", "arrival s",
-             "bank travel deg", "throttle travel", "n p99 (g)", "saturated"],
-            [[f"`{_law(c['law'])}`", c["family"],
-              f"{_num(c['min_clearance_p5_m'])} ({_num(c['min_clearance_p5_turn_radii'])})",
-              f"{_num(c['flown_over_dubins_median'])} / {_num(c['flown_over_dubins_p95'])}",
-              _num(c["arrival_time_s_median"]), _num(c["bank_travel_deg_median"]),
-              _num(c["throttle_travel_median"]), _num(c["load_factor_p99_median"]),
-              _num(c["saturated_share_median"], 100, " %")] for c in cells])  # fmt: skip
+        doc.table(["law", "family", *STATUS_HEADER],
+                  [[f"`{law_label(c['law'])}`", c["family"], *status_cells(c)]
+                   for c in cells])  # fmt: skip
+        doc.table(["law", "family", *SCORE_HEADER],
+                  [[f"`{law_label(c['law'])}`", c["family"], *score_cells(c)]
+                   for c in cells])  # fmt: skip
     if board["paired"]:
         doc.heading("Paired comparisons (law B - law A on the same cases)")
         doc.paragraph(
@@ -240,8 +266,8 @@ def document(board: dict[str, Any]) -> Document:
         doc.table(
             ["aircraft", "rung", "family", "A", "B", "cases", "only A / only B (p)",
              "arrived B - A", "flown/Dubins B - A", "clearance m B - A"],
-            [[p["aircraft"], p["rung"], p["family"], f"`{_law(p['law_a'])}`",
-              f"`{_law(p['law_b'])}`", p["cases"],
+            [[p["aircraft"], p["rung"], p["family"], f"`{law_label(p['law_a'])}`",
+              f"`{law_label(p['law_b'])}`", p["cases"],
               f"{p['mcnemar']['only_a_arrived']} / {p['mcnemar']['only_b_arrived']} "
               f"({p['mcnemar']['p_value']:.2g})",
               _est(p["arrived_rate_difference"], percent=True),

@@ -3,7 +3,6 @@ Dask), a rerun that continues, the paired comparisons, a user's law, bad input."
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
@@ -11,25 +10,10 @@ import pytest
 from dnfsim.batch.rows import load_rows
 from dnfsim.cli import main
 from dnfsim.jsonio import read_json
-from dnfsim.suite import families as fam
 from dnfsim.suite.run import run_suite
 
 ROOT = Path(__file__).resolve().parents[3]
 LAWS = ["dnf-fixedwing", str(ROOT / "examples" / "gate_law.py") + ":make"]
-
-
-@pytest.fixture
-def families(tmp_path) -> Path:
-    """Two of the shipped families with one quick case each (clutter: one per level), their
-    flights cut to 30 turn times (172 s on the c172p)."""
-    folder = tmp_path / "families"
-    folder.mkdir()
-    shutil.copy(fam.SUITE_DIR / "base.toml", folder)
-    for name in ("behind", "clutter"):
-        text = (fam.SUITE_DIR / f"{name}.toml").read_text()
-        text = text.replace("quick = 2", "quick = 1").replace("duration = 100.0", "duration = 30.0")
-        (folder / f"{name}.toml").write_text(text)
-    return folder
 
 
 def _rows(out: Path) -> list:
