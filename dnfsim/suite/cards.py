@@ -5,10 +5,10 @@ is flown): the law's scores pooled over the families per aircraft x rung (the sc
 ``pooled``), its scores per family (the scoreboard's cells), both read from
 ``scoreboard.json``; then, per aircraft x rung, its :data:`WORST` worst cases: the runs
 that ended on a surface first (:data:`SURFACES`), then the smallest clearance to an
-obstacle in turn radii, then to the boundary. Each is named by its family, the family's
-seed, its case and the case's hash (:func:`case_hash`), drawn from its ``track.json``
-(:func:`dnfsim.batch.figures.case_figure`, ``DIR/cards/figures/``) and given the
-``dnfsim run`` line that flies it again.
+obstacle in turn radii, then to the boundary, the worst of each scenario first. Each is
+named by its family, the family's seed, its case and the case's hash (:func:`case_hash`),
+drawn from its ``track.json`` (:func:`dnfsim.batch.figures.case_figure`,
+``DIR/cards/figures/``) and given the ``dnfsim run`` line that flies it again.
 """
 
 from __future__ import annotations
@@ -103,14 +103,27 @@ def _runs(out: Path, suite: dict[str, Any]) -> dict[tuple[str, str, str], list]:
     return runs
 
 
+def worst_runs(runs: list[tuple[dict[str, Any], Row]], n: int = WORST) -> list:
+    """The ``n`` worst of ``(batch, row)`` runs (:func:`worst_key`, runs in ``error`` left
+    out), the worst of each scenario first (the sweep points of one field, e.g. both
+    turbulence levels of a case, are one scenario), as the batch report's worst runs."""
+    ranked = sorted((x for x in runs if x[1]["status"] != "error"), key=worst_key)
+    firsts: dict[tuple[str, str], tuple] = {}
+    for batch, row in ranked:
+        firsts.setdefault((batch["family"], row["scenario"]), (batch, row))
+    chosen = {id(x) for x in firsts.values()}
+    return ([*firsts.values()] + [x for x in ranked if id(x) not in chosen])[:n]
+
+
 def _worst_section(doc: Document, out: Path, figure_stem: str, title: str, runs: list) -> None:
-    ranked = sorted((x for x in runs if x[1]["status"] != "error"), key=worst_key)[:WORST]
+    ranked = worst_runs(runs)
     if not ranked:
         return
     doc.heading(f"Worst cases: {title}", 3)
     doc.paragraph(
         "The runs that ended on a surface first, then the smallest clearance to an obstacle, "
-        "then to the boundary. Each figure: the top view (obstacles dashed: their full "
+        "then to the boundary; the worst of each scenario first (both turbulence levels of "
+        "a case are one scenario). Each figure: the top view (obstacles dashed: their full "
         "extent; filled: their cross-section at the altitude where the path passes closest) "
         "and the altitude along the path (an obstacle as the altitudes it fills where the "
         "path passes closest); solid: the flown path, dashed: its kinematic twin, a cross "

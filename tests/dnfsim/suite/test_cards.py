@@ -40,7 +40,8 @@ def _worst_table(text: str) -> list[list[str]]:
 
 def _expected_worst(suite: Path, law: str) -> list[tuple[str, str]]:
     """(family, case) of the law's least-clearance runs, ranked here from the runs' rows:
-    ended on a surface first, then the smallest obstacle clearance over the turn radius."""
+    ended on a surface first, then the smallest obstacle clearance over the turn radius
+    (each case is its own scenario here: no sweep in these families)."""
     runs = []
     for batch in read_json(suite / "suite.json")["batches"]:
         if batch["law"] != law:
@@ -49,6 +50,7 @@ def _expected_worst(suite: Path, law: str) -> list[tuple[str, str]]:
             obstacles = [v for k, v in row.items() if k.startswith("min_clearance_m.obstacles.")]
             clearance = min(obstacles) / row["optimality.turn_radius_m"] if obstacles else math.inf
             surface = row["status"] in ("collision", "boundary", "ground")
+            assert row["scenario"].endswith(row["case"])
             runs.append(((not surface, clearance), batch["family"], row["case"]))
     return [(family, case) for _, family, case in sorted(runs)[:WORST]]
 
