@@ -320,10 +320,12 @@ def altitude_view(
     ax: Any, scenario: nav.Scenario, tracks: dict[str, list], flown: str, status: str
 ) -> None:
     """Altitude (units, -z) against the distance along each path of ``tracks``; the flown
-    path solid, its twins dashed. Each obstacle is drawn at the point of the flown path
-    nearest to it, as the altitudes it fills there (a sphere's chord at that point's
-    horizontal distance from its centre; nothing when the path passes beside it). The start
-    is a green dot, the target's altitude a red dotted line."""
+    path solid, its twins dashed. Each obstacle the flown path passes over, under, through
+    or within a vehicle radius of is drawn at the point of the path nearest to it: dashed,
+    its full vertical extent; filled, the altitudes it fills there (a sphere's chord at that
+    point's horizontal distance from its centre, when inside it). Nothing is drawn of an
+    obstacle the path passes beside. The start is a green dot, the target's altitude a red
+    dotted line."""
     paths = {name: np.asarray(p, dtype=float).reshape(-1, 3) for name, p in tracks.items()}
     along = {n: np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
              for n, p in paths.items() if len(p)}  # fmt: skip
@@ -333,10 +335,15 @@ def altitude_view(
             c = np.asarray(ob.center_ned)
             i = int(np.argmin(np.linalg.norm(main - c, axis=1)))
             horizontal = float(np.linalg.norm(main[i, :2] - c[:2]))
+            if horizontal >= ob.radius + scenario.workspace.vehicle_radius:
+                continue
+            s = along[flown][i]
+            ax.plot([s, s], [-c[2] - ob.radius, -c[2] + ob.radius], color="tab:grey", lw=0.8,
+                    ls="--")  # fmt: skip
             if horizontal < ob.radius:
                 half = math.sqrt(ob.radius**2 - horizontal**2)
-                ax.plot([along[flown][i]] * 2, [-c[2] - half, -c[2] + half], color="tab:grey",
-                        lw=5, alpha=0.55, solid_capstyle="butt")  # fmt: skip
+                ax.plot([s, s], [-c[2] - half, -c[2] + half], color="tab:grey", lw=5,
+                        alpha=0.55, solid_capstyle="butt")  # fmt: skip
     for name, p in paths.items():
         if len(p):
             ls = {"kinematic": "--", "kinematic-drift": ":"}.get(name, "-")

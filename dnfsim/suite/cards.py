@@ -38,7 +38,8 @@ WORST = 3
 SURFACES = ("collision", "boundary", "ground")
 """Statuses of a run that ended on a surface: the worst cases, before any clearance."""
 OTHER = ("error",)
-"""A status the card's tables show beside the scoreboard's :data:`~sb.SHOWN`."""
+"""A status the card's tables show beside the scoreboard's
+:data:`dnfsim.suite.scoreboard.SHOWN`."""
 
 
 def check_suite_folder(out: Path) -> None:
@@ -90,7 +91,7 @@ def replay_line(batch: dict[str, Any], row: Row, out: Path) -> str:
     aircraft = str(own[0].relative_to(out)) if own else model.aircraft
     ladder = "" if model.kind == "jsbsim" else " --ladder"
     return (f"dnfsim run {case_dir / SCENARIO} --aircraft {aircraft} --law {batch['law']}"
-            f"{ladder} --out out/replay")  # fmt: skip
+            f"{ladder} --out replay")  # fmt: skip
 
 
 def _runs(out: Path, suite: dict[str, Any]) -> dict[tuple[str, str, str], list]:
@@ -125,9 +126,11 @@ def _worst_section(doc: Document, out: Path, figure_stem: str, title: str, runs:
         "then to the boundary; the worst of each scenario first (both turbulence levels of "
         "a case are one scenario). Each figure: the top view (obstacles dashed: their full "
         "extent; filled: their cross-section at the altitude where the path passes closest) "
-        "and the altitude along the path (an obstacle as the altitudes it fills where the "
-        "path passes closest); solid: the flown path, dashed: its kinematic twin, a cross "
-        "where it ended on a surface; green dot: the start; red star, dotted line: the target."
+        "and the altitude along the path (an obstacle the path passes over, under, through "
+        "or within a vehicle radius of, where it passes closest: dashed, its full height; "
+        "filled, the altitudes it fills there); solid: the flown path, dashed: its "
+        "kinematic twin, a cross where it ended on a surface; green dot: the start; red "
+        "star, dotted line: the target."
     )
     info = []
     for batch, row in ranked:
