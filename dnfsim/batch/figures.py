@@ -193,6 +193,38 @@ def _diagonal(ax: Any, values: np.ndarray) -> None:
     ax.plot([lo, hi], [lo, hi], color="grey", lw=0.8, label="y = x")
 
 
+def arrival_rates(board: dict[str, Any]) -> Figure | None:
+    """A suite's ``arrived`` rate per law, pooled over the families, with its 95 % Wilson
+    interval as ``scoreboard.json`` holds it (its ``pooled`` cells): one panel per
+    aircraft, one colour per rung (:func:`model_color`)."""
+    pooled = {(c["law"], c["aircraft"], c["rung"]): c for c in board["pooled"]}
+    aircraft = [a for a in board["aircraft"] if any(k[1] == a for k in pooled)]
+    if not aircraft:
+        return None
+    laws = board["laws"]
+    fig = Figure(figsize=(1.2 + 0.75 * len(laws) * len(aircraft), 3.6), layout="constrained")
+    axes = fig.subplots(1, len(aircraft), squeeze=False, sharey=True)[0]
+    x = np.arange(len(laws))
+    width = 0.5 / max(1, len(board["rungs"]))
+    for ax, ac in zip(axes, aircraft, strict=True):
+        for j, rung in enumerate(board["rungs"]):
+            cells = [pooled.get((law, ac, rung)) for law in laws]
+            arrived = [c["statuses"]["arrived"] if c else None for c in cells]
+            rate = np.array([np.nan if a is None else a["rate"] for a in arrived], dtype=float)
+            lo = np.array([np.nan if a is None else a["low"] for a in arrived], dtype=float)
+            hi = np.array([np.nan if a is None else a["high"] for a in arrived], dtype=float)
+            runs = max((c["runs"] for c in cells if c), default=0)
+            ax.errorbar(x + (j - (len(board["rungs"]) - 1) / 2) * width, rate,
+                        yerr=[rate - lo, hi - rate], fmt="o", ms=5, capsize=3,
+                        color=model_color(rung), label=f"{rung} ({runs} runs a law)")  # fmt: skip
+        ax.set_xticks(x, [labels.law(law) for law in laws], rotation=35, ha="right")
+        ax.set(title=ac, ylim=(-0.03, 1.03))
+        ax.grid(alpha=0.3, axis="y")
+        ax.legend(fontsize="small", loc="best")
+    axes[0].set_ylabel("arrived, pooled (95 % Wilson)")
+    return fig
+
+
 def increments(rungs: list[str], values: list[np.ndarray], unit: str) -> Figure | None:
     """Box plots of the cross-track deviation each rung of a ladder adds."""
     if not any(v.size for v in values):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 from dnfsim.batch.file import PROFILE_PREFIX, value_text
@@ -98,3 +99,12 @@ def number(x: Any, digits: int = 3) -> str:
 def percent(p: float) -> str:
     """A rate in percent (``-`` for ``nan``)."""
     return "-" if not math.isfinite(p) else f"{100 * p:.0f} %"
+
+
+def law(name: str) -> str:
+    """A law as tables and figures name it: a built-in by its name, a law file by its file
+    name and object (``gate_law.py:make``)."""
+    if ".py:" not in name:
+        return name
+    path, _, obj = name.rpartition(":")
+    return f"{Path(path).name}:{obj}"

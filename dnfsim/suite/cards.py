@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import nav
-from dnfsim.batch import figures
+from dnfsim.batch import figures, labels
 from dnfsim.batch.document import Document
 from dnfsim.batch.file import BatchError, model_dir
 from dnfsim.batch.rows import Row
@@ -166,7 +166,7 @@ def _worst_section(doc: Document, out: Path, figure_stem: str, title: str, runs:
 def card(board: dict[str, Any], law: str, runs: dict, out: Path) -> Document:
     """The card of ``law`` (its figures written under ``out/cards/figures``)."""
     split = f"{board['split']} seeds" + (", the quick subset" if board["quick"] else "")
-    label = sb.law_label(law)
+    label = labels.law(law)
     doc = Document(f"Law card: {label}")
     doc.paragraph(
         f"`{label}` in the suite v{board['suite_version']} ({split}) on "

@@ -7,7 +7,8 @@ Output folder ``DIR``::
     DIR/batches/<aircraft>/<family>/base.toml    ordinary batch file (and its base scenario)
     DIR/runs/<aircraft>/<family>/<law>/          that batch's output folder, flown by one law
                                                  (dnfsim.batch.run: batch.json, cases/...)
-    DIR/scoreboard.json, .md, .html              the scoreboard (dnfsim.suite.scoreboard)
+    DIR/scoreboard.json, .md, .html              the scoreboard (dnfsim.suite.scoreboard) and
+    DIR/figures/arrived.png                      its chart of the pooled arrival rates
     DIR/cards/<law>.md, .html, figures/          one card per law (dnfsim.suite.cards)
 
 Every batch's runs go to one pool of local workers, or one Dask cluster

@@ -12,7 +12,8 @@ Then, per aircraft x rung x family and pair of laws, on the cases both flew: McN
 on ``arrived`` and bootstrap intervals of the difference of the ``arrived`` rates and of the
 median paired differences of flown / Dubins and of the minimum clearance
 (:mod:`dnfsim.batch.stats`, resampling the cases of one scenario together, seeded by the
-family's seed). ``scoreboard.md`` and ``scoreboard.html`` show the same tables.
+family's seed). ``scoreboard.md`` and ``scoreboard.html`` show the same tables, after a
+chart of the pooled arrival rates (``figures/arrived.png``).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from dnfsim.batch import labels
+from dnfsim.batch import figures, labels
 from dnfsim.batch import stats as st
 from dnfsim.batch.cells import estimate
 from dnfsim.batch.document import Document
@@ -38,6 +39,8 @@ SHOWN = ("arrived", "captured", "collision", "boundary", "ground", "stall", "ups
 """The statuses of the scoreboard's table (the others are in ``scoreboard.json``)."""
 
 Cell = tuple[str, str, str, str]  # law, aircraft, rung, family
+CHART = Path("figures") / "arrived.png"
+"""The chart of the pooled arrival rates, in the suite's folder."""
 
 
 def clearance_m(row: Row) -> float | None:
@@ -195,12 +198,6 @@ def rate_cell(s: dict[str, Any]) -> str:
     return f"{s['count']} ({100 * s['rate']:.0f} % [{100 * s['low']:.0f}–{100 * s['high']:.0f}])"
 
 
-def law_label(law: str) -> str:
-    """A law as tables name it (a law file by its file name and object)."""
-    return Path(law.rpartition(":")[0]).name + ":" + law.rpartition(":")[2] if ".py:" in law \
-        else law  # fmt: skip
-
-
 STATUS_HEADER = ["runs", *SHOWN]
 SCORE_HEADER = ["clearance p5 m (R)", "flown / Dubins med / p95", "arrival s",
                 "bank travel deg", "throttle travel", "n p99 (g)", "saturated"]  # fmt: skip
@@ -230,12 +227,13 @@ def _est(e: dict[str, Any], percent: bool = False) -> str:
                                 e["n"], e["n"]), percent)  # fmt: skip
 
 
-def document(board: dict[str, Any]) -> Document:
-    """The scoreboard as a report (tables of :func:`scoreboard`'s numbers)."""
+def document(board: dict[str, Any], chart: Path | None = None) -> Document:
+    """The scoreboard as a report (tables of :func:`scoreboard`'s numbers), with the
+    ``chart`` of the pooled arrival rates (:func:`dnfsim.batch.figures.arrival_rates`)."""
     split = board["split"] + (", quick" if board["quick"] else "")
     doc = Document(f"Suite scoreboard (suite v{board['suite_version']}, {split} seeds)")
     doc.paragraph(
-        f"Laws {', '.join(f'`{law_label(x)}`' for x in board['laws'])} on "
+        f"Laws {', '.join(f'`{labels.law(x)}`' for x in board['laws'])} on "
         f"{', '.join(board['aircraft'])}, rungs {', '.join(board['rungs'])}. Rates with 95 % "
         "Wilson intervals; clearance to the obstacles (5th percentile over the runs, m and "
         "turn radii R); flown length over the Dubins-airplane optimum (median / 95th "
@@ -244,16 +242,19 @@ def document(board: dict[str, Any]) -> Document:
         "share of the flight at a saturation (median). docs/suite.md says what each family "
         "varies; never tune a law on the test seeds."
     )
+    if chart is not None:
+        doc.figure(chart, "The arrived rate of each law pooled over the families, with its "
+                   "95 % Wilson interval, per aircraft and rung.")  # fmt: skip
     for ac, rung in itertools.product(board["aircraft"], board["rungs"]):
         cells = [c for c in board["cells"] if c["aircraft"] == ac and c["rung"] == rung]
         if not cells:
             continue
         doc.heading(f"{ac}, {rung} rung")
         doc.table(["law", "family", *STATUS_HEADER],
-                  [[f"`{law_label(c['law'])}`", c["family"], *status_cells(c)]
+                  [[f"`{labels.law(c['law'])}`", c["family"], *status_cells(c)]
                    for c in cells])  # fmt: skip
         doc.table(["law", "family", *SCORE_HEADER],
-                  [[f"`{law_label(c['law'])}`", c["family"], *score_cells(c)]
+                  [[f"`{labels.law(c['law'])}`", c["family"], *score_cells(c)]
                    for c in cells])  # fmt: skip
     if board["paired"]:
         doc.heading("Paired comparisons (law B - law A on the same cases)")
@@ -266,8 +267,8 @@ def document(board: dict[str, Any]) -> Document:
         doc.table(
             ["aircraft", "rung", "family", "A", "B", "cases", "only A / only B (p)",
              "arrived B - A", "flown/Dubins B - A", "clearance m B - A"],
-            [[p["aircraft"], p["rung"], p["family"], f"`{law_label(p['law_a'])}`",
-              f"`{law_label(p['law_b'])}`", p["cases"],
+            [[p["aircraft"], p["rung"], p["family"], f"`{labels.law(p['law_a'])}`",
+              f"`{labels.law(p['law_b'])}`", p["cases"],
               f"{p['mcnemar']['only_a_arrived']} / {p['mcnemar']['only_b_arrived']} "
               f"({p['mcnemar']['p_value']:.2g})",
               _est(p["arrived_rate_difference"], percent=True),
@@ -283,12 +284,14 @@ def document(board: dict[str, Any]) -> Document:
 
 
 def write_scoreboard(out: str | Path) -> Path:
-    """Write ``scoreboard.json``, ``scoreboard.md`` and ``scoreboard.html`` into a suite's
-    folder (from its files alone); the Markdown file's path."""
+    """Write ``scoreboard.json``, ``scoreboard.md``, ``scoreboard.html`` and the chart of
+    the pooled arrival rates (:data:`CHART`) into a suite's folder (from its files alone);
+    the Markdown file's path."""
     out = Path(out)
     board = scoreboard(out)
     write_json(out / "scoreboard.json", board)
-    doc = document(board)
+    chart = figures.arrival_rates(board)
+    doc = document(board, None if chart is None else figures.save(chart, out / CHART))
     (out / "scoreboard.md").write_text(doc.markdown(out) + "\n")
     (out / "scoreboard.html").write_text(doc.html())
     return out / "scoreboard.md"

@@ -73,6 +73,12 @@ def test_every_law_gets_a_card_with_the_scoreboards_numbers(suite):
         assert html.startswith("<!DOCTYPE html>") and "data:image/png;base64," in html
 
 
+def test_the_scoreboard_charts_the_pooled_arrival_rates(suite):
+    chart = suite / "figures" / "arrived.png"
+    assert chart.read_bytes().startswith(b"\x89PNG\r\n\x1a\n") and chart.stat().st_size > 10_000
+    assert "![arrived](figures/arrived.png)" in (suite / "scoreboard.md").read_text()
+
+
 @pytest.mark.parametrize("law", LAWS)
 def test_the_worst_cases_have_the_least_clearance(suite, law):
     table = _worst_table((suite / "cards" / f"{law}.md").read_text())
