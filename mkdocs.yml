@@ -39,22 +39,13 @@ nav:
       - The suite's scoreboard: scoreboard.md
       - Law cards:
           - cards/index.md
-          - "c172p, envelope rung":
-              - dnf: cards/c172p-envelope/dnf.md
-              - pure-pursuit: cards/c172p-envelope/pure-pursuit.md
-              - dnf-fixedwing: cards/c172p-envelope/dnf-fixedwing.md
-              - l1: cards/c172p-envelope/l1.md
-              - vector-field: cards/c172p-envelope/vector-field.md
-              - potential-field: cards/c172p-envelope/potential-field.md
-              - planned: cards/c172p-envelope/planned.md
-          - "c172p, JSBSim rung":
-              - dnf: cards/c172p-jsbsim/dnf.md
-              - pure-pursuit: cards/c172p-jsbsim/pure-pursuit.md
-              - dnf-fixedwing: cards/c172p-jsbsim/dnf-fixedwing.md
-              - l1: cards/c172p-jsbsim/l1.md
-              - vector-field: cards/c172p-jsbsim/vector-field.md
-              - potential-field: cards/c172p-jsbsim/potential-field.md
-              - planned: cards/c172p-jsbsim/planned.md
+          - dnf: cards/dnf.md
+          - pure-pursuit: cards/pure-pursuit.md
+          - dnf-fixedwing: cards/dnf-fixedwing.md
+          - l1: cards/l1.md
+          - vector-field: cards/vector-field.md
+          - potential-field: cards/potential-field.md
+          - planned: cards/planned.md
       - dnf-fixedwing: dnf-fixedwing.md
       - The safety layer: safety.md
   - Testing: testing.md
