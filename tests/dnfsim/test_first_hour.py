@@ -169,7 +169,7 @@ def test_the_flight_reports_throttle_saturation(demo_run):
 
 def test_help_is_plain_shows_defaults_aircraft_and_valid_examples():
     for command in ("kinematic", "run", "plot", "info", "export", "batch", "report",
-                    "identify", "suite"):  # fmt: skip
+                    "identify", "suite", "cards"):  # fmt: skip
         p = dnfsim(command, "--help")
         assert p.returncode == 0 and "``" not in p.stdout and ":func:" not in p.stdout
         examples = p.stdout.split("examples:")[1].strip().splitlines()
