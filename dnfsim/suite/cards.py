@@ -17,6 +17,7 @@ import hashlib
 import itertools
 import json
 import math
+import shlex
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -84,14 +85,15 @@ def worst_key(item: tuple[dict[str, Any], Row]) -> tuple:
 def replay_line(batch: dict[str, Any], row: Row, out: Path) -> str:
     """The ``dnfsim run`` line that flies the run again, from the suite folder ``out``: the
     case's scenario, its aircraft (the case's own profile file when its batch changed
-    profile keys), the law; the point-mass rungs are flown by ``--ladder`` (every rung)."""
+    profile keys), the law; the point-mass rungs are flown by ``--ladder`` (every rung).
+    Quoted for a POSIX shell where a path needs it."""
     model = ModelName.parse(row["model"])
     case_dir = Path(batch["dir"]) / "cases" / row["case"]
     own = sorted((out / case_dir / "aircraft" / model_dir(row["model"])).glob("*.toml"))
     aircraft = str(own[0].relative_to(out)) if own else model.aircraft
-    ladder = "" if model.kind == "jsbsim" else " --ladder"
-    return (f"dnfsim run {case_dir / SCENARIO} --aircraft {aircraft} --law {batch['law']}"
-            f"{ladder} --out replay")  # fmt: skip
+    ladder = [] if model.kind == "jsbsim" else ["--ladder"]
+    return shlex.join(["dnfsim", "run", str(case_dir / SCENARIO), "--aircraft", str(aircraft),
+                       "--law", batch["law"], *ladder, "--out", "replay"])  # fmt: skip
 
 
 def _runs(out: Path, suite: dict[str, Any]) -> dict[tuple[str, str, str], list]:
