@@ -37,6 +37,15 @@ nav:
   - Results:
       - Findings: findings.md
       - The suite's scoreboard: scoreboard.md
+      - Law cards:
+          - cards/index.md
+          - dnf: cards/dnf.md
+          - pure-pursuit: cards/pure-pursuit.md
+          - dnf-fixedwing: cards/dnf-fixedwing.md
+          - l1: cards/l1.md
+          - vector-field: cards/vector-field.md
+          - potential-field: cards/potential-field.md
+          - planned: cards/planned.md
       - dnf-fixedwing: dnf-fixedwing.md
       - The safety layer: safety.md
   - Testing: testing.md

@@ -10,7 +10,8 @@ ended on a surface ends in a cross.
 
 Every model is drawn in its one colour (:func:`dnfsim.plots.common.model_color`), as in
 the run's own figures; each status has its own colour, none of a model's
-(:data:`STATUS_COLORS`).
+(:data:`STATUS_COLORS`). A law card's worst case (:func:`case_figure`) is a top view beside
+the altitude along the path.
 """
 
 from __future__ import annotations
@@ -192,6 +193,38 @@ def _diagonal(ax: Any, values: np.ndarray) -> None:
     ax.plot([lo, hi], [lo, hi], color="grey", lw=0.8, label="y = x")
 
 
+def arrival_rates(board: dict[str, Any]) -> Figure | None:
+    """A suite's ``arrived`` rate per law, pooled over the families, with its 95 % Wilson
+    interval as ``scoreboard.json`` holds it (its ``pooled`` cells): one panel per
+    aircraft, one colour per rung (:func:`model_color`)."""
+    pooled = {(c["law"], c["aircraft"], c["rung"]): c for c in board["pooled"]}
+    aircraft = [a for a in board["aircraft"] if any(k[1] == a for k in pooled)]
+    if not aircraft:
+        return None
+    laws = board["laws"]
+    fig = Figure(figsize=(1.2 + 0.75 * len(laws) * len(aircraft), 3.6), layout="constrained")
+    axes = fig.subplots(1, len(aircraft), squeeze=False, sharey=True)[0]
+    x = np.arange(len(laws))
+    width = 0.5 / max(1, len(board["rungs"]))
+    for ax, ac in zip(axes, aircraft, strict=True):
+        for j, rung in enumerate(board["rungs"]):
+            cells = [pooled.get((law, ac, rung)) for law in laws]
+            arrived = [c["statuses"]["arrived"] if c else None for c in cells]
+            rate = np.array([np.nan if a is None else a["rate"] for a in arrived], dtype=float)
+            lo = np.array([np.nan if a is None else a["low"] for a in arrived], dtype=float)
+            hi = np.array([np.nan if a is None else a["high"] for a in arrived], dtype=float)
+            runs = max((c["runs"] for c in cells if c), default=0)
+            ax.errorbar(x + (j - (len(board["rungs"]) - 1) / 2) * width, rate,
+                        yerr=[rate - lo, hi - rate], fmt="o", ms=5, capsize=3,
+                        color=model_color(rung), label=f"{rung} ({runs} runs a law)")  # fmt: skip
+        ax.set_xticks(x, [labels.law(law) for law in laws], rotation=35, ha="right")
+        ax.set(title=ac, ylim=(-0.03, 1.03))
+        ax.grid(alpha=0.3, axis="y")
+        ax.legend(fontsize="small", loc="best")
+    axes[0].set_ylabel("arrived, pooled (95 % Wilson)")
+    return fig
+
+
 def increments(rungs: list[str], values: list[np.ndarray], unit: str) -> Figure | None:
     """Box plots of the cross-track deviation each rung of a ladder adds."""
     if not any(v.size for v in values):
@@ -298,6 +331,62 @@ def top_view(
         xlim=(centre[1] - half, centre[1] + half),
         ylim=(centre[0] - half, centre[0] + half),
     )
+
+
+def case_figure(
+    title: str, scenario: nav.Scenario, tracks: dict[str, list], flown: str, status: str
+) -> Figure:
+    """One case of a law card: the top view (:func:`top_view`) beside the altitude along
+    the path (:func:`altitude_view`)."""
+    fig = Figure(figsize=(9.6, 4.2), layout="constrained")
+    top, side = fig.subplots(1, 2, width_ratios=(1, 1.25))
+    top_view(top, scenario, tracks, flown, status)
+    altitude_view(side, scenario, tracks, flown, status)
+    handles, names = top.get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside lower center", ncols=len(names), fontsize="small")
+    fig.suptitle(title, fontsize="medium")
+    return fig
+
+
+def altitude_view(
+    ax: Any, scenario: nav.Scenario, tracks: dict[str, list], flown: str, status: str
+) -> None:
+    """Altitude (units, -z) against the distance along each path of ``tracks``; the flown
+    path solid, its twins dashed. Each obstacle the flown path passes over, under, through
+    or within a vehicle radius of is drawn at the point of the path nearest to it: dashed,
+    its full vertical extent; filled, the altitudes it fills there (a sphere's chord at that
+    point's horizontal distance from its centre, when inside it). Nothing is drawn of an
+    obstacle the path passes beside. The start is a green dot, the target's altitude a red
+    dotted line."""
+    paths = {name: np.asarray(p, dtype=float).reshape(-1, 3) for name, p in tracks.items()}
+    along = {n: np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
+             for n, p in paths.items() if len(p)}  # fmt: skip
+    main = paths.get(flown)
+    if main is not None and len(main):
+        for ob in scenario.workspace.obstacles:
+            c = np.asarray(ob.center_ned)
+            i = int(np.argmin(np.linalg.norm(main - c, axis=1)))
+            horizontal = float(np.linalg.norm(main[i, :2] - c[:2]))
+            if horizontal >= ob.radius + scenario.workspace.vehicle_radius:
+                continue
+            s = along[flown][i]
+            ax.plot([s, s], [-c[2] - ob.radius, -c[2] + ob.radius], color="tab:grey", lw=0.8,
+                    ls="--")  # fmt: skip
+            if horizontal < ob.radius:
+                half = math.sqrt(ob.radius**2 - horizontal**2)
+                ax.plot([s, s], [-c[2] - half, -c[2] + half], color="tab:grey", lw=5,
+                        alpha=0.55, solid_capstyle="butt")  # fmt: skip
+    for name, p in paths.items():
+        if len(p):
+            ls = {"kinematic": "--", "kinematic-drift": ":"}.get(name, "-")
+            ax.plot(along[name], -p[:, 2], color=model_color(name), ls=ls,
+                    lw=1.3 if ls == "-" else 1.0, label=name)  # fmt: skip
+    if status in COLLISION_STATUSES and main is not None and len(main):
+        mark_end(ax, (along[flown][-1], -main[-1, 2]), status, model_color(flown))
+    ax.plot(0.0, -scenario.start_ned[2], "o", color="tab:green", ms=4)
+    ax.axhline(-scenario.target_ned[2], color="tab:red", ls=":", lw=1.0)
+    ax.set(xlabel="distance along the path (units)", ylabel="altitude (units)")
+    ax.grid(alpha=0.3)
 
 
 def _finite(values: list[Any]) -> np.ndarray:
