@@ -13,6 +13,10 @@ references at the guidance rate (bank flown directly, as the guidance adapter do
 * ``gamma_small`` -- level, then +1.5 deg, -1.5 deg, 0 (15 s each): the loop's response to
   the small corrections guidance asks most of the time;
 * ``airspeed`` -- +5 m/s, then -5 m/s from the trim airspeed (25 s each);
+* ``turn`` -- wings level, then the envelope's bank for 30 s, then wings level for 20 s:
+  the steady turn's rate (an aircraft whose loop does not coordinate the turn slips and
+  turns slower than ``g tan(phi) / V``) and the flight path's slow recovery after the
+  entry and the roll-out;
 * ``climb`` -- a climb beyond what the aircraft sustains (the sustained climb + 4 deg) at
   the trim airspeed for 40 s: the throttle saturates, and the aircraft shows the airspeed
   it can actually hold.
@@ -100,6 +104,11 @@ def _schedule(profile: AircraftProfile, v0: float) -> dict[str, list[tuple[float
             (2.0, (0.0, 0.0, v0)),
             (25.0, (0.0, 0.0, v0 + 5.0)),
             (25.0, (0.0, 0.0, v0 - 5.0)),
+        ],
+        "turn": [
+            (2.0, (0.0, 0.0, v0)),
+            (30.0, (0.0, profile.envelope.max_bank_rad, v0)),
+            (20.0, (0.0, 0.0, v0)),
         ],
         "climb": [(2.0, (0.0, 0.0, v0)), (40.0, (beyond, 0.0, v0))],
     }

@@ -11,6 +11,8 @@ squares (scipy), one channel at a time:
   manoeuvre below is simulated on it;
 * bank: ``omega_b``, ``zeta_b``, the reference rate's lead, ``p_max`` to the bank steps
   and the bank sweep;
+* course: the turn efficiency ``eta`` (the lift's tilt, ``tan(mu) = eta tan(phi)``,
+  at most 1: the coordinated turn) to the course in the steady turn;
 * flight-path angle: ``tau_gamma``, the reference slew ``gamma_dot_max``, the load
   factor's lag ``tau_n`` and the turn entry's sag per bank rate to the gamma steps (large
   and small) and the flight path in the bank manoeuvres;
@@ -52,7 +54,7 @@ from fdm_bridge.profile import AircraftProfile
 from fdm_bridge.step_responses import StepResponse, fly_step_responses
 from fdm_bridge.trim_grid import TrimGrid, trim_grid
 
-VERSION = "3"  # of the manoeuvres, the model and the fit: a change re-identifies every aircraft
+VERSION = "4"  # of the manoeuvres, the model and the fit: a change re-identifies every aircraft
 CACHE_ENV = "DNFSIM_CACHE_DIR"  # overrides the cache folder
 
 
@@ -119,6 +121,11 @@ def _start(response: StepResponse) -> tuple[float, float, float]:
     return response.bank[0], response.gamma[0], response.airspeed[0]
 
 
+def _channels(response: StepResponse) -> tuple[np.ndarray, ...]:
+    """What the model is fitted to: bank, gamma, airspeed and the course's change."""
+    return response.bank, response.gamma, response.airspeed, response.course - response.course[0]
+
+
 def _model(params: ReducedParams, limits: ReducedLimits, response: StepResponse) -> np.ndarray:
     return simulate_response(
         params,
@@ -157,11 +164,7 @@ def fit(
             limits = reduced_limits(profile, autopilot, q)
             return np.concatenate(
                 [
-                    (
-                        _model(q, limits, response)[:, column]
-                        - (response.bank, response.gamma, response.airspeed)[column]
-                    )
-                    / scale
+                    (_model(q, limits, response)[:, column] - _channels(response)[column]) / scale
                     for response, column, scale in channels
                 ]
             )
@@ -178,6 +181,18 @@ def fit(
             (20.0, 3.0, 2.0, math.radians(300)),
             (responses["bank"], 0, math.radians(1)),
             (responses["bank_sweep"], 0, math.radians(1)),
+        ),
+    )
+    # the lift's tilt: the course in the steady turn; at most 1, the coordinated turn (a
+    # loop without rudder slips; the lift tilted beyond the bank would be a skid)
+    p = dataclasses.replace(
+        p,
+        **solve(
+            ("turn_efficiency",),
+            (0.9,),
+            (0.3,),
+            (1.0,),
+            (responses["turn"], 3, math.radians(1)),
         ),
     )
     # the flight path's response and the load's lag: the gamma step, and the sag of the
@@ -213,6 +228,7 @@ def fit(
             "bank_deg": _rms(np.degrees(model[:, 0] - response.bank)),
             "gamma_deg": _rms(np.degrees(model[:, 1] - response.gamma)),
             "airspeed_mps": _rms(model[:, 2] - response.airspeed),
+            "course_deg": _rms(np.degrees(model[:, 3] - _channels(response)[3])),
         }
     return p, residuals
 

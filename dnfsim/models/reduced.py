@@ -12,12 +12,12 @@ inner loop, integrated at :data:`SUBSTEPS` steps per guidance period:
     \dot\gamma_c = \mathrm{clip}((\mathrm{clip}(\gamma_{ref}) - \gamma_c) / dt,
     \pm \dot\gamma_{max}), \quad
     n_{cmd} = \frac{\cos\gamma + (V_a / g)(\gamma_c - \kappa |\dot\phi| - \gamma)
-    / \tau_\gamma}{\cos\phi},
+    / \tau_\gamma}{\cos\mu},
     \quad \dot n = (n_{cmd} - n) / \tau_n, \quad n \in [n_{min}, \min(n_{max}, n_{stall})];
 
-    \dot\gamma = \frac{g}{V_a} (n \cos\phi - \cos\gamma), \quad
-    \dot\psi = \frac{g\, n \sin\phi}{V_a \cos\gamma}
-    \quad \text{(the lift, tilted by the actual bank)};
+    \dot\gamma = \frac{g}{V_a} (n \cos\mu - \cos\gamma), \quad
+    \dot\psi = \frac{g\, n \sin\mu}{V_a \cos\gamma}, \quad \tan\mu = \eta \tan\phi
+    \quad \text{(the lift, tilted by } \mu \text{ at the actual bank)};
 
     \dot V_a = \frac{T - D(n, V_a, h)}{m} - g \sin\gamma, \quad
     T = \mathrm{clip}\bigl(D + m g \sin\gamma + m \dot V_d,\ T(\delta_{idle}),\
@@ -31,10 +31,15 @@ a ramp by ``2 zeta / omega``). The load factor ``n`` lags what the flight-path l
 entry tilts the lift before the elevator has added the load the bank needs, so the path
 sags and the turn starts slower than the coordinated turn at that bank (on the c172p, TECS:
 gamma fell from 3.3 to -0.3 deg within 2 s of a 44 deg bank, the course rate 7.4 instead of
-9.1 deg/s); with ``tau_n, kappa -> 0`` the equations are gamma first order with
-``tau_gamma`` and the coordinated turn ``psi_dot = g tan(phi) / V_a``. The load is capped by
-the profile's envelope (``n_min``, ``n_max``) and by the stall, the lift curve's C_L at the
-envelope's ``alpha_max``.
+9.1 deg/s). The lift is tilted by ``mu``, ``tan(mu) = eta tan(phi)``, the turn efficiency
+``eta``: an aircraft whose loop does not coordinate the turn slips, and the side force of
+the sideslip tilts the resultant less than the bank (the f16, no rudder in its TECS: a
+steady turn at 15-45 deg of bank turns at 0.79 of ``g tan(phi) / V`` with ``n_z`` 1.25 at
+45 deg, ``1 / cos(mu)``; the c172p, J3Cub and t6texan2 at 0.98-1.01). With ``tau_n, kappa
+-> 0`` and ``eta = 1`` the equations are gamma first order with ``tau_gamma`` and the
+coordinated turn ``psi_dot = g tan(phi) / V_a``. The load is capped by the profile's
+envelope (``n_min``, ``n_max``) and by the stall, the lift curve's C_L at the envelope's
+``alpha_max``.
 
 Inside the throttle's stops the inner loop delivers the acceleration it demands; at a stop
 the energy equation decides: an aircraft asked to climb steeper than its excess power
@@ -94,6 +99,7 @@ class ReducedParams:
     load_tau_s: float  # lag of the load factor behind the flight-path loop's demand
     turn_entry_s: float  # the flight path the loop gives up per bank rate (rad per rad/s)
     energy: EnergyModel
+    turn_efficiency: float = 1.0  # tan(lift's tilt) / tan(bank); 1: the coordinated turn
 
 
 @dataclass(frozen=True)
@@ -278,15 +284,17 @@ def step_response(
         v.bank_rate = max(-p.roll_rate_max_rps, min(p.roll_rate_max_rps, rate))
         v.bank += v.bank_rate * dt
         airspeed = max(v.airspeed, 1.0)
-        cos_gamma, cos_phi, sin_phi = cos(v.gamma_air), cos(v.bank), sin(v.bank)
+        # the lift's tilt mu: tan(mu) = eta tan(phi) (a slipping turn tilts it less)
+        mu = math.atan2(p.turn_efficiency * sin(v.bank), cos(v.bank))
+        cos_gamma, cos_mu, sin_mu = cos(v.gamma_air), cos(mu), sin(mu)
         sag = p.turn_entry_s * abs(v.bank_rate)
         wanted_load = (
             cos_gamma + airspeed * (target - sag - v.gamma_air) / (G0_MPS2 * p.gamma_tau_s)
-        ) / max(cos_phi, MIN_COS_BANK)
+        ) / max(cos_mu, MIN_COS_BANK)
         n = v.load_factor + (wanted_load - v.load_factor) * min(1.0, dt / p.load_tau_s)
         v.load_factor = n = max(lim.load_min, min(top, n))  # the lift can give no more
-        psi_dot = G0_MPS2 * n * sin_phi / (airspeed * cos_gamma)
-        v.gamma_air += G0_MPS2 * (n * cos_phi - cos_gamma) / airspeed * dt
+        psi_dot = G0_MPS2 * n * sin_mu / (airspeed * cos_gamma)
+        v.gamma_air += G0_MPS2 * (n * cos_mu - cos_gamma) / airspeed * dt
         # the energy equation: the thrust the demand needs, within the throttle's stops
         drag = d0 + d2 * n * n
         gravity = weight * sin(v.gamma_air)
@@ -317,14 +325,14 @@ def simulate_response(
     start: tuple[float, float, float],
     altitude_m: float,
 ) -> np.ndarray:
-    """The model's (N, 3) [bank, gamma, airspeed] at the samples ``t`` of a manoeuvre whose
-    (N, >=3) references [gamma, bank, airspeed] are held from each sample to the next,
-    starting at ``start`` = (bank, gamma, airspeed) (what identification fits)."""
+    """The model's (N, 4) [bank, gamma, airspeed, course change] at the samples ``t`` of a
+    manoeuvre whose (N, >=3) references [gamma, bank, airspeed] are held from each sample to
+    the next, starting at ``start`` = (bank, gamma, airspeed) (what identification fits)."""
     bank, gamma, airspeed = start
     v = ReducedVehicle(params, limits, [0.0, 0.0, 0.0], 0.0, gamma, airspeed, bank)
-    out = np.empty((len(t), 3))
+    out = np.empty((len(t), 4))
     for i in range(len(t)):
-        out[i] = v.bank, v.gamma_air, v.airspeed
+        out[i] = v.bank, v.gamma_air, v.airspeed, v.heading
         if i + 1 < len(t):
             step_response(
                 v,
