@@ -60,31 +60,34 @@ def ladder_waterfall(ladder: list[dict], aircraft: str) -> Figure:
 
 def identification(flown, model: dict, aircraft: str, residuals: dict, energy) -> Figure:
     """The reduced model (dashed) against JSBSim (solid) on each identification manoeuvre
-    (``model[name]`` is the model's (N, 3) [bank, gamma, airspeed]; ``flown`` a
-    :class:`dnfsim.ladder.identify.Flown`), and the drag polar on the trims."""
+    (``model[name]`` is the model's (N, 4) [bank, gamma, airspeed, course change]; ``flown``
+    a :class:`dnfsim.ladder.identify.Flown`), and the drag polar on the trims."""
     rows = (
         ("bank", 0, "bank [deg]", np.degrees),
         ("bank_sweep", 0, "bank [deg]", np.degrees),
         ("gamma", 1, "gamma [deg]", np.degrees),
         ("airspeed", 2, "true airspeed [m/s]", None),
+        ("turn", 3, "course change [deg]", np.degrees),
     )
     responses = flown.responses
     jsbsim, reduced = model_color("jsbsim"), model_color("reduced")
-    fig, axs = subplots(3, 2, figsize=(13, 11))
+    fig, axs = subplots(4, 2, figsize=(13, 14))
     for ax, (name, column, label, unit) in zip(axs.flat, rows, strict=False):
         r = responses[name]
-        flown_column = (r.bank, r.gamma, r.airspeed)[column]
-        ref = r.reference[:, (1, 0, 2)[column]]
+        flown_column = (r.bank, r.gamma, r.airspeed, r.course - r.course[0])[column]
         conv = unit or (lambda x: x)
-        ax.step(r.t, conv(ref), where="post", color="k", lw=0.8, label="reference")
+        if column < 3:  # the turn's reference is a bank, not a course
+            ref = r.reference[:, (1, 0, 2)[column]]
+            ax.step(r.t, conv(ref), where="post", color="k", lw=0.8, label="reference")
         ax.plot(r.t, conv(flown_column), lw=1.6, color=jsbsim, label=f"JSBSim {aircraft}")
         ax.plot(r.t, conv(model[name][:, column]), "--", lw=1.4, color=reduced,
                 label="reduced model")  # fmt: skip
-        rms = residuals[name][("bank_deg", "gamma_deg", "airspeed_mps")[column]]
-        ax.set_title(f"{name.replace('_', ' ')}: residual RMS {rms:.3g}", fontsize=10)
+        key = ("bank_deg", "gamma_deg", "airspeed_mps", "course_deg")[column]
+        ax.set_title(f"{name.replace('_', ' ')}: residual RMS {residuals[name][key]:.3g}",
+                     fontsize=10)  # fmt: skip
         ax.set_ylabel(label)
     climb = responses["climb"]
-    ax = axs[2, 0]
+    ax = axs[2, 1]
     ax.plot(climb.t, np.degrees(climb.gamma), lw=1.6, color=jsbsim, label="JSBSim gamma [deg]")
     ax.plot(climb.t, np.degrees(model["climb"][:, 1]), "--", color=reduced,
             label="model gamma [deg]")  # fmt: skip
@@ -98,10 +101,11 @@ def identification(flown, model: dict, aircraft: str, residuals: dict, energy) -
         f"{res['gamma_deg']:.3g} deg, {res['airspeed_mps']:.3g} m/s",
         fontsize=10,
     )
-    _polar(axs[2, 1], flown.trims, energy, residuals["trims"], jsbsim, reduced)
-    for ax in axs.flat[:5]:
+    _polar(axs[3, 0], flown.trims, energy, residuals["trims"], jsbsim, reduced)
+    axs[3, 1].set_axis_off()
+    for ax in axs.flat[:6]:
         ax.set_xlabel("t [s]")
-    for ax in axs.flat:
+    for ax in axs.flat[:7]:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(f"reduced model of the {aircraft} identified from JSBSim")
