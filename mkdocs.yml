@@ -37,6 +37,7 @@ nav:
   - Results:
       - Findings: findings.md
       - The suite's scoreboard: scoreboard.md
+      - The full test split (c172p, envelope): scoreboard-test.md
       - Law cards:
           - cards/index.md
           - dnf: cards/dnf.md
