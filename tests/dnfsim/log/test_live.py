@@ -116,8 +116,11 @@ class Client:
         return [(ns, data) for t, ns, data in self.messages if t == topic]
 
     def __enter__(self) -> Client:
+        # no keepalive pings: a client behind a 20x-paced stream on a loaded machine queues
+        # the server's pong behind its backlog and closed itself after 20 s (1011) in a CI
+        # run; the test's own WAIT_S bounds every wait instead
         self._connection = connect(self.url, subprotocols=["foxglove.sdk.v1"],
-                                   open_timeout=WAIT_S)  # fmt: skip
+                                   open_timeout=WAIT_S, ping_interval=None)  # fmt: skip
         self.ws = self._connection.__enter__()
         return self
 
