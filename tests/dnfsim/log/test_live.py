@@ -5,6 +5,7 @@ and the pacing queue itself."""
 
 from __future__ import annotations
 
+import collections
 import json
 import math
 import os
@@ -84,6 +85,7 @@ class Client:
         self.url = url
         self.topics: dict[int, str] = {}  # subscription id -> topic
         self.messages: list[tuple[str, int, bytes]] = []
+        self.counts: collections.Counter[str] = collections.Counter()  # messages per topic
 
     def receive_until(self, done, seconds: float = WAIT_S) -> None:
         """Receive until ``done(self)``; fails after ``seconds``."""
@@ -107,6 +109,7 @@ class Client:
                 opcode, sid, log_time = struct.unpack_from("<BIQ", frame)
                 assert opcode == 1
                 self.messages.append((self.topics[sid], log_time, frame[13:]))
+                self.counts[self.topics[sid]] += 1
 
     @property
     def advertised(self) -> set[str]:
@@ -135,7 +138,9 @@ def test_live_run_streams_the_flight_and_its_twin_and_ctrl_c_finishes_the_file(t
     proc, url = start(tmp_path, "run", str(scenario), "--live", "--speed", "20")
     try:
         with Client(url) as client:
-            client.receive_until(lambda c: len(c.on("/jsbsim/state")) >= 50)
+            # counted as they come (the done check runs after every frame: scanning all the
+            # messages each time let a client on a loaded machine fall behind the stream)
+            client.receive_until(lambda c: c.counts["/jsbsim/state"] >= 50)
             code = stop(proc)  # Ctrl-C with the client connected: it gets a close frame
             with pytest.raises(ConnectionClosed) as closed:
                 while True:
