@@ -185,16 +185,8 @@ def fit(
     )
     # the lift's tilt: the course in the steady turn; at most 1, the coordinated turn (a
     # loop without rudder slips; the lift tilted beyond the bank would be a skid)
-    p = dataclasses.replace(
-        p,
-        **solve(
-            ("turn_efficiency",),
-            (0.9,),
-            (0.3,),
-            (1.0,),
-            (responses["turn"], 3, math.radians(1)),
-        ),
-    )
+    p = dataclasses.replace(p, **solve(("turn_efficiency",), (0.9,), (0.3,), (1.0,),
+                                       (responses["turn"], 3, math.radians(1))))  # fmt: skip
     # the flight path's response and the load's lag: the gamma step, and the sag of the
     # flight path in the bank step (the turn entry)
     p = dataclasses.replace(
