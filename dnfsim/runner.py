@@ -372,7 +372,9 @@ class _Plan:
         if run_log is not None:
             if kind != "jsbsim":  # a point mass flies whole: logged once flown
                 run_log.flown(kind, result_arrays(MODELS[kind], flight), self.mpu)
-            run_log.end(kind, flight.status, flight.detail, flight.start_note)
+            run_log.end(
+                kind, flight.status, flight.detail, flight.start_note, flight.safety_measured
+            )
         return flight
 
 

@@ -113,6 +113,8 @@ class FlightResult:
     law_name : the law flown (:mod:`nav.law`; empty: the scenario's ``control.law``).
     setup : the case's resolved set-up (:class:`fdm_bridge.setup.Setup`; rebuilt from the
         log's metadata when read back).
+    safety_measured : the safety layer's premise as measured on the flight
+        (:func:`nav.safety.measured_premise`; ``None`` without the layer).
     """
 
     scenario: Scenario
@@ -148,6 +150,7 @@ class FlightResult:
     kind: str = "jsbsim"
     law_name: str = ""
     setup: Setup | None = None
+    safety_measured: dict[str, Any] | None = None
 
     @property
     def model(self) -> str:
@@ -214,7 +217,9 @@ class FlightResult:
     def safety_summary(self, override_time_s: float) -> dict[str, Any] | None:
         """The safety layer's section (``None`` when ``control.safety`` is ``"none"``):
         its mode and margin (units), the share of guidance samples it overrode and their
-        time (s)."""
+        time (s), and the premise of its proposition as measured on the flight
+        (:meth:`nav.safety.SafeLaw.measured`: ``delta_step``, ``delta_step_excess``,
+        ``delta_loiter``, ``sample_gap`` in units, ``premise_held``)."""
         safety = None if self.setup is None else self.setup.scenario.safety
         if safety is None or safety.mode == "none":
             return None
@@ -224,6 +229,7 @@ class FlightResult:
             "margin": self.setup.safety_margin,
             "override_share": float(flag.mean()) if flag.size else 0.0,
             "override_time_s": override_time_s,
+            **(self.safety_measured or {}),
         }
 
     def tracking(self) -> dict[str, dict[str, float]]:

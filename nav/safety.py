@@ -190,6 +190,7 @@ class BackupFilter:
             (float(c[0]), float(c[1]), float(c[2]), float(r) + margin)
             for c, r in zip(centers, radii, strict=True)
         )
+        self.margin = margin
         self.boundary = boundary_radius - margin
         self.floor = math.inf if floor_down is None else floor_down - margin
         self.period = period
@@ -439,7 +440,10 @@ class SafeLaw:
     of the proposition (docs/safety.md) on the states it is called with: ``delta_step``,
     the largest :func:`one_step_loss` after a passed command (A6's ``delta_s``), and
     ``delta_loiter``, the largest :func:`loiter_offset` from a loiter flown the sample
-    before (A6's ``delta_L``).
+    before (A6's ``delta_L``); ``delta_step_excess``, the largest excess of a one-step loss
+    over the filter's step bound at that altitude (the proposition's ``delta_s'``), and
+    ``v_ground_max``, the largest ground speed at the altitudes flown (``V_g,max``). The premise
+    check is :meth:`measured`.
     """
 
     def __init__(self, law: Law, backup: BackupFilter, name: str):
@@ -450,7 +454,9 @@ class SafeLaw:
         self.samples = 0
         self.overrides = 0
         self.delta_step = 0.0
+        self.delta_step_excess = 0.0
         self.delta_loiter = 0.0
+        self.v_ground_max = 0.0
         self._last: tuple[Sequence[float], Command, Loiter | None] | None = None
 
     def __call__(self, n: Sequence[float]) -> Command:
@@ -458,15 +464,41 @@ class SafeLaw:
         last = self._last
         if last is not None:
             if last[2] is None:
-                self.delta_step = max(self.delta_step, one_step_loss(self.filter, *last[:2], n))
+                loss = one_step_loss(self.filter, *last[:2], n)
+                self.delta_step = max(self.delta_step, loss)
+                excess = loss - self.filter.step_bound(n[2])
+                self.delta_step_excess = max(self.delta_step_excess, excess)
             else:
                 self.delta_loiter = max(self.delta_loiter, loiter_offset(last[2], n))
+        self.v_ground_max = max(self.v_ground_max, self.filter.speeds_at(n[2])[1])
         cmd, overridden = self.filter(n, self.law(n))
         self._last = (n, cmd, self.filter.loiter)
         self.last_overridden = overridden
         self.samples += 1
         self.overrides += overridden
         return cmd
+
+    def measured(self) -> dict[str, float | bool]:
+        """The premise A6 as measured on this flight (units): ``delta_step`` (the largest
+        one-step loss), ``delta_step_excess`` (``delta_s'``), ``delta_loiter``
+        (``delta_L``), ``sample_gap`` (``V_g,max h / 2``: how far the path strays between
+        samples), and ``premise_held``: ``margin > delta_s' + delta_L + V_g,max h / 2``,
+        the proposition's condition (docs/safety.md) -- where it held, the clearance it
+        promises is the margin less that sum."""
+        gap = self.v_ground_max * self.filter.period / 2.0
+        spent = self.delta_step_excess + self.delta_loiter + gap
+        return {
+            "delta_step": self.delta_step,
+            "delta_step_excess": self.delta_step_excess,
+            "delta_loiter": self.delta_loiter,
+            "sample_gap": gap,
+            "premise_held": self.filter.margin > spent,
+        }
+
+
+def measured_premise(law: Law) -> dict[str, float | bool] | None:
+    """:meth:`SafeLaw.measured` of a law flown under the layer, ``None`` for any other."""
+    return law.measured() if isinstance(law, SafeLaw) else None
 
 
 def safe_law(

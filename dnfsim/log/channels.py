@@ -261,12 +261,15 @@ def _flight_builder(kind: str) -> Callable[..., Any]:
         arrays = as_stored(arrays)
         end = metadata.get(f"dnfsim.end.{kind}", {})
         setup = Setup.of(scenario, profile, params.get("law"))  # the run's, from its inputs
+        safety = orjson.loads(end["safety"]) if "safety" in end else None
         return FlightResult(scenario=scenario, profile=profile,
                             metres_per_unit=float(params["metres_per_unit"]), status=status,
                             detail=detail, start_note=end.get("start_note") or None,
                             autopilot=params.get("autopilot", {}).get(kind, "none"),
                             finish=setup.finish, kind=kind, setup=setup,
-                            law_name=params.get("law", ""), **arrays)  # fmt: skip
+                            law_name=params.get("law", ""),
+                            safety_measured=safety,
+                            **arrays)  # fmt: skip
 
     return build
 

@@ -252,11 +252,12 @@ class BackgroundRunLog(LogBase):
         for drain in self._drains:
             drain()
 
-    def end(self, model: str, status: str, detail: str, start_note: str | None = None) -> None:
+    def end(self, model: str, status: str, detail: str, start_note: str | None = None,
+            safety: dict[str, Any] | None = None) -> None:  # fmt: skip
         """Record how ``model``'s run ended."""
         self._drain()
         with self.atomic():
-            self._conn.send(("end", model, status, detail, start_note))
+            self._conn.send(("end", model, status, detail, start_note, safety))
 
     def event(self, t: float, level: str, message: str) -> None:
         """Publish a ``foxglove.Log`` event."""

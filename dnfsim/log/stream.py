@@ -174,14 +174,16 @@ class ModelStream:
         if fix is not None and self._fix is not None:
             self._fix.log(fix, log_time=ns)
 
-    def end(self, status: str, detail: str, start_note: str | None = None) -> None:
+    def end(self, status: str, detail: str, start_note: str | None = None,
+            safety: dict[str, Any] | None = None) -> None:  # fmt: skip
         """Write the held last sample, the path, an event and the ``dnfsim.end`` record
         (with the flight's ``start_note``: how its trimmed start differs from the one
-        asked)."""
+        asked; and ``safety``: the safety layer's measured premise, JSON)."""
         with self._log.atomic():
-            self._end(status, detail, start_note)
+            self._end(status, detail, start_note, safety)
 
-    def _end(self, status: str, detail: str, start_note: str | None = None) -> None:
+    def _end(self, status: str, detail: str, start_note: str | None = None,
+             safety: dict[str, Any] | None = None) -> None:  # fmt: skip
         if self.ended:
             return
         if self._pending is not None:
@@ -193,6 +195,8 @@ class ModelStream:
         record = {"status": status, "detail": detail, "samples": str(self._count)}
         if start_note:
             record["start_note"] = start_note
+        if safety is not None:
+            record["safety"] = orjson.dumps(safety).decode()
         self._log.writer.write_metadata(f"dnfsim.end.{self.spec.name}", record)
         self._flush(t)
         self.ended = True

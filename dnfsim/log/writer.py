@@ -374,9 +374,10 @@ class RunLog(LogBase):
             ch.rows_of_arrays(ch.MODELS[model], arrays)
         )
 
-    def end(self, model: str, status: str, detail: str, start_note: str | None = None) -> None:
+    def end(self, model: str, status: str, detail: str, start_note: str | None = None,
+            safety: dict[str, Any] | None = None) -> None:  # fmt: skip
         """Record how ``model``'s run ended (writes its last held sample)."""
-        self.stream(model).end(status, detail, start_note)
+        self.stream(model).end(status, detail, start_note, safety)
 
     # --- closing ---------------------------------------------------------------------
 

@@ -168,11 +168,11 @@ class _Writer:
             else:
                 timeline.rows(model, rows, stream.samples)
         elif kind == "end":
-            _, model, status, detail, note = msg
+            _, model, status, detail, note, safety = msg
             if timeline is None:
-                log.end(model, status, detail, note)
+                log.end(model, status, detail, note, safety)
             else:
-                timeline.call(model, lambda: log.end(model, status, detail, note))
+                timeline.call(model, lambda: log.end(model, status, detail, note, safety))
         elif kind == "event":
             _, t, level, message = msg
             if timeline is None:

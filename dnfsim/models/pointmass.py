@@ -34,7 +34,7 @@ from nav import Command
 from nav.law import Law, law_name
 from nav.loop import run, samples
 from nav.monitor import FinishMonitor
-from nav.safety import SafeLaw
+from nav.safety import SafeLaw, measured_premise
 
 ROW = (
     "t_s", "north_m", "east_m", "down_m", "phi_rad", "theta_rad", "psi_rad", "course_rad",
@@ -163,7 +163,9 @@ def fly_point_mass(setup: Setup, mass: PointMass, kind: str, law: Law) -> Flight
                             scenario.workspace.chord_geometry(), setup.duration)  # fmt: skip
     run(vehicle, law, monitor, setup.sensors(period), samples(setup.duration, vehicle.rate))
     result = _to_result(setup, kind, monitor.status, monitor.detail, vehicle.rows)
-    return dataclasses.replace(result, law_name=law_name(law, scenario.law))
+    return dataclasses.replace(
+        result, law_name=law_name(law, scenario.law), safety_measured=measured_premise(law)
+    )
 
 
 def _to_result(setup: Setup, kind, status, detail, rows):
