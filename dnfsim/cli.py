@@ -302,7 +302,8 @@ def build_parser() -> argparse.ArgumentParser:
         "laws",
         nargs="+",
         metavar="LAW",
-        help=f"laws to score: {', '.join(BUILTIN)}, or your own FILE.py:OBJECT",
+        help=f"laws to score: {', '.join(BUILTIN)}, or your own FILE.py:OBJECT; "
+        "LAW+backup: LAW under the runtime safety layer",
     )
     p.add_argument(
         "--aircraft",

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -274,6 +274,14 @@ def expand(
         out.append(SizedBatch(name, scale.aircraft, family.seeds[split], tomli_w.dumps(batch),
                               base_text))  # fmt: skip
     return out
+
+
+def with_safety(sized: SizedBatch) -> SizedBatch:
+    """The same batch flown under the runtime safety layer: its base scenario with
+    ``control.safety = "backup"`` (the profile's margin); the same cases."""
+    data = tomllib.loads(sized.base_text)
+    data["control"] = data.get("control", {}) | {"safety": "backup"}
+    return replace(sized, base_text=tomli_w.dumps(data))
 
 
 def write_batch(sized: SizedBatch, folder: Path) -> Path:

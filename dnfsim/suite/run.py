@@ -5,6 +5,9 @@ Output folder ``DIR``::
     DIR/suite.json                               what was asked, and every batch (written first)
     DIR/batches/<aircraft>/<family>/batch.toml   the family sized for the aircraft, as an
     DIR/batches/<aircraft>/<family>/base.toml    ordinary batch file (and its base scenario)
+    DIR/batches/<aircraft>/<family>/+backup/     the same under the safety layer (a law
+                                                 named LAW+backup; its base sets
+                                                 control.safety = "backup")
     DIR/runs/<aircraft>/<family>/<law>/          that batch's output folder, flown by one law
                                                  (dnfsim.batch.run: batch.json, cases/...)
     DIR/scoreboard.json, .md, .html              the scoreboard (dnfsim.suite.scoreboard) and
@@ -14,7 +17,10 @@ Output folder ``DIR``::
 Every batch's runs go to one pool of local workers, or one Dask cluster
 (:func:`dnfsim.batch.run.execute`); rerunning into ``DIR`` skips finished runs, as a batch
 does. The law of a batch is given to its runs instead of the scenario's ``control.law``, so
-the cases of one family are the same under every law (a pairing by case).
+the cases of one family are the same under every law (a pairing by case). A law named
+``LAW+backup`` is ``LAW`` flown under the runtime safety layer (docs/safety.md): the same
+cases, from a copy of the family's batch whose base scenario sets ``control.safety =
+"backup"`` (the generator draws nothing from it), so it pairs with ``LAW`` case by case.
 """
 
 from __future__ import annotations
@@ -60,16 +66,28 @@ class SuiteRun:
         )
 
 
+LAYER = "+backup"
+"""The suffix of a law flown under the safety layer (``dnf-fixedwing+backup``)."""
+
+
 def law_spec(law: str) -> str:
     """A LAW argument checked: a built-in name, or ``FILE.py:OBJECT`` with the file's path
-    made absolute (the workers may run elsewhere)."""
-    check_law_name(law, "LAW", allow_files=True)
-    if law in BUILTIN:
+    made absolute (the workers may run elsewhere); either with :data:`LAYER` after it."""
+    base, layered = split_layer(law)
+    check_law_name(base, "LAW", allow_files=True)
+    if base in BUILTIN:
         return law
-    path, _, obj = law.rpartition(":")
+    path, _, obj = base.rpartition(":")
     if not Path(path).is_file():
         raise BatchError(f"LAW: {law}: no such file {path}")
-    return f"{Path(path).resolve()}:{obj}"
+    return f"{Path(path).resolve()}:{obj}" + (LAYER if layered else "")
+
+
+def split_layer(law: str) -> tuple[str, bool]:
+    """``(the law's name, flown under the safety layer)`` of a suite's law name."""
+    if law.endswith(LAYER):
+        return law[: -len(LAYER)], True
+    return law, False
 
 
 def _rungs(rungs: list[str]) -> list[str]:
@@ -138,9 +156,13 @@ def run_suite(
                                        "reason": str(err)})  # fmt: skip
                 continue
             for batch in sized:
-                batch_file = fam.write_batch(batch, out / "batches" / profile.name /
-                                             fam.slug(batch.family))  # fmt: skip
+                folder = out / "batches" / profile.name / fam.slug(batch.family)
+                files = {False: fam.write_batch(batch, folder)}
+                if any(split_layer(law)[1] for law in laws):
+                    files[True] = fam.write_batch(fam.with_safety(batch), folder / LAYER)
                 for law in laws:
+                    base_law, layered = split_layer(law)
+                    batch_file = files[layered]
                     run_dir = out / "runs" / profile.name / fam.slug(batch.family) / fam.slug(law)
                     result.batches.append(
                         {
@@ -152,7 +174,7 @@ def run_suite(
                             "batch_file": str(batch_file.relative_to(out)),
                         }
                     )
-                    result.plans.append(plan_batch(batch_file, run_dir, logs=logs, law=law))
+                    result.plans.append(plan_batch(batch_file, run_dir, logs=logs, law=base_law))
     write_json(out / "suite.json", {
         "suite_version": fam.SUITE_VERSION, "laws": laws, "aircraft": names,
         "rungs": rungs, "split": split, "quick": quick, "batches": result.batches,

@@ -7,10 +7,13 @@ clearance to the obstacles (m and turn radii; ``null`` without obstacles); flown
 over the obstacle-free Dubins-airplane optimum (median, 95th percentile); the time to
 arrival (median over the ``arrived`` runs); the control effort (medians of each run's bank
 travel ``∫|dφ/dt| dt`` and throttle travel); the load factor (median over the runs of each
-run's 99th percentile, and the largest); the share of the flight at any saturation (median).
-Then, per aircraft x rung x family and pair of laws, on the cases both flew: McNemar's test
-on ``arrived`` and bootstrap intervals of the difference of the ``arrived`` rates and of the
-median paired differences of flown / Dubins and of the minimum clearance
+run's 99th percentile, and the largest); the share of the flight at any saturation (median);
+under the safety layer (a law ``LAW+backup``), the share of the guidance samples it overrode
+(median) and the runs whose measured premise held (``safety.premise_held``, docs/safety.md:
+a run without it has no guarantee from the layer's proposition). Then, per aircraft x rung x
+family and pair of laws, on the cases both flew: McNemar's test on ``arrived`` and bootstrap
+intervals of the difference of the ``arrived`` rates and of the median paired differences of
+flown / Dubins and of the minimum clearance
 (:mod:`dnfsim.batch.stats`, resampling the cases of one scenario together, seeded by the
 family's seed). ``scoreboard.md`` and ``scoreboard.html`` show the same tables, after a
 chart of the pooled arrival rates (``figures/arrived.png``).
@@ -61,6 +64,17 @@ def saturated_share(row: Row) -> float | None:
     return None if not t or s is None else s / t
 
 
+def layer_scores(rows: list[Row]) -> dict[str, Any]:
+    """The safety layer's override share (median over the runs that flew under it) and the
+    count of those runs whose measured premise held (``None`` and 0 of 0 without it)."""
+    layered = [r for r in rows if r.get("safety.mode") == "backup"]
+    return {
+        "override_share_median": _q([finite(r.get("safety.override_share")) for r in layered], 0.5),
+        "premise_held": sum(r.get("safety.premise_held") is True for r in layered),
+        "layered_runs": len(layered),
+    }
+
+
 def _q(values: list[Any], q: float) -> float | None:
     v = st.quantile([x for x in values if x is not None], q)
     return None if math.isnan(v) else v
@@ -95,7 +109,7 @@ def cell_scores(rows: list[Row]) -> dict[str, Any]:
         "load_factor_p99_median": _q(loads, 0.5),
         "load_factor_p99_max": max(loads) if loads else None,
         "saturated_share_median": _q([saturated_share(r) for r in rows], 0.5),
-    }
+    } | layer_scores(rows)
 
 
 def _estimate(e: st.Estimate) -> dict[str, Any]:
@@ -200,7 +214,8 @@ def rate_cell(s: dict[str, Any]) -> str:
 
 STATUS_HEADER = ["runs", *SHOWN]
 SCORE_HEADER = ["clearance p5 m (R)", "flown / Dubins med / p95", "arrival s",
-                "bank travel deg", "throttle travel", "n p99 (g)", "saturated"]  # fmt: skip
+                "bank travel deg", "throttle travel", "n p99 (g)", "saturated",
+                "layer: overrides / premise held"]  # fmt: skip
 
 
 def status_cells(c: dict[str, Any]) -> list[Any]:
@@ -217,6 +232,8 @@ def score_cells(c: dict[str, Any]) -> list[str]:
         n(c["arrival_time_s_median"]), n(c["bank_travel_deg_median"]),
         n(c["throttle_travel_median"]), n(c["load_factor_p99_median"]),
         n(c["saturated_share_median"], 100, " %"),
+        "-" if not c.get("layered_runs") else
+        f"{n(c['override_share_median'], 100, ' %')} / {c['premise_held']} of {c['layered_runs']}",
     ]  # fmt: skip
 
 
