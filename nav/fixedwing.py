@@ -44,6 +44,15 @@ and changes how it is flown:
   altitude: the field does not know how little an aircraft can climb, and an aircraft that
   leaves the vertical correction to the field's own pace passes above or below the capture
   sphere.
+* **the helix** -- where even the whole limit cannot close it (more than ``HELIX_ENTRY`` of
+  the limit over the shortest path left: the Dubins airplane's high-altitude case, which
+  calls for a helix), the law climbs or descends at the limit on a circle of radius
+  ``HELIX_RADIUS * R_min`` tangent to its course, on a side whose column -- the circle at
+  every altitude between the vehicle's and the target's -- stays a minimum turn radius clear
+  of every obstacle and of the boundary (the side with more room; no clear side: the budget
+  as before). It leaves the helix once the error needs no more than ``ALTITUDE_BUDGET`` of
+  the limit (the hysteresis between the two thresholds: no chattering at the switch), and
+  the budget closes the rest.
 
 With ``vehicle = None`` (the paper's kinematic model) the law flies a vehicle with the
 defaults ``KINEMATIC_*`` (the c172p's numbers).
@@ -76,6 +85,12 @@ ALTITUDE_BUDGET = 0.8
 """Share of the flight-path limit at which the altitude budget takes over the elevation."""
 GATE_CLEARANCE = 2.0
 """Margin (units) kept between the axis segment behind the target and an obstacle."""
+HELIX_ENTRY = 1.0
+"""The altitude error's share of the flight-path limit (over the shortest path left) above
+which no path through the gate closes it: the helix takes over (the Dubins airplane's
+high-altitude case)."""
+HELIX_RADIUS = 1.5
+"""The helix's radius, in minimum turn radii (a third of the turn rate left to hold it)."""
 
 KINEMATIC_SPEED = 1.5
 KINEMATIC_TURN_RATE = math.radians(10.0)
@@ -194,8 +209,10 @@ def field_demand(nf: DipolarNavigationFunction, p_ned: Sequence[float]) -> Field
 class FixedWingLaw:
     """The law of one scenario and vehicle: ``law(n) -> Command`` (see the module docstring).
 
-    Stateless: the command depends on ``n`` only. Everything that does not depend on ``n``
-    (the fields' constants, the gate, the obstacles' column reach) is computed here, once.
+    Its one state is the helix being flown (``helix``: ``(centre_x, centre_y, side)`` or
+    ``None``); everything else depends on ``n`` only. Everything that does not depend on
+    ``n`` (the fields' constants, the gate, the obstacles' column reach) is computed here,
+    once. One instance flies one flight (a rung makes its own).
     """
 
     def __init__(self, nf: DipolarNavigationFunction, params: FixedWingParams, k_phi1: float):
@@ -217,6 +234,8 @@ class FixedWingLaw:
              (o.radius + ws.vehicle_radius + params.turn_radius) ** 2)
             for o in ws.obstacles
         )  # fmt: skip
+        self._world = ws.radius - ws.vehicle_radius - params.turn_radius
+        self.helix: tuple[float, float, float] | None = None
 
     def _final(self, dx: float, dy: float, dz: float) -> bool:
         """Between the gate and the target within ``FINAL_CONE * D`` of the axis, at
@@ -256,12 +275,56 @@ class FixedWingLaw:
                 return False
         return True
 
+    def _helix_room(self, cx: float, cy: float, z: float) -> float:
+        """How far (units) the helix of centre ``(cx, cy)`` between altitude ``z`` and the
+        target's stays outside every obstacle's reach (radius, vehicle radius and a minimum
+        turn radius) and inside the boundary less the same; < 0: not clear."""
+        radius = HELIX_RADIUS * self.params.turn_radius
+        zt = self._target[2]
+        lo, hi = min(z, zt), max(z, zt)
+        room = self._world - math.hypot(math.hypot(cx, cy) + radius, max(abs(lo), abs(hi)))
+        for ox, oy, oz, reach2 in self._obstacles:
+            ring = abs(math.hypot(ox - cx, oy - cy) - radius)
+            dz = oz - clamp(oz, lo, hi)
+            room = min(room, math.hypot(ring, dz) - math.sqrt(reach2))
+        return room
+
+    def _update_helix(self, x: float, y: float, z: float, course: float, need: float) -> None:
+        """Enter the helix (``need`` above :data:`HELIX_ENTRY`, a side clear) or leave it
+        (``need`` at most :data:`ALTITUDE_BUDGET`)."""
+        if self.helix is not None:
+            if need <= ALTITUDE_BUDGET:
+                self.helix = None
+            return
+        if need <= HELIX_ENTRY:
+            return
+        radius = HELIX_RADIUS * self.params.turn_radius
+        sides = []
+        for side in (1.0, -1.0):  # right of the course (course increasing), left
+            cx, cy = x - side * radius * math.sin(course), y + side * radius * math.cos(course)
+            sides.append((self._helix_room(cx, cy, z), cx, cy, side))
+        room, cx, cy, side = max(sides)
+        if room >= 0.0:
+            self.helix = (cx, cy, side)
+
+    def _helix_command(self, x: float, y: float) -> tuple[float, float]:
+        """``(course demand, its feed-forward rate)`` on the helix: the circle's tangent,
+        turned towards the circle by the radial error (``atan(2 (rho - R) / R)``)."""
+        cx, cy, side = self.helix  # type: ignore[misc]
+        radius = HELIX_RADIUS * self.params.turn_radius
+        rho = math.hypot(x - cx, y - cy)
+        bearing = math.atan2(y - cy, x - cx)
+        chi = bearing + side * (math.pi / 2 + math.atan(2.0 * (rho - radius) / radius))
+        return wrap_angle(chi), side * self.params.speed / radius
+
     def __call__(self, n: Sequence[float]) -> Command:
         x, y, z, phi1, phi2, phi3 = n
         prm = self.params
         tx, ty, tz = self._target
         dx, dy, dz = x - tx, y - ty, z - tz
         final = self._final(dx, dy, dz)
+        budget = self._altitude_budget(dx, dy, dz, not final)
+        self._update_helix(x, y, z, phi3, abs(budget) / prm.max_gamma)
         field = self._field if final else self._gate_field
         demand = unit_field(field, x, y, z)
         if demand is not None:
@@ -271,12 +334,14 @@ class FixedWingLaw:
                 if level is not None and not math.isnan(level[3]):
                     course, course_curvature = level[3], level[5]
         cap, gmax, k_rate = prm.max_turn_rate, prm.max_gamma, self._k_rate
-        if demand is None or math.isnan(course):
+        if self.helix is not None:
+            chi_d, ff_chi = self._helix_command(x, y)
+            gamma_d, ff_gamma = math.copysign(gmax, budget), 0.0
+        elif demand is None or math.isnan(course):
             chi_d, gamma_d, ff_chi, ff_gamma = phi3, 0.0, 0.0, 0.0
         else:
             chi_d = course
             ff_chi = prm.speed * course_curvature
-            budget = self._altitude_budget(dx, dy, dz, not final)
             if abs(budget) >= ALTITUDE_BUDGET * gmax:  # all the climb (descent) it has
                 gamma_d, ff_gamma = math.copysign(gmax, budget), 0.0
             else:

@@ -16,7 +16,14 @@ from dnfsim.models.envelope import fly_envelope
 from fdm_bridge import load_profile
 from fdm_bridge.setup import Setup, vehicle_limits
 from nav.control import Command, clamp, wrap_angle
-from nav.fixedwing import ALTITUDE_BUDGET, FINAL_CONE, PROPORTIONAL_REGION, FixedWingLaw
+from nav.fixedwing import (
+    ALTITUDE_BUDGET,
+    FINAL_CONE,
+    HELIX_ENTRY,
+    HELIX_RADIUS,
+    PROPORTIONAL_REGION,
+    FixedWingLaw,
+)
 from nav.law import make_law
 from tests.conftest import ROOT
 
@@ -63,9 +70,34 @@ def _column_clear(law: FixedWingLaw, x: float, y: float, z: float) -> bool:
     return True
 
 
+def _helix_entered(law: FixedWingLaw, p: np.ndarray, course: float, need: float):
+    """The helix a law with no helix enters at ``p`` (centre (2,), side) or ``None``: the
+    side whose column has more room, if it is clear (on arrays)."""
+    if need <= HELIX_ENTRY:
+        return None
+    ws, zt = law.nf.workspace, law.nf.target_ned[2]
+    radius = HELIX_RADIUS * law.params.turn_radius
+    band = np.array([min(p[2], zt), max(p[2], zt)])
+    best = None
+    for side in (1.0, -1.0):
+        centre = p[:2] + side * radius * np.array([-math.sin(course), math.cos(course)])
+        world = ws.radius - ws.vehicle_radius - law.params.turn_radius
+        room = world - math.hypot(float(np.linalg.norm(centre)) + radius, float(abs(band).max()))
+        for o in ws.obstacles:
+            c = np.asarray(o.center_ned, dtype=float)
+            ring = abs(float(np.linalg.norm(c[:2] - centre)) - radius)
+            dz = c[2] - np.clip(c[2], *band)
+            reach = o.radius + ws.vehicle_radius + law.params.turn_radius
+            room = min(room, math.hypot(ring, dz) - reach)
+        if best is None or room > best[0]:
+            best = (room, centre, side)
+    return (best[1], best[2]) if best[0] >= 0.0 else None
+
+
 def reference_command(law: FixedWingLaw, n) -> Command:
     """The law of nav.fixedwing's module docstring on numpy arrays (its first
-    implementation; it logged V and grad V from the scalar path already)."""
+    implementation; it logged V and grad V from the scalar path already), from a law that
+    flies no helix yet."""
     x, y, z, phi1, phi2, phi3 = n
     prm, nf = law.params, law.nf
     target, axis = np.asarray(nf.target_ned, dtype=float), nf.target_axis
@@ -83,14 +115,25 @@ def reference_command(law: FixedWingLaw, n) -> Command:
             demand = (level[0], demand[1], level[2], demand[3])
     cap, gmax = prm.max_turn_rate, prm.max_gamma
     k_rate = cap / PROPORTIONAL_REGION
-    if demand is None or math.isnan(demand[0]):
+    to = rel + d * axis if not final else rel
+    left = math.hypot(to[0], to[1]) + (d if not final else 0.0)
+    budget = math.atan2(to[2], max(left, 1e-9))
+    helix = _helix_entered(law, p, phi3, abs(budget) / gmax)
+    if helix is not None:
+        (cx, cy), side = helix
+        radius = HELIX_RADIUS * prm.turn_radius
+        rho = math.hypot(x - cx, y - cy)
+        chi_d = wrap_angle(
+            math.atan2(y - cy, x - cx)
+            + side * (math.pi / 2 + math.atan(2.0 * (rho - radius) / radius))
+        )
+        ff_chi = side * prm.speed / radius
+        gamma_d, ff_gamma = math.copysign(gmax, budget), 0.0
+    elif demand is None or math.isnan(demand[0]):
         chi_d, gamma_d, ff_chi, ff_gamma = phi3, 0.0, 0.0, 0.0
     else:
         chi_d, gamma, course_curvature, gamma_curvature = demand
         ff_chi = prm.speed * course_curvature
-        to = rel + d * axis if not final else rel
-        left = math.hypot(to[0], to[1]) + (d if not final else 0.0)
-        budget = math.atan2(to[2], max(left, 1e-9))
         if abs(budget) >= ALTITUDE_BUDGET * gmax:
             gamma_d, ff_gamma = math.copysign(gmax, budget), 0.0
         else:
@@ -131,7 +174,13 @@ def _states(law: FixedWingLaw, rng: np.random.Generator, n: int) -> list[tuple]:
 
 
 def _assert_same(law: FixedWingLaw, states: list[tuple]) -> None:
-    got = np.array([law(n) for n in states])
+    """Each state from a law that flies no helix yet (the helix is the law's one state)."""
+
+    def fresh(n):
+        law.helix = None
+        return law(n)
+
+    got = np.array([fresh(n) for n in states])
     ref = np.array([reference_command(law, n) for n in states])
     np.testing.assert_allclose(got, ref, rtol=RTOL, atol=ATOL)
 

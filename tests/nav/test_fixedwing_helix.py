@@ -1,0 +1,124 @@
+"""dnf-fixedwing's helix (nav.fixedwing, docs/dnf-fixedwing.md choice 8): where no path
+through the gate closes the altitude error at the flight-path limit, the law climbs or
+descends on a circle whose column is clear, with hysteresis between entering and leaving."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import nav
+from dnfsim.models.envelope import fly_envelope
+from fdm_bridge import load_profile
+from fdm_bridge.setup import Setup, vehicle_limits
+from nav.fixedwing import ALTITUDE_BUDGET, HELIX_ENTRY, HELIX_RADIUS, FixedWingLaw
+from nav.law import make_law
+from tests.conftest import SCENARIOS
+
+
+def _limits():
+    profile = load_profile("c172p")
+    return vehicle_limits(profile, profile.metres_per_unit)
+
+
+def _scenario(obstacles: list[tuple[tuple[float, float, float], float]]) -> nav.Scenario:
+    data = nav.load_scenario(SCENARIOS / "paper.toml").to_dict()
+    data["obstacles"] = [{"center": list(c), "radius": r} for c, r in obstacles]
+    return nav.scenario_from_dict(data)
+
+
+def _law(obstacles=()) -> FixedWingLaw:
+    law = make_law("dnf-fixedwing", _scenario(list(obstacles)), _limits())
+    assert isinstance(law, FixedWingLaw)
+    return law
+
+
+def _need(law: FixedWingLaw, n) -> float:
+    """The altitude error's share of the limit over the path left through the gate."""
+    x, y, z = n[:3]
+    budget = law._altitude_budget(x, y, z, True)  # the target is at the origin
+    return abs(budget) / law.params.max_gamma
+
+
+def _at_need(law: FixedWingLaw, share: float, course: float = 0.0) -> tuple:
+    """A state 60 units behind the target, heading ``course``, whose altitude error needs
+    ``share`` of the flight-path limit (below the target)."""
+    d = law.params.gate_distance
+    left = (60.0 - d) + d
+    z = left * math.tan(share * law.params.max_gamma)
+    return (-60.0, 0.0, z, 0.0, 0.0, course)
+
+
+def test_enters_above_the_entry_threshold_and_leaves_at_the_budget():
+    law = _law()
+    assert _need(law, _at_need(law, 0.99)) == pytest.approx(0.99)
+    law(_at_need(law, 0.99))
+    assert law.helix is None  # the budget can still close it
+    law(_at_need(law, 1.2))
+    assert law.helix is not None
+    cx, cy, side = law.helix
+    radius = HELIX_RADIUS * law.params.turn_radius
+    assert math.hypot(cx + 60.0, cy) == pytest.approx(radius)  # tangent to the course
+    law(_at_need(law, 0.9))  # between the thresholds: the helix is kept (hysteresis)
+    assert law.helix == (cx, cy, side)
+    law(_at_need(law, ALTITUDE_BUDGET))
+    assert law.helix is None
+    assert HELIX_ENTRY > ALTITUDE_BUDGET
+
+
+def test_the_helix_commands_the_limit_and_the_circle():
+    law = _law()
+    n = _at_need(law, 1.5)
+    cmd = law(n)
+    prm = law.params
+    assert cmd.phi2_d == pytest.approx(prm.max_gamma)  # below the target: climb
+    cx, cy, side = law.helix
+    radius = HELIX_RADIUS * prm.turn_radius
+    # on the circle: the course is its tangent, the rate fed forward V / R
+    assert math.cos(cmd.phi3_d - n[5]) == pytest.approx(1.0)
+    assert abs(cmd.omega3) == pytest.approx(prm.speed / radius, rel=1e-9)
+    assert math.copysign(1.0, cmd.omega3) == side
+    above = (-60.0, 0.0, -n[2], 0.0, 0.0, 0.0)  # as far above: descend
+    law.helix = None
+    assert law(above).phi2_d == pytest.approx(-prm.max_gamma)
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_a_blocked_column_is_not_flown(side):
+    """An obstacle on one side's circle: the other side; on both: no helix (the budget)."""
+    probe = _law()
+    n = _at_need(probe, 1.5)
+    radius = HELIX_RADIUS * probe.params.turn_radius
+    on_side = ((-60.0, 2 * side * radius, n[2] / 2), 3.0)  # on that side's circle, mid climb
+    law = _law([on_side])
+    law(n)
+    assert law.helix is not None and law.helix[2] == -side
+    both = _law([on_side, ((-60.0, -2 * side * radius, n[2] / 2), 3.0)])
+    cmd = both(n)
+    assert both.helix is None and cmd.phi2_d == pytest.approx(both.params.max_gamma)
+
+
+def test_paper_on_the_envelope_rung_climbs_on_the_helix_and_arrives():
+    """paper.toml (30 units below the target, ~143 units of plan view where a climb at the
+    c172p's limit needs ~350): the budget alone hit obstacle 2's underside; with the helix
+    the c172p circles up on a clear column (from 1.25 s to 179.8 s), leaves it and arrives."""
+    scenario = nav.load_scenario(SCENARIOS / "paper.toml")
+    setup = Setup.of(scenario, load_profile("c172p"), "dnf-fixedwing")
+    law = setup.make_law("dnf-fixedwing", "envelope")
+    flown: list[bool] = []
+
+    def recorded(n):
+        cmd = law(n)
+        flown.append(law.helix is not None)
+        return cmd
+
+    flight = fly_envelope(setup, recorded)
+    assert flight.status == "arrived"
+    assert min(flight.clearance_obstacles.min(axis=0)) > 0
+    helix = np.asarray(flown[: len(flight.t)])
+    entries = np.flatnonzero(np.diff(helix.astype(int)))
+    assert len(entries) == 2  # entered once, left once: no chattering at the switch
+    assert flight.t[entries[0]] < 10.0 and not helix[-1]  # from the start, left before the end
+    assert 0.3 < helix.mean() < 0.8
