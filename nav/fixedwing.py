@@ -53,6 +53,13 @@ and changes how it is flown:
   as before). It leaves the helix once the error needs no more than ``ALTITUDE_BUDGET`` of
   the limit (the hysteresis between the two thresholds: no chattering at the switch), and
   the budget closes the rest.
+* **the turn side** -- a course error beyond ``TURN_CHECK`` is a turn of a minimum turn
+  radius or more; the short way round is the proportional law's, but where the short way's
+  circle (a minimum-radius turn from the vehicle, at its altitude) does not stay a minimum
+  turn radius clear of the boundary and the obstacles while the long way's does, the law
+  turns the long way: its course demand is then ``TURN_CHECK`` to that side of the vehicle's
+  course (so that the guidance adapter, which turns the short way to a demand, turns that
+  way too), held until the field's error is within ``TURN_CHECK`` again.
 
 With ``vehicle = None`` (the paper's kinematic model) the law flies a vehicle with the
 defaults ``KINEMATIC_*`` (the c172p's numbers).
@@ -91,6 +98,8 @@ which no path through the gate closes it: the helix takes over (the Dubins airpl
 high-altitude case)."""
 HELIX_RADIUS = 1.5
 """The helix's radius, in minimum turn radii (a third of the turn rate left to hold it)."""
+TURN_CHECK = math.radians(90.0)
+"""Course error beyond which the law checks the turn it is about to make (the turn side)."""
 
 KINEMATIC_SPEED = 1.5
 KINEMATIC_TURN_RATE = math.radians(10.0)
@@ -209,8 +218,9 @@ def field_demand(nf: DipolarNavigationFunction, p_ned: Sequence[float]) -> Field
 class FixedWingLaw:
     """The law of one scenario and vehicle: ``law(n) -> Command`` (see the module docstring).
 
-    Its one state is the helix being flown (``helix``: ``(centre_x, centre_y, side)`` or
-    ``None``); everything else depends on ``n`` only. Everything that does not depend on
+    Its state is the helix being flown (``helix``: ``(centre_x, centre_y, side)`` or
+    ``None``) and the turn side it holds (``turn``: +1 right, -1 left, or ``None``);
+    everything else depends on ``n`` only. Everything that does not depend on
     ``n`` (the fields' constants, the gate, the obstacles' column reach) is computed here,
     once. One instance flies one flight (a rung makes its own).
     """
@@ -234,8 +244,8 @@ class FixedWingLaw:
              (o.radius + ws.vehicle_radius + params.turn_radius) ** 2)
             for o in ws.obstacles
         )  # fmt: skip
-        self._world = ws.radius - ws.vehicle_radius - params.turn_radius
         self.helix: tuple[float, float, float] | None = None
+        self.turn: float | None = None
 
     def _final(self, dx: float, dy: float, dz: float) -> bool:
         """Between the gate and the target within ``FINAL_CONE * D`` of the axis, at
@@ -275,18 +285,20 @@ class FixedWingLaw:
                 return False
         return True
 
-    def _helix_room(self, cx: float, cy: float, z: float) -> float:
-        """How far (units) the helix of centre ``(cx, cy)`` between altitude ``z`` and the
-        target's stays outside every obstacle's reach (radius, vehicle radius and a minimum
-        turn radius) and inside the boundary less the same; < 0: not clear."""
-        radius = HELIX_RADIUS * self.params.turn_radius
-        zt = self._target[2]
-        lo, hi = min(z, zt), max(z, zt)
-        room = self._world - math.hypot(math.hypot(cx, cy) + radius, max(abs(lo), abs(hi)))
-        for ox, oy, oz, reach2 in self._obstacles:
+    def _circle_room(self, cx: float, cy: float, radius: float, lo: float, hi: float,
+                     margin: float) -> float:  # fmt: skip
+        """How far (units) the circle of centre ``(cx, cy)`` and ``radius``, at every
+        altitude between ``lo`` and ``hi``, stays outside every obstacle's reach (radius,
+        vehicle radius and ``margin``) and inside the boundary less the same; < 0: not
+        clear."""
+        ws = self.nf.workspace
+        far = math.hypot(math.hypot(cx, cy) + radius, max(abs(lo), abs(hi)))
+        room = ws.radius - ws.vehicle_radius - margin - far
+        for o in ws.obstacles:
+            ox, oy, oz = o.center_ned
             ring = abs(math.hypot(ox - cx, oy - cy) - radius)
             dz = oz - clamp(oz, lo, hi)
-            room = min(room, math.hypot(ring, dz) - math.sqrt(reach2))
+            room = min(room, math.hypot(ring, dz) - o.radius - ws.vehicle_radius - margin)
         return room
 
     def _update_helix(self, x: float, y: float, z: float, course: float, need: float) -> None:
@@ -300,12 +312,31 @@ class FixedWingLaw:
             return
         radius = HELIX_RADIUS * self.params.turn_radius
         sides = []
+        lo, hi = min(z, self._target[2]), max(z, self._target[2])
         for side in (1.0, -1.0):  # right of the course (course increasing), left
             cx, cy = x - side * radius * math.sin(course), y + side * radius * math.cos(course)
-            sides.append((self._helix_room(cx, cy, z), cx, cy, side))
+            room = self._circle_room(cx, cy, radius, lo, hi, self.params.turn_radius)
+            sides.append((room, cx, cy, side))
         room, cx, cy, side = max(sides)
         if room >= 0.0:
             self.helix = (cx, cy, side)
+
+    def _turn_side(self, x: float, y: float, z: float, course: float, error: float) -> None:
+        """Hold the long way round (``turn``) where the short way's circle is not clear and
+        the long way's is; release within :data:`TURN_CHECK` of the field's course."""
+        if abs(error) <= TURN_CHECK:
+            self.turn = None
+            return
+        if self.turn is not None:
+            return
+        radius = self.params.turn_radius
+        room = {}
+        for side in (1.0, -1.0):
+            cx, cy = x - side * radius * math.sin(course), y + side * radius * math.cos(course)
+            room[side] = self._circle_room(cx, cy, radius, z, z, GATE_CLEARANCE)
+        short = math.copysign(1.0, error)
+        if room[short] < 0.0 <= room[-short]:
+            self.turn = -short
 
     def _helix_command(self, x: float, y: float) -> tuple[float, float]:
         """``(course demand, its feed-forward rate)`` on the helix: the circle's tangent,
@@ -342,6 +373,9 @@ class FixedWingLaw:
         else:
             chi_d = course
             ff_chi = prm.speed * course_curvature
+            self._turn_side(x, y, z, phi3, wrap_angle(course - phi3))
+            if self.turn is not None:  # the long way round
+                chi_d, ff_chi = wrap_angle(phi3 + self.turn * TURN_CHECK), 0.0
             if abs(budget) >= ALTITUDE_BUDGET * gmax:  # all the climb (descent) it has
                 gamma_d, ff_gamma = math.copysign(gmax, budget), 0.0
             else:

@@ -19,9 +19,11 @@ from nav.control import Command, clamp, wrap_angle
 from nav.fixedwing import (
     ALTITUDE_BUDGET,
     FINAL_CONE,
+    GATE_CLEARANCE,
     HELIX_ENTRY,
     HELIX_RADIUS,
     PROPORTIONAL_REGION,
+    TURN_CHECK,
     FixedWingLaw,
 )
 from nav.law import make_law
@@ -70,28 +72,48 @@ def _column_clear(law: FixedWingLaw, x: float, y: float, z: float) -> bool:
     return True
 
 
+def _room(law: FixedWingLaw, centre: np.ndarray, radius: float, band: np.ndarray,
+          margin: float) -> float:  # fmt: skip
+    """How far a circle (at every altitude of ``band``) stays clear of the obstacles and
+    the boundary, each inflated by the vehicle radius and ``margin`` (on arrays)."""
+    ws = law.nf.workspace
+    world = ws.radius - ws.vehicle_radius - margin
+    room = world - math.hypot(float(np.linalg.norm(centre)) + radius, float(abs(band).max()))
+    for o in ws.obstacles:
+        c = np.asarray(o.center_ned, dtype=float)
+        ring = abs(float(np.linalg.norm(c[:2] - centre)) - radius)
+        dz = c[2] - np.clip(c[2], *band)
+        room = min(room, math.hypot(ring, dz) - (o.radius + ws.vehicle_radius + margin))
+    return room
+
+
+def _centre(p: np.ndarray, course: float, radius: float, side: float) -> np.ndarray:
+    return p[:2] + side * radius * np.array([-math.sin(course), math.cos(course)])
+
+
 def _helix_entered(law: FixedWingLaw, p: np.ndarray, course: float, need: float):
     """The helix a law with no helix enters at ``p`` (centre (2,), side) or ``None``: the
     side whose column has more room, if it is clear (on arrays)."""
     if need <= HELIX_ENTRY:
         return None
-    ws, zt = law.nf.workspace, law.nf.target_ned[2]
-    radius = HELIX_RADIUS * law.params.turn_radius
+    zt, r_min = law.nf.target_ned[2], law.params.turn_radius
+    radius = HELIX_RADIUS * r_min
     band = np.array([min(p[2], zt), max(p[2], zt)])
-    best = None
-    for side in (1.0, -1.0):
-        centre = p[:2] + side * radius * np.array([-math.sin(course), math.cos(course)])
-        world = ws.radius - ws.vehicle_radius - law.params.turn_radius
-        room = world - math.hypot(float(np.linalg.norm(centre)) + radius, float(abs(band).max()))
-        for o in ws.obstacles:
-            c = np.asarray(o.center_ned, dtype=float)
-            ring = abs(float(np.linalg.norm(c[:2] - centre)) - radius)
-            dz = c[2] - np.clip(c[2], *band)
-            reach = o.radius + ws.vehicle_radius + law.params.turn_radius
-            room = min(room, math.hypot(ring, dz) - reach)
-        if best is None or room > best[0]:
-            best = (room, centre, side)
-    return (best[1], best[2]) if best[0] >= 0.0 else None
+    rooms = [(_room(law, _centre(p, course, radius, s), radius, band, r_min), s)
+             for s in (1.0, -1.0)]  # fmt: skip
+    room, side = max(rooms)
+    return (_centre(p, course, radius, side), side) if room >= 0.0 else None
+
+
+def _long_way(law: FixedWingLaw, p: np.ndarray, course: float, error: float) -> float | None:
+    """The side a law holding no turn turns to the long way round, or ``None``."""
+    if abs(error) <= TURN_CHECK:
+        return None
+    r = law.params.turn_radius
+    band = np.array([p[2], p[2]])
+    room = {s: _room(law, _centre(p, course, r, s), r, band, GATE_CLEARANCE) for s in (1, -1)}
+    short = 1 if error > 0 else -1
+    return float(-short) if room[short] < 0.0 <= room[-short] else None
 
 
 def reference_command(law: FixedWingLaw, n) -> Command:
@@ -134,6 +156,9 @@ def reference_command(law: FixedWingLaw, n) -> Command:
     else:
         chi_d, gamma, course_curvature, gamma_curvature = demand
         ff_chi = prm.speed * course_curvature
+        turn = _long_way(law, p, phi3, wrap_angle(chi_d - phi3))
+        if turn is not None:
+            chi_d, ff_chi = wrap_angle(phi3 + turn * TURN_CHECK), 0.0
         if abs(budget) >= ALTITUDE_BUDGET * gmax:
             gamma_d, ff_gamma = math.copysign(gmax, budget), 0.0
         else:
@@ -174,10 +199,10 @@ def _states(law: FixedWingLaw, rng: np.random.Generator, n: int) -> list[tuple]:
 
 
 def _assert_same(law: FixedWingLaw, states: list[tuple]) -> None:
-    """Each state from a law that flies no helix yet (the helix is the law's one state)."""
+    """Each state from a law that flies no helix and holds no turn yet (its state)."""
 
     def fresh(n):
-        law.helix = None
+        law.helix = law.turn = None
         return law(n)
 
     got = np.array([fresh(n) for n in states])

@@ -1,6 +1,8 @@
-"""dnf-fixedwing's helix (nav.fixedwing, docs/dnf-fixedwing.md choice 8): where no path
-through the gate closes the altitude error at the flight-path limit, the law climbs or
-descends on a circle whose column is clear, with hysteresis between entering and leaving."""
+"""dnf-fixedwing's two modes (nav.fixedwing, docs/dnf-fixedwing.md choices 8 and 9): the
+helix -- where no path through the gate closes the altitude error at the flight-path limit,
+the law climbs or descends on a circle whose column is clear, with hysteresis between
+entering and leaving -- and the turn side: the long way round where the short way's turn
+circle is not clear and the long way's is."""
 
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ import nav
 from dnfsim.models.envelope import fly_envelope
 from fdm_bridge import load_profile
 from fdm_bridge.setup import Setup, vehicle_limits
-from nav.fixedwing import ALTITUDE_BUDGET, HELIX_ENTRY, HELIX_RADIUS, FixedWingLaw
+from nav.fixedwing import ALTITUDE_BUDGET, HELIX_ENTRY, HELIX_RADIUS, TURN_CHECK, FixedWingLaw
 from nav.law import make_law
 from tests.conftest import SCENARIOS
 
@@ -122,3 +124,54 @@ def test_paper_on_the_envelope_rung_climbs_on_the_helix_and_arrives():
     assert len(entries) == 2  # entered once, left once: no chattering at the switch
     assert flight.t[entries[0]] < 10.0 and not helix[-1]  # from the start, left before the end
     assert 0.3 < helix.mean() < 0.8
+
+
+def test_turns_the_long_way_where_the_short_way_leaves_the_world():
+    """130 units out on the -x axis of a 150-unit world (vehicle radius 2), heading +y: a
+    right turn (course increasing) circles out to 130 + 2 R_min > 146 (the boundary less the
+    vehicle radius and GATE_CLEARANCE), a left one stays within 130."""
+    law = _law()
+    r = law.params.turn_radius
+    assert 130.0 + 2 * r > 146.0
+    east = math.pi / 2
+    law._turn_side(-130.0, 0.0, 0.0, east, math.radians(150.0))  # the short way: right
+    assert law.turn == -1.0
+    law._turn_side(-130.0, 0.0, 0.0, east, math.radians(-150.0))  # held, whatever it asks
+    assert law.turn == -1.0
+    law._turn_side(-130.0, 0.0, 0.0, east, TURN_CHECK)  # within TURN_CHECK: released
+    assert law.turn is None
+    law._turn_side(-130.0, 0.0, 0.0, east, math.radians(-150.0))  # the short way is clear
+    assert law.turn is None
+    law._turn_side(-130.0, 0.0, 0.0, east, math.radians(80.0))  # a small turn: not checked
+    assert law.turn is None
+
+
+def test_the_long_way_is_flown_at_the_turn_check_angle():
+    """Holding the long way, the course demand is TURN_CHECK to that side of the course
+    (the adapter turns the short way to a demand), the kinematic rate at the cap."""
+    law = _law()
+    n = (-130.0, 0.0, 0.0, 0.0, 0.0, math.pi)  # heading out: the field asks a reversal
+    law.turn = -1.0
+    cmd = law(n)
+    assert law.turn == -1.0
+    assert math.remainder(cmd.phi3_d - n[5], math.tau) == pytest.approx(-TURN_CHECK)
+    assert cmd.omega3 == pytest.approx(-law.params.max_turn_rate)
+
+
+def test_paper_t6texan2_turns_away_from_the_boundary_and_arrives():
+    """paper.toml on the t6texan2 (R_min 12.3 units): the start heads east 17 units inside
+    the boundary and the field asks for a 129 deg right turn, whose circle leaves the world
+    (the earlier cut left it at 21.1 s on every rung); the law turns left and arrives."""
+    scenario = nav.load_scenario(SCENARIOS / "paper.toml")
+    setup = Setup.of(scenario, load_profile("t6texan2"), "dnf-fixedwing")
+    law = setup.make_law("dnf-fixedwing", "envelope")
+    turns: list[float | None] = []
+
+    def recorded(n):
+        cmd = law(n)
+        turns.append(law.turn)
+        return cmd
+
+    flight = fly_envelope(setup, recorded)
+    assert turns[0] == -1.0  # the long way (left) from the first sample
+    assert flight.status == "arrived" and flight.clearance_boundary.min() > 0
