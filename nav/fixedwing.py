@@ -75,7 +75,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from nav.control import Command, clamp, wrap_angle
+from nav.finish import DEFAULT_CAPTURE_RADIUS, finish_line
 from nav.navfun import DipolarNavigationFunction
+from nav.workspace import Obstacle
 
 if TYPE_CHECKING:
     from nav.law import VehicleLimits
@@ -225,20 +227,23 @@ class FixedWingLaw:
     once. One instance flies one flight (a rung makes its own).
     """
 
-    def __init__(self, nf: DipolarNavigationFunction, params: FixedWingParams, k_phi1: float):
+    def __init__(self, nf: DipolarNavigationFunction, params: FixedWingParams, k_phi1: float,
+                 capture_radius: float = DEFAULT_CAPTURE_RADIUS):  # fmt: skip
         self.nf = nf
         self.params = params
         self.k_phi1 = k_phi1
         d = params.gate_distance
         gate = np.asarray(nf.target_ned) - d * nf.target_axis
-        self.gate_nf = replace(nf, target_ned=tuple(float(c) for c in gate))
+        ws = nf.workspace
+        guard = Obstacle(tuple(float(c) for c in nf.target_ned), capture_radius)
+        self.gate_nf = replace(nf, target_ned=tuple(float(c) for c in gate),
+                               workspace=replace(ws, obstacles=(*ws.obstacles, guard)))  # fmt: skip
         self._field = nf.scalar_hessian()
         self._gate_field = self.gate_nf.scalar_hessian()
         self._v_and_gradient = nf.scalar_gradient()  # the logged V and grad V
         self._k_rate = params.max_turn_rate / PROPORTIONAL_REGION  # the proportional gain
         self._target = tuple(float(c) for c in nf.target_ned)
         self._axis = (math.cos(nf.target_azimuth), math.sin(nf.target_azimuth))
-        ws = nf.workspace
         self._obstacles = tuple(
             (*(float(c) for c in o.center_ned),
              (o.radius + ws.vehicle_radius + params.turn_radius) ** 2)
@@ -291,7 +296,7 @@ class FixedWingLaw:
         altitude between ``lo`` and ``hi``, stays outside every obstacle's reach (radius,
         vehicle radius and ``margin``) and inside the boundary less the same; < 0: not
         clear."""
-        ws = self.nf.workspace
+        ws = self.gate_nf.workspace  # the capture sphere's guard included
         far = math.hypot(math.hypot(cx, cy) + radius, max(abs(lo), abs(hi)))
         room = ws.radius - ws.vehicle_radius - margin - far
         for o in ws.obstacles:
@@ -404,4 +409,5 @@ def fixedwing_law(scenario: Scenario, vehicle: VehicleLimits | None = None) -> F
     ``None``)."""
     nf = DipolarNavigationFunction.from_scenario(scenario)
     params = params_of(nf, vehicle)
-    return FixedWingLaw(nf, params, scenario.control.k_phi[0])
+    radius = finish_line(scenario).capture_radius
+    return FixedWingLaw(nf, params, scenario.control.k_phi[0], radius)

@@ -29,14 +29,17 @@ from nav.fixedwing import (
 from nav.law import make_law
 from tests.conftest import ROOT
 
-ATOL, RTOL = 1e-12, 1e-10
+ATOL, RTOL = 1e-10, 1e-10
 """Largest difference of any field of the command: absolute (rad, rad/s, units, 1/units) or
 relative. The scalar field is bit-identical to the one-point numpy calls; numpy's 3x3
 matrix-vector product (the curvature's H f) uses fused multiply-adds, which plain Python
 floats cannot, so the feed-forward rates differ in the last bits (measured on 19 386 states,
 12 510 random ones and the 6 876 of two envelope flights: 2.5e-13 rad/s at most; every other
 field bit-identical), more near the target and the gate, where the field line's curvature
-grows as 1 / distance (8e-11 relative at 8e-6 units from the gate)."""
+grows as 1 / distance (8e-11 relative at 8e-6 units from the gate). V_g's guard about the
+capture sphere (an obstacle there) bends its lines near the target, and inside the sphere
+(where no flight goes on: it ends at the capture) its terms grow steeply: 2.7e-11 rad/s
+absolute at most on the random states, against 2.5e-13 of the law without it."""
 
 
 def _vectorised_demand(nf: nav.DipolarNavigationFunction, p: np.ndarray):
@@ -75,8 +78,9 @@ def _column_clear(law: FixedWingLaw, x: float, y: float, z: float) -> bool:
 def _room(law: FixedWingLaw, centre: np.ndarray, radius: float, band: np.ndarray,
           margin: float) -> float:  # fmt: skip
     """How far a circle (at every altitude of ``band``) stays clear of the obstacles and
-    the boundary, each inflated by the vehicle radius and ``margin`` (on arrays)."""
-    ws = law.nf.workspace
+    the boundary, each inflated by the vehicle radius and ``margin`` (on arrays); the
+    obstacles are V_g's: the scenario's and the capture sphere's guard."""
+    ws = law.gate_nf.workspace
     world = ws.radius - ws.vehicle_radius - margin
     room = world - math.hypot(float(np.linalg.norm(centre)) + radius, float(abs(band).max()))
     for o in ws.obstacles:
