@@ -60,6 +60,11 @@ and changes how it is flown:
   turns the long way: its course demand is then ``TURN_CHECK`` to that side of the vehicle's
   course (so that the guidance adapter, which turns the short way to a demand, turns that
   way too), held until the field's error is within ``TURN_CHECK`` again.
+* **the capture sphere's guard** -- ``V_g`` holds the target's capture sphere (the finish
+  line's radius) as one more obstacle, so that its lines to the gate go round the target
+  instead of through it: a vehicle that starts beside or in front of the target is not
+  captured on its way to the gate, misaligned. ``V`` itself (the final approach) is the
+  scenario's.
 
 With ``vehicle = None`` (the paper's kinematic model) the law flies a vehicle with the
 defaults ``KINEMATIC_*`` (the c172p's numbers).
