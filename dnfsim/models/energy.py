@@ -107,11 +107,17 @@ def sustained_gamma(
     """The steepest sustained descent (at idle, positive down) and climb (at the throttle
     cap) at constant airspeed: ``sin(gamma) = (T - D) / (m g)``."""
     q = model.dynamic_pressure(airspeed_mps, density_ratio)
-    drag = model.drag(load_factor, q)
     idle, full = model.thrust_range(airspeed_mps, density_ratio)
-    weight = model.mass_kg * G0_MPS2
+    return climb_angles(model.drag(load_factor, q), idle, full, model.mass_kg * G0_MPS2)
 
-    def angle(x: float) -> float:
-        return math.asin(max(-1.0, min(1.0, x)))
 
-    return angle((drag - idle) / weight), angle((full - drag) / weight)
+def climb_angles(
+    drag_n: float, idle_n: float, full_n: float, weight_n: float
+) -> tuple[float, float]:
+    """:func:`sustained_gamma` from the drag, the thrust range and the weight (N)."""
+    down = (drag_n - idle_n) / weight_n
+    up = (full_n - drag_n) / weight_n
+    return (
+        math.asin(-1.0 if down < -1.0 else 1.0 if down > 1.0 else down),
+        math.asin(-1.0 if up < -1.0 else 1.0 if up > 1.0 else up),
+    )

@@ -70,7 +70,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dnfsim.models.energy import EnergyModel, sustained_gamma
+from dnfsim.models.energy import EnergyModel, climb_angles
 from dnfsim.models.pointmass import fly_point_mass, start_state
 from fdm_bridge.atmosphere import density_ratio
 from fdm_bridge.flight_result import FlightResult
@@ -236,85 +236,111 @@ def step_response(
     wind=(0.0, 0.0, 0.0),
 ) -> None:
     """Advance ``v`` over ``h`` s holding the references (:data:`SUBSTEPS` semi-implicit Euler
-    steps of the module docstring's equations)."""
+    steps of the module docstring's equations).
+
+    The substeps run on local floats, the clamps written as comparisons: this runs at every
+    guidance sample of a reduced flight and of every identification fit, and attribute
+    reads, position-list rebuilds and builtin ``min`` / ``max`` calls were most of its cost
+    (cProfile of ``fly_reduced`` on paper.toml: its own time 1.11 s -> 0.31 s, 530k -> 220k
+    ``min`` / ``max`` calls in the whole flight). The same arithmetic in the same order:
+    the results are bit-identical."""
     p, lim = v.params, v.limits
     energy = lim.energy
     dt = h / SUBSTEPS
+    p_max = p.roll_rate_max_rps
     w2, damp = p.bank_omega_rps**2, 2.0 * p.bank_zeta * p.bank_omega_rps
     lead = p.bank_lead * (bank_ref - v.bank_ref) / h
-    lead = max(-p.roll_rate_max_rps, min(p.roll_rate_max_rps, lead))
+    lead = _clip(lead, -p_max, p_max)
     v.bank_ref = bank_ref
-    saturated = False
     sigma = density_ratio(altitude_m)
     # the climb limits once per call, at its start (the TECS loop looks them up at 5 Hz)
     cas = v.airspeed * math.sqrt(sigma)
     down, up = lim.command(cas, v.bank, altitude_m)
-    wanted = max(-down, min(up, gamma_ref))
+    wanted = _clip(gamma_ref, -down, up)
     slew = p.gamma_rate_max_rps * dt
     if lim.tecs is not None:
         load = lim.tecs.gamma_slew_load_factor
         slew = min(slew, G0_MPS2 * load / max(v.airspeed, 1.0) * dt)
     # the command over this call: slewed, and the inner loop's demands at its end
-    v.gamma_cmd += max(-slew * SUBSTEPS, min(slew * SUBSTEPS, wanted - v.gamma_cmd))
+    v.gamma_cmd += _clip(wanted - v.gamma_cmd, -slew * SUBSTEPS, slew * SUBSTEPS)
     v_dot_demand = (airspeed_ref - v.airspeed) / p.airspeed_tau_s
+    mass, weight = energy.mass_kg, energy.mass_kg * G0_MPS2
+    # what depends on the airspeed alone, once per call (it changes little within one)
+    q = energy.dynamic_pressure(max(v.airspeed, 1.0), sigma)
+    idle, full = energy.thrust_range(max(v.airspeed, 1.0), sigma)
     target = v.gamma_cmd
-    rate_clip = (-math.inf, math.inf)  # the total energy rate the loop asks for, sin(gamma)
+    lowest, highest = -math.inf, math.inf  # the total energy rate the loop asks for, sin(gamma)
     if lim.tecs is not None:
         # TECS clips its energy demand to what it believes is sustained (the command clip),
         # whatever the throttle could still give
-        descent, climb = sustained_gamma(energy, v.airspeed, v.load_factor, sigma)
+        descent, climb = climb_angles(energy.drag(v.load_factor, q), idle, full, weight)
         descent, climb = min(descent, down), min(climb, up)
         error = airspeed_ref - v.airspeed
         target, v_dot_demand = lim.tecs.demands(
             v.gamma_cmd, v_dot_demand, error, down, up, descent, climb
         )
-        rate_clip = (-math.sin(descent), math.sin(climb))
-    mass, weight = energy.mass_kg, energy.mass_kg * G0_MPS2
-    # what depends on the airspeed alone, once per call (it changes little within one)
-    q = energy.dynamic_pressure(max(v.airspeed, 1.0), sigma)
+        lowest, highest = -math.sin(descent), math.sin(climb)
     top = min(lim.load_max, energy.stall_load(q, lim.alpha_max_rad))
-    idle, full = energy.thrust_range(max(v.airspeed, 1.0), sigma)
+    n_min = lim.load_min
     # the drag polar at this dynamic pressure: D = d0 + d2 n^2
     qs = q * energy.wing_area_m2
     d0, d2 = qs * energy.cd0, energy.k_induced * weight * weight / qs
-    cos, sin = math.cos, math.sin
+    push = mass * v_dot_demand
+    gain = G0_MPS2 * p.gamma_tau_s
+    lag = min(1.0, dt / p.load_tau_s)
+    eta, entry = p.turn_efficiency, p.turn_entry_s
+    bank, bank_rate, gamma, speed, n = v.bank, v.bank_rate, v.gamma_air, v.airspeed, v.load_factor
+    heading, (north, east, down_m) = v.heading, v.p_ned_m
+    w_n, w_e, w_d = wind
+    cos, sin, atan2 = math.cos, math.sin, math.atan2
+    saturated = False
     for _ in range(SUBSTEPS):
-        accel = w2 * (bank_ref - v.bank) + damp * (lead - v.bank_rate)
-        rate = v.bank_rate + accel * dt
-        v.bank_rate = max(-p.roll_rate_max_rps, min(p.roll_rate_max_rps, rate))
-        v.bank += v.bank_rate * dt
-        airspeed = max(v.airspeed, 1.0)
+        rate = bank_rate + (w2 * (bank_ref - bank) + damp * (lead - bank_rate)) * dt
+        rate = p_max if rate > p_max else rate
+        bank_rate = -p_max if rate < -p_max else rate
+        bank += bank_rate * dt
+        airspeed = speed if speed >= 1.0 else 1.0
         # the lift's tilt mu: tan(mu) = eta tan(phi) (a slipping turn tilts it less)
-        mu = math.atan2(p.turn_efficiency * sin(v.bank), cos(v.bank))
-        cos_gamma, cos_mu, sin_mu = cos(v.gamma_air), cos(mu), sin(mu)
-        sag = p.turn_entry_s * abs(v.bank_rate)
-        wanted_load = (
-            cos_gamma + airspeed * (target - sag - v.gamma_air) / (G0_MPS2 * p.gamma_tau_s)
-        ) / max(cos_mu, MIN_COS_BANK)
-        n = v.load_factor + (wanted_load - v.load_factor) * min(1.0, dt / p.load_tau_s)
-        v.load_factor = n = max(lim.load_min, min(top, n))  # the lift can give no more
+        mu = atan2(eta * sin(bank), cos(bank))
+        cos_gamma, cos_mu, sin_mu = cos(gamma), cos(mu), sin(mu)
+        sag = entry * abs(bank_rate)
+        wanted_load = (cos_gamma + airspeed * (target - sag - gamma) / gain) / (
+            cos_mu if cos_mu >= MIN_COS_BANK else MIN_COS_BANK
+        )
+        n += (wanted_load - n) * lag
+        n = top if n > top else n  # the lift can give no more
+        n = n_min if n < n_min else n
         psi_dot = G0_MPS2 * n * sin_mu / (airspeed * cos_gamma)
-        v.gamma_air += G0_MPS2 * (n * cos_mu - cos_gamma) / airspeed * dt
+        gamma += G0_MPS2 * (n * cos_mu - cos_gamma) / airspeed * dt
         # the energy equation: the thrust the demand needs, within the throttle's stops
         drag = d0 + d2 * n * n
-        gravity = weight * sin(v.gamma_air)
-        most = min(full, drag + weight * rate_clip[1])
-        least = min(most, max(idle, drag + weight * rate_clip[0]))
-        thrust = drag + gravity + mass * v_dot_demand
+        gravity = weight * sin(gamma)
+        most = drag + weight * highest
+        most = full if most > full else most
+        least = drag + weight * lowest
+        least = idle if least < idle else least
+        least = most if least > most else least
+        thrust = drag + gravity + push
         if thrust > most or thrust < least:
             saturated = True
-            thrust = max(least, min(most, thrust))
-        v.airspeed += (thrust - drag - gravity) / mass * dt
-        v_h = v.airspeed * cos(v.gamma_air)
-        v.heading += psi_dot * dt
-        v.p_ned_m = [
-            v.p_ned_m[0] + (v_h * cos(v.heading) + wind[0]) * dt,
-            v.p_ned_m[1] + (v_h * sin(v.heading) + wind[1]) * dt,
-            v.p_ned_m[2] + (-v.airspeed * sin(v.gamma_air) + wind[2]) * dt,
-        ]
-    v.alpha = energy.alpha(v.load_factor, q)
+            thrust = most if thrust > most else least
+        speed += (thrust - drag - gravity) / mass * dt
+        v_h = speed * cos(gamma)
+        heading += psi_dot * dt
+        north += (v_h * cos(heading) + w_n) * dt
+        east += (v_h * sin(heading) + w_e) * dt
+        down_m += (-speed * sin(gamma) + w_d) * dt
+    v.bank, v.bank_rate, v.gamma_air, v.airspeed, v.load_factor = bank, bank_rate, gamma, speed, n
+    v.heading, v.p_ned_m = heading, [north, east, down_m]
+    v.alpha = energy.alpha(n, q)
     v.throttle = energy.throttle(thrust, airspeed, sigma)
     v.saturated = saturated
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    """``max(lo, min(hi, x))`` on floats (the clamps of the substeps, written out alike)."""
+    x = hi if x > hi else x
+    return lo if x < lo else x
 
 
 def simulate_response(
