@@ -4,13 +4,11 @@
 profile's inner loop and fits :class:`~dnfsim.models.reduced.ReducedParams` to them by least
 squares (scipy), one channel at a time:
 
-* bank: ``omega_b``, ``zeta_b``, the reference rate's lead, ``p_max`` to the bank steps
-  and the bank sweep;
 * the energy model first (:mod:`dnfsim.ladder.energy_fit`: the drag polar, the lift curve
   and the thrust map, from the trims of :func:`fdm_bridge.trim_grid.trim_grid`): every
   manoeuvre below is simulated on it;
-* bank: ``omega_b``, ``zeta_b``, the reference rate's lead, ``p_max`` to the bank steps
-  and the bank sweep;
+* bank: ``omega_b``, ``zeta_b``, the reference rate's lead, ``p_max`` and the roll
+  acceleration's lag ``tau_p`` to the bank steps and the bank sweep;
 * course: the turn efficiency ``eta`` (the lift's tilt, ``tan(mu) = eta tan(phi)``,
   at most 1: the coordinated turn) to the course in the steady turn;
 * flight-path angle: ``tau_gamma``, the reference slew ``gamma_dot_max``, the load
@@ -54,7 +52,7 @@ from fdm_bridge.profile import AircraftProfile
 from fdm_bridge.step_responses import StepResponse, fly_step_responses
 from fdm_bridge.trim_grid import TrimGrid, trim_grid
 
-VERSION = "4"  # of the manoeuvres, the model and the fit: a change re-identifies every aircraft
+VERSION = "5"  # of the manoeuvres, the model and the fit: a change re-identifies every aircraft
 CACHE_ENV = "DNFSIM_CACHE_DIR"  # overrides the cache folder
 
 
@@ -175,10 +173,10 @@ def fit(
     p = dataclasses.replace(
         p,
         **solve(
-            ("bank_omega_rps", "bank_zeta", "bank_lead", "roll_rate_max_rps"),
-            (2.0, 0.7, 0.5, math.radians(30)),
-            (0.2, 0.1, 0.0, math.radians(2)),
-            (20.0, 3.0, 2.0, math.radians(300)),
+            ("bank_omega_rps", "bank_zeta", "bank_lead", "roll_rate_max_rps", "roll_lag_s"),
+            (2.0, 0.7, 0.5, math.radians(30), 0.1),
+            (0.2, 0.1, 0.0, math.radians(2), 0.0),
+            (20.0, 3.0, 2.0, math.radians(300), 1.0),
             (responses["bank"], 0, math.radians(1)),
             (responses["bank_sweep"], 0, math.radians(1)),
         ),

@@ -6,8 +6,9 @@ inner loop, integrated at :data:`SUBSTEPS` steps per guidance period:
 
 .. math::
 
-    \ddot\phi = \omega_b^2 (\phi_{ref} - \phi) + 2 \zeta_b \omega_b (\lambda \dot\phi_{ref}
-    - \dot\phi), \quad |\dot\phi| \le p_{max}, \ |\lambda \dot\phi_{ref}| \le p_{max};
+    \tau_p \dddot\phi + \ddot\phi = \omega_b^2 (\phi_{ref} - \phi) + 2 \zeta_b \omega_b
+    (\lambda \dot\phi_{ref} - \dot\phi), \quad |\dot\phi| \le p_{max}, \
+    |\lambda \dot\phi_{ref}| \le p_{max};
 
     \dot\gamma_c = \mathrm{clip}((\mathrm{clip}(\gamma_{ref}) - \gamma_c) / dt,
     \pm \dot\gamma_{max}), \quad
@@ -25,21 +26,24 @@ inner loop, integrated at :data:`SUBSTEPS` steps per guidance period:
 
 (the energy equation, with the drag polar and the thrust map of
 :mod:`dnfsim.models.energy`, identified from JSBSim trims). The bank loop feeds forward the
-share ``lambda`` of the reference's rate (guidance ramps the bank: a plain second order lags
-a ramp by ``2 zeta / omega``). The load factor ``n`` lags what the flight-path loop asks by
-``tau_n``, and the loop gives up ``kappa`` rad of flight path per rad/s of roll rate: a turn
-entry tilts the lift before the elevator has added the load the bank needs, so the path
-sags and the turn starts slower than the coordinated turn at that bank (on the c172p, TECS:
-gamma fell from 3.3 to -0.3 deg within 2 s of a 44 deg bank, the course rate 7.4 instead of
-9.1 deg/s). The lift is tilted by ``mu``, ``tan(mu) = eta tan(phi)``, the turn efficiency
-``eta``: an aircraft whose loop does not coordinate the turn slips, and the side force of
-the sideslip tilts the resultant less than the bank (the f16, no rudder in its TECS: a
-steady turn at 15-45 deg of bank turns at 0.79 of ``g tan(phi) / V`` with ``n_z`` 1.25 at
-45 deg, ``1 / cos(mu)``; the c172p, J3Cub and t6texan2 at 0.98-1.01). With ``tau_n, kappa
--> 0`` and ``eta = 1`` the equations are gamma first order with ``tau_gamma`` and the
-coordinated turn ``psi_dot = g tan(phi) / V_a``. The load is capped by the profile's
-envelope (``n_min``, ``n_max``) and by the stall, the lift curve's C_L at the envelope's
-``alpha_max``.
+share ``lambda`` of the reference's rate (guidance ramps the bank: a plain second order
+lags a ramp by ``2 zeta / omega``), and its roll acceleration lags the loop's demand by
+``tau_p`` (the aileron's actuator and the roll mode: 0.45 s into a 30 deg step JSBSim's
+c172p is at 1.9 deg of bank, the second order without the lag at 3.4, with its 0.12 s at
+2.7; ``tau_p = 0`` is the second order). The load factor ``n`` lags what the flight-path
+loop asks by ``tau_n``, and the loop gives up ``kappa`` rad of flight path per rad/s of
+roll rate: a turn entry tilts the lift before the elevator has added the load the bank
+needs, so the path sags and the turn starts slower than the coordinated turn at that bank
+(on the c172p, TECS: gamma fell from 3.3 to -0.3 deg within 2 s of a 44 deg bank, the
+course rate 7.4 instead of 9.1 deg/s). The lift is tilted by ``mu``, ``tan(mu) = eta
+tan(phi)``, the turn efficiency ``eta``: an aircraft whose loop does not coordinate the
+turn slips, and the side force of the sideslip tilts the resultant less than the bank (the
+f16, no rudder in its TECS: a steady turn at 15-45 deg of bank turns at 0.79 of ``g
+tan(phi) / V`` with ``n_z`` 1.25 at 45 deg, ``1 / cos(mu)``; the c172p, J3Cub and t6texan2
+at 0.98-1.01). With ``tau_n, kappa -> 0`` and ``eta = 1`` the equations are gamma first
+order with ``tau_gamma`` and the coordinated turn ``psi_dot = g tan(phi) / V_a``. The load
+is capped by the profile's envelope (``n_min``, ``n_max``) and by the stall, the lift
+curve's C_L at the envelope's ``alpha_max``.
 
 Inside the throttle's stops the inner loop delivers the acceleration it demands; at a stop
 the energy equation decides: an aircraft asked to climb steeper than its excess power
@@ -100,6 +104,7 @@ class ReducedParams:
     turn_entry_s: float  # the flight path the loop gives up per bank rate (rad per rad/s)
     energy: EnergyModel
     turn_efficiency: float = 1.0  # tan(lift's tilt) / tan(bank); 1: the coordinated turn
+    roll_lag_s: float = 0.0  # tau_p: the roll acceleration's lag behind the loop's demand
 
 
 @dataclass(frozen=True)
@@ -207,7 +212,7 @@ class ReducedVehicle:
         self.params, self.limits = params, limits
         self.p_ned_m = list(p_ned_m)
         self.heading, self.gamma_air, self.airspeed, self.bank = heading, gamma_air, airspeed, bank
-        self.bank_rate = 0.0
+        self.bank_rate = self.roll_accel = 0.0
         self.bank_ref = bank  # the last reference (its rate is fed forward)
         self.gamma_cmd = gamma_air
         self.load_factor = math.cos(gamma_air) / math.cos(bank)  # the start is trimmed
@@ -289,13 +294,17 @@ def step_response(
     gain = G0_MPS2 * p.gamma_tau_s
     lag = min(1.0, dt / p.load_tau_s)
     eta, entry = p.turn_efficiency, p.turn_entry_s
+    roll_lag = min(1.0, dt / p.roll_lag_s) if p.roll_lag_s > 0.0 else 1.0
     bank, bank_rate, gamma, speed, n = v.bank, v.bank_rate, v.gamma_air, v.airspeed, v.load_factor
+    roll_accel = v.roll_accel
     heading, (north, east, down_m) = v.heading, v.p_ned_m
     w_n, w_e, w_d = wind
     cos, sin, atan2 = math.cos, math.sin, math.atan2
     saturated = False
     for _ in range(SUBSTEPS):
-        rate = bank_rate + (w2 * (bank_ref - bank) + damp * (lead - bank_rate)) * dt
+        demand = w2 * (bank_ref - bank) + damp * (lead - bank_rate)
+        roll_accel += (demand - roll_accel) * roll_lag
+        rate = bank_rate + roll_accel * dt
         rate = p_max if rate > p_max else rate
         bank_rate = -p_max if rate < -p_max else rate
         bank += bank_rate * dt
@@ -331,6 +340,7 @@ def step_response(
         east += (v_h * sin(heading) + w_e) * dt
         down_m += (-speed * sin(gamma) + w_d) * dt
     v.bank, v.bank_rate, v.gamma_air, v.airspeed, v.load_factor = bank, bank_rate, gamma, speed, n
+    v.roll_accel = roll_accel
     v.heading, v.p_ned_m = heading, [north, east, down_m]
     v.alpha = energy.alpha(n, q)
     v.throttle = energy.throttle(thrust, airspeed, sigma)

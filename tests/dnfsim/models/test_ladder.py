@@ -119,6 +119,31 @@ def test_reduced_rung_step_responses_follow_its_parameters():
     assert (s.airspeed - 50.0) / dt == pytest.approx(excess / p.energy.mass_kg, rel=0.01)
 
 
+def test_the_roll_lag_delays_the_roll_in_not_where_it_settles():
+    """``roll_lag_s``: the roll acceleration lags the loop's demand (first order), so a bank
+    step starts slower and overshoots more, and settles at the same bank; a lag shorter
+    than a substep is the second-order loop itself."""
+    p = _params(roll_rate_max_rps=10.0, bank_omega_rps=1.5, bank_zeta=0.7, bank_lead=0.0)
+    limits = ReducedLimits(lambda cas, bank, h: (0.3, 0.3), p.energy, -1.0, 3.0, 0.3)
+    bank, dt = math.radians(5.0), 0.05
+
+    def fly(params, seconds):
+        v = ReducedVehicle(params, limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, 0.0)
+        banks = []
+        for _ in range(round(seconds / dt)):
+            v.advance(_ref(bank=bank, airspeed=50.0), dt, (0.0, 0.0, 0.0), 1000.0)
+            banks.append(v.bank)
+        return np.array(banks)
+
+    plain, lagged = fly(p, 20.0), fly(dataclasses.replace(p, roll_lag_s=0.3), 20.0)
+    assert lagged[4] < 0.8 * plain[4]  # 0.25 s in: the lagged roll is behind
+    assert lagged.max() > plain.max()  # the extra lag costs damping
+    assert lagged[-1] == pytest.approx(bank, rel=1e-3) and plain[-1] == pytest.approx(
+        bank, rel=1e-6
+    )
+    np.testing.assert_array_equal(fly(dataclasses.replace(p, roll_lag_s=1e-3), 2.0), plain[:40])
+
+
 def test_identification_reproduces_the_jsbsim_step_responses(identified):
     """The c172p's bank and gamma steps: the fitted model within the stated residuals
     (measured on the classic loop: bank 2.5 deg RMS over +-30 deg steps, gamma 0.27 deg
