@@ -246,9 +246,9 @@ def step_response(
     The substeps run on local floats, the clamps written as comparisons: this runs at every
     guidance sample of a reduced flight and of every identification fit, and attribute
     reads, position-list rebuilds and builtin ``min`` / ``max`` calls were most of its cost
-    (cProfile of ``fly_reduced`` on paper.toml: its own time 1.11 s -> 0.31 s, 530k -> 220k
-    ``min`` / ``max`` calls in the whole flight). The same arithmetic in the same order:
-    the results are bit-identical."""
+    (7000 calls: 0.19 s of CPU -> 0.15 s; a flight of paper.toml made 530k builtin ``min``
+    / ``max`` calls, now 220k). The same arithmetic in the same order as the form with the
+    builtins: the rewrite was bit-identical."""
     p, lim = v.params, v.limits
     energy = lim.energy
     dt = h / SUBSTEPS
