@@ -6,8 +6,9 @@ inner loop, integrated at :data:`SUBSTEPS` steps per guidance period:
 
 .. math::
 
-    \ddot\phi = \omega_b^2 (\phi_{ref} - \phi) + 2 \zeta_b \omega_b (\lambda \dot\phi_{ref}
-    - \dot\phi), \quad |\dot\phi| \le p_{max}, \ |\lambda \dot\phi_{ref}| \le p_{max};
+    \tau_p \dddot\phi + \ddot\phi = \omega_b^2 (\phi_{ref} - \phi) + 2 \zeta_b \omega_b
+    (\lambda \dot\phi_{ref} - \dot\phi), \quad |\dot\phi| \le p_{max}, \
+    |\lambda \dot\phi_{ref}| \le p_{max};
 
     \dot\gamma_c = \mathrm{clip}((\mathrm{clip}(\gamma_{ref}) - \gamma_c) / dt,
     \pm \dot\gamma_{max}), \quad
@@ -25,21 +26,24 @@ inner loop, integrated at :data:`SUBSTEPS` steps per guidance period:
 
 (the energy equation, with the drag polar and the thrust map of
 :mod:`dnfsim.models.energy`, identified from JSBSim trims). The bank loop feeds forward the
-share ``lambda`` of the reference's rate (guidance ramps the bank: a plain second order lags
-a ramp by ``2 zeta / omega``). The load factor ``n`` lags what the flight-path loop asks by
-``tau_n``, and the loop gives up ``kappa`` rad of flight path per rad/s of roll rate: a turn
-entry tilts the lift before the elevator has added the load the bank needs, so the path
-sags and the turn starts slower than the coordinated turn at that bank (on the c172p, TECS:
-gamma fell from 3.3 to -0.3 deg within 2 s of a 44 deg bank, the course rate 7.4 instead of
-9.1 deg/s). The lift is tilted by ``mu``, ``tan(mu) = eta tan(phi)``, the turn efficiency
-``eta``: an aircraft whose loop does not coordinate the turn slips, and the side force of
-the sideslip tilts the resultant less than the bank (the f16, no rudder in its TECS: a
-steady turn at 15-45 deg of bank turns at 0.79 of ``g tan(phi) / V`` with ``n_z`` 1.25 at
-45 deg, ``1 / cos(mu)``; the c172p, J3Cub and t6texan2 at 0.98-1.01). With ``tau_n, kappa
--> 0`` and ``eta = 1`` the equations are gamma first order with ``tau_gamma`` and the
-coordinated turn ``psi_dot = g tan(phi) / V_a``. The load is capped by the profile's
-envelope (``n_min``, ``n_max``) and by the stall, the lift curve's C_L at the envelope's
-``alpha_max``.
+share ``lambda`` of the reference's rate (guidance ramps the bank: a plain second order
+lags a ramp by ``2 zeta / omega``), and its roll acceleration lags the loop's demand by
+``tau_p`` (the aileron's actuator and the roll mode: 0.45 s into a 30 deg step JSBSim's
+c172p is at 1.9 deg of bank, the second order without the lag at 3.4, with its 0.12 s at
+2.7; ``tau_p = 0`` is the second order). The load factor ``n`` lags what the flight-path
+loop asks by ``tau_n``, and the loop gives up ``kappa`` rad of flight path per rad/s of
+roll rate: a turn entry tilts the lift before the elevator has added the load the bank
+needs, so the path sags and the turn starts slower than the coordinated turn at that bank
+(on the c172p, TECS: gamma fell from 3.3 to -0.3 deg within 2 s of a 44 deg bank, the
+course rate 7.4 instead of 9.1 deg/s). The lift is tilted by ``mu``, ``tan(mu) = eta
+tan(phi)``, the turn efficiency ``eta``: an aircraft whose loop does not coordinate the
+turn slips, and the side force of the sideslip tilts the resultant less than the bank (the
+f16, no rudder in its TECS: a steady turn at 15-45 deg of bank turns at 0.79 of ``g
+tan(phi) / V`` with ``n_z`` 1.25 at 45 deg, ``1 / cos(mu)``; the c172p, J3Cub and t6texan2
+at 0.98-1.01). With ``tau_n, kappa -> 0`` and ``eta = 1`` the equations are gamma first
+order with ``tau_gamma`` and the coordinated turn ``psi_dot = g tan(phi) / V_a``. The load
+is capped by the profile's envelope (``n_min``, ``n_max``) and by the stall, the lift
+curve's C_L at the envelope's ``alpha_max``.
 
 Inside the throttle's stops the inner loop delivers the acceleration it demands; at a stop
 the energy equation decides: an aircraft asked to climb steeper than its excess power
@@ -70,7 +74,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dnfsim.models.energy import EnergyModel, sustained_gamma
+from dnfsim.models.energy import EnergyModel, climb_angles
 from dnfsim.models.pointmass import fly_point_mass, start_state
 from fdm_bridge.atmosphere import density_ratio
 from fdm_bridge.flight_result import FlightResult
@@ -100,6 +104,7 @@ class ReducedParams:
     turn_entry_s: float  # the flight path the loop gives up per bank rate (rad per rad/s)
     energy: EnergyModel
     turn_efficiency: float = 1.0  # tan(lift's tilt) / tan(bank); 1: the coordinated turn
+    roll_lag_s: float = 0.0  # tau_p: the roll acceleration's lag behind the loop's demand
 
 
 @dataclass(frozen=True)
@@ -207,7 +212,7 @@ class ReducedVehicle:
         self.params, self.limits = params, limits
         self.p_ned_m = list(p_ned_m)
         self.heading, self.gamma_air, self.airspeed, self.bank = heading, gamma_air, airspeed, bank
-        self.bank_rate = 0.0
+        self.bank_rate = self.roll_accel = 0.0
         self.bank_ref = bank  # the last reference (its rate is fed forward)
         self.gamma_cmd = gamma_air
         self.load_factor = math.cos(gamma_air) / math.cos(bank)  # the start is trimmed
@@ -236,85 +241,116 @@ def step_response(
     wind=(0.0, 0.0, 0.0),
 ) -> None:
     """Advance ``v`` over ``h`` s holding the references (:data:`SUBSTEPS` semi-implicit Euler
-    steps of the module docstring's equations)."""
+    steps of the module docstring's equations).
+
+    The substeps run on local floats, the clamps written as comparisons: this runs at every
+    guidance sample of a reduced flight and of every identification fit, and attribute
+    reads, position-list rebuilds and builtin ``min`` / ``max`` calls were most of its cost
+    (7000 calls: 0.19 s of CPU -> 0.15 s; a flight of paper.toml made 530k builtin ``min``
+    / ``max`` calls, now 220k). The same arithmetic in the same order as the form with the
+    builtins: the rewrite was bit-identical."""
     p, lim = v.params, v.limits
     energy = lim.energy
     dt = h / SUBSTEPS
+    p_max = p.roll_rate_max_rps
     w2, damp = p.bank_omega_rps**2, 2.0 * p.bank_zeta * p.bank_omega_rps
     lead = p.bank_lead * (bank_ref - v.bank_ref) / h
-    lead = max(-p.roll_rate_max_rps, min(p.roll_rate_max_rps, lead))
+    lead = _clip(lead, -p_max, p_max)
     v.bank_ref = bank_ref
-    saturated = False
     sigma = density_ratio(altitude_m)
     # the climb limits once per call, at its start (the TECS loop looks them up at 5 Hz)
     cas = v.airspeed * math.sqrt(sigma)
     down, up = lim.command(cas, v.bank, altitude_m)
-    wanted = max(-down, min(up, gamma_ref))
+    wanted = _clip(gamma_ref, -down, up)
     slew = p.gamma_rate_max_rps * dt
     if lim.tecs is not None:
         load = lim.tecs.gamma_slew_load_factor
         slew = min(slew, G0_MPS2 * load / max(v.airspeed, 1.0) * dt)
     # the command over this call: slewed, and the inner loop's demands at its end
-    v.gamma_cmd += max(-slew * SUBSTEPS, min(slew * SUBSTEPS, wanted - v.gamma_cmd))
+    v.gamma_cmd += _clip(wanted - v.gamma_cmd, -slew * SUBSTEPS, slew * SUBSTEPS)
     v_dot_demand = (airspeed_ref - v.airspeed) / p.airspeed_tau_s
+    mass, weight = energy.mass_kg, energy.mass_kg * G0_MPS2
+    # what depends on the airspeed alone, once per call (it changes little within one)
+    q = energy.dynamic_pressure(max(v.airspeed, 1.0), sigma)
+    idle, full = energy.thrust_range(max(v.airspeed, 1.0), sigma)
     target = v.gamma_cmd
-    rate_clip = (-math.inf, math.inf)  # the total energy rate the loop asks for, sin(gamma)
+    lowest, highest = -math.inf, math.inf  # the total energy rate the loop asks for, sin(gamma)
     if lim.tecs is not None:
         # TECS clips its energy demand to what it believes is sustained (the command clip),
         # whatever the throttle could still give
-        descent, climb = sustained_gamma(energy, v.airspeed, v.load_factor, sigma)
+        descent, climb = climb_angles(energy.drag(v.load_factor, q), idle, full, weight)
         descent, climb = min(descent, down), min(climb, up)
         error = airspeed_ref - v.airspeed
         target, v_dot_demand = lim.tecs.demands(
             v.gamma_cmd, v_dot_demand, error, down, up, descent, climb
         )
-        rate_clip = (-math.sin(descent), math.sin(climb))
-    mass, weight = energy.mass_kg, energy.mass_kg * G0_MPS2
-    # what depends on the airspeed alone, once per call (it changes little within one)
-    q = energy.dynamic_pressure(max(v.airspeed, 1.0), sigma)
+        lowest, highest = -math.sin(descent), math.sin(climb)
     top = min(lim.load_max, energy.stall_load(q, lim.alpha_max_rad))
-    idle, full = energy.thrust_range(max(v.airspeed, 1.0), sigma)
+    n_min = lim.load_min
     # the drag polar at this dynamic pressure: D = d0 + d2 n^2
     qs = q * energy.wing_area_m2
     d0, d2 = qs * energy.cd0, energy.k_induced * weight * weight / qs
-    cos, sin = math.cos, math.sin
+    push = mass * v_dot_demand
+    gain = G0_MPS2 * p.gamma_tau_s
+    lag = min(1.0, dt / p.load_tau_s)
+    eta, entry = p.turn_efficiency, p.turn_entry_s
+    roll_lag = min(1.0, dt / p.roll_lag_s) if p.roll_lag_s > 0.0 else 1.0
+    bank, bank_rate, gamma, speed, n = v.bank, v.bank_rate, v.gamma_air, v.airspeed, v.load_factor
+    roll_accel = v.roll_accel
+    heading, (north, east, down_m) = v.heading, v.p_ned_m
+    w_n, w_e, w_d = wind
+    cos, sin, atan2 = math.cos, math.sin, math.atan2
+    saturated = False
     for _ in range(SUBSTEPS):
-        accel = w2 * (bank_ref - v.bank) + damp * (lead - v.bank_rate)
-        rate = v.bank_rate + accel * dt
-        v.bank_rate = max(-p.roll_rate_max_rps, min(p.roll_rate_max_rps, rate))
-        v.bank += v.bank_rate * dt
-        airspeed = max(v.airspeed, 1.0)
+        demand = w2 * (bank_ref - bank) + damp * (lead - bank_rate)
+        roll_accel += (demand - roll_accel) * roll_lag
+        rate = bank_rate + roll_accel * dt
+        rate = p_max if rate > p_max else rate
+        bank_rate = -p_max if rate < -p_max else rate
+        bank += bank_rate * dt
+        airspeed = speed if speed >= 1.0 else 1.0
         # the lift's tilt mu: tan(mu) = eta tan(phi) (a slipping turn tilts it less)
-        mu = math.atan2(p.turn_efficiency * sin(v.bank), cos(v.bank))
-        cos_gamma, cos_mu, sin_mu = cos(v.gamma_air), cos(mu), sin(mu)
-        sag = p.turn_entry_s * abs(v.bank_rate)
-        wanted_load = (
-            cos_gamma + airspeed * (target - sag - v.gamma_air) / (G0_MPS2 * p.gamma_tau_s)
-        ) / max(cos_mu, MIN_COS_BANK)
-        n = v.load_factor + (wanted_load - v.load_factor) * min(1.0, dt / p.load_tau_s)
-        v.load_factor = n = max(lim.load_min, min(top, n))  # the lift can give no more
+        mu = atan2(eta * sin(bank), cos(bank))
+        cos_gamma, cos_mu, sin_mu = cos(gamma), cos(mu), sin(mu)
+        sag = entry * abs(bank_rate)
+        wanted_load = (cos_gamma + airspeed * (target - sag - gamma) / gain) / (
+            cos_mu if cos_mu >= MIN_COS_BANK else MIN_COS_BANK
+        )
+        n += (wanted_load - n) * lag
+        n = top if n > top else n  # the lift can give no more
+        n = n_min if n < n_min else n
         psi_dot = G0_MPS2 * n * sin_mu / (airspeed * cos_gamma)
-        v.gamma_air += G0_MPS2 * (n * cos_mu - cos_gamma) / airspeed * dt
+        gamma += G0_MPS2 * (n * cos_mu - cos_gamma) / airspeed * dt
         # the energy equation: the thrust the demand needs, within the throttle's stops
         drag = d0 + d2 * n * n
-        gravity = weight * sin(v.gamma_air)
-        most = min(full, drag + weight * rate_clip[1])
-        least = min(most, max(idle, drag + weight * rate_clip[0]))
-        thrust = drag + gravity + mass * v_dot_demand
+        gravity = weight * sin(gamma)
+        most = drag + weight * highest
+        most = full if most > full else most
+        least = drag + weight * lowest
+        least = idle if least < idle else least
+        least = most if least > most else least
+        thrust = drag + gravity + push
         if thrust > most or thrust < least:
             saturated = True
-            thrust = max(least, min(most, thrust))
-        v.airspeed += (thrust - drag - gravity) / mass * dt
-        v_h = v.airspeed * cos(v.gamma_air)
-        v.heading += psi_dot * dt
-        v.p_ned_m = [
-            v.p_ned_m[0] + (v_h * cos(v.heading) + wind[0]) * dt,
-            v.p_ned_m[1] + (v_h * sin(v.heading) + wind[1]) * dt,
-            v.p_ned_m[2] + (-v.airspeed * sin(v.gamma_air) + wind[2]) * dt,
-        ]
-    v.alpha = energy.alpha(v.load_factor, q)
+            thrust = most if thrust > most else least
+        speed += (thrust - drag - gravity) / mass * dt
+        v_h = speed * cos(gamma)
+        heading += psi_dot * dt
+        north += (v_h * cos(heading) + w_n) * dt
+        east += (v_h * sin(heading) + w_e) * dt
+        down_m += (-speed * sin(gamma) + w_d) * dt
+    v.bank, v.bank_rate, v.gamma_air, v.airspeed, v.load_factor = bank, bank_rate, gamma, speed, n
+    v.roll_accel = roll_accel
+    v.heading, v.p_ned_m = heading, [north, east, down_m]
+    v.alpha = energy.alpha(n, q)
     v.throttle = energy.throttle(thrust, airspeed, sigma)
     v.saturated = saturated
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    """``max(lo, min(hi, x))`` on floats (the clamps of the substeps, written out alike)."""
+    x = hi if x > hi else x
+    return lo if x < lo else x
 
 
 def simulate_response(
