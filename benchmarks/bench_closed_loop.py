@@ -44,8 +44,8 @@ Then (unless ``--no-memory``) the peak resident memory of a long flight, as a us
 flight.capture_radius=0.01`` in a subprocess (figures included), the largest resident set of
 that process and its children (``os.wait4``'s ``ru_maxrss``), with its wall time and log size.
 
-Run: ``python benchmarks/bench_closed_loop.py [AIRCRAFT ...] [--no-memory]``. The last line is
-one JSON object of the figures.
+Run: ``python benchmarks/bench_closed_loop.py [AIRCRAFT ...] [--no-memory | --memory-only]``
+(``--memory-only``: the long flight alone). The last line is one JSON object of the figures.
 """
 
 import argparse
@@ -446,21 +446,31 @@ def peak_memory() -> dict:
     }
 
 
+def report_memory(memory: dict) -> None:
+    ok_mem = "PASS" if memory["peak_rss_mb"] <= MEMORY_TARGET_MB else "FAIL"
+    print(f"{memory['command']}: peak resident memory {memory['peak_rss_mb']:.1f} MB "
+          f"[{ok_mem}: target <= {MEMORY_TARGET_MB}], {memory['wall_s']:.1f} s, log "
+          f"{memory['log_mb']:.0f} MB")  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("aircraft", nargs="*", default=["c172p", "f16"])
     parser.add_argument("--no-memory", action="store_true", help="skip the long flight")
+    parser.add_argument("--memory-only", action="store_true", help="only the long flight")
     args = parser.parse_args()
+    if args.memory_only:
+        memory = peak_memory()
+        report_memory(memory)
+        print(json.dumps({"long_flight_memory": memory}))
+        return
     first_logged = first_start(args.aircraft[0])  # a per-process cost: one aircraft's
     results = [bench(name, first_logged) for name in args.aircraft]
     for r in results:
         report(r)
     memory = None if args.no_memory else peak_memory()
     if memory is not None:
-        ok_mem = "PASS" if memory["peak_rss_mb"] <= MEMORY_TARGET_MB else "FAIL"
-        print(f"{memory['command']}: peak resident memory {memory['peak_rss_mb']:.0f} MB "
-              f"[{ok_mem}: target <= {MEMORY_TARGET_MB}], {memory['wall_s']:.1f} s, log "
-              f"{memory['log_mb']:.0f} MB")  # fmt: skip
+        report_memory(memory)
     print(
         json.dumps(
             {

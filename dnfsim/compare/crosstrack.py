@@ -1,4 +1,4 @@
-"""The order-blind distances between two paths (pure numpy/scipy), in the paths' own units:
+"""The order-blind distances between two paths (pure numpy), in the paths' own units:
 the cross-track distance of each sample to the nearest point of a polyline
 (:func:`distance_to_path`) and the symmetric Hausdorff distance of two polylines
 (:func:`hausdorff`, every point of each within it of the other, to a stated tolerance).
@@ -12,7 +12,8 @@ import numpy as np
 
 from dnfsim.compare.polyline import as_path, merge_repeats
 
-MAX_PAIRS = 2_000_000  # candidate (point, segment) pairs evaluated at once
+MAX_PAIRS = 2_000_000  # candidate (point, node) pairs held at once
+BRANCHING = 8  # children of each node of the segment hierarchy
 HAUSDORFF_RTOL = 1e-9  # default tolerance of hausdorff(): this times the paths' extent
 MAX_HALVINGS = 200  # hausdorff(): bound on the refinement rounds (each halves the segments)
 
@@ -20,37 +21,73 @@ MAX_HALVINGS = 200  # hausdorff(): bound on the refinement rounds (each halves t
 # --- nearest points on a polyline ---------------------------------------------------------
 
 
+def _norm(x: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each row."""
+    return np.sqrt(np.einsum("ij,ij->i", x, x))
+
+
+def _to_segments(x: np.ndarray, a: np.ndarray, ab: np.ndarray, ab2: np.ndarray) -> np.ndarray:
+    """Distance of each ``x[i]`` to the segment from ``a[i]`` to ``a[i] + ab[i]`` (``ab2[i]``
+    its squared length, > 0)."""
+    s = np.clip(np.einsum("ij,ij->i", x - a, ab) / ab2, 0.0, 1.0)
+    return _norm(x - (a + s[:, None] * ab))
+
+
+def _group_starts(rows: np.ndarray) -> np.ndarray:
+    """Where each run of equal values of the sorted ``rows`` starts."""
+    return np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
+
+
 class Segments:
-    """k-d trees over a polyline's segments for exact point-to-polyline distances.
+    """A hierarchy of capsules over a polyline's segments (or its vertices), for exact
+    point-to-polyline (point-to-vertex) distances, pure numpy.
 
     Built once per polyline (repeated vertices merged), queried by :meth:`nearest` any
-    number of times. A polyline of one vertex is one segment of zero length.
+    number of times. A polyline of one vertex is one segment of zero length. With
+    ``vertices=True`` the items searched are the vertices alone (zero-length segments).
+    A node of level 0 holds :data:`BRANCHING` consecutive items, a node of level ``k`` the
+    items of ``BRANCHING`` consecutive nodes of level ``k - 1``, up to one node for the
+    whole polyline. Each node is the chord from the first to the last vertex of its run
+    and the largest distance ``h`` of the run's vertices from it: the run lies within ``h``
+    of the chord (in the capsule, which is convex) and the chord within ``h`` of the run
+    (the run's projection onto the chord covers it), so a point x at distance ``c`` from
+    the chord is between ``c - h`` and ``c + h`` from the run (``c + h + g`` from its
+    vertices, ``g`` half its longest segment). Consecutive segments of a smooth path lie
+    near their chord: ``h`` is small.
     """
 
-    def __init__(self, path: np.ndarray):
-        # scipy.spatial on first use, not at import: every command paid it for the metrics
-        # (39 MB resident; `import dnfsim.cli` 2.0 -> 1.2 s, `dnfsim kinematic` 139 -> 112 MB)
-        from scipy.spatial import cKDTree
-
+    def __init__(self, path: np.ndarray, vertices: bool = False):
         self.vertices, self.first = merge_repeats(path)
         v = self.vertices
-        if len(v) > 1:
+        if len(v) > 1 and not vertices:
             self.a, self.ab = v[:-1], v[1:] - v[:-1]
         else:
             self.a, self.ab = v, np.zeros_like(v)
         self.ab2 = np.maximum(np.einsum("ij,ij->i", self.ab, self.ab), 1e-300)
-        length = np.sqrt(self.ab2)
-        # classes [4^c, 4^(c+1)) times the longest, c = -1 holding the longest itself
-        size_class = np.floor(np.log(length / length.max()) / np.log(4.0)).clip(-12, -1)
-        self.classes = []  # (tree of the midpoints, their segment indices, half the longest)
-        for c in np.unique(size_class):
-            members = np.flatnonzero(size_class == c)
-            mid = self.a[members] + 0.5 * self.ab[members]
-            self.classes.append((cKDTree(mid), members, 0.5 * float(length[members].max())))
+        half_step = np.r_[0.5 * _norm(np.diff(v, axis=0)), 0.0]  # g of each vertex's segment
+        # what rounding may move a distance by: each capsule is widened by it
+        slack = 1e-9 * (1.0 + float(np.abs(v).max()))
+        # (chord starts, chord vectors, their |.|^2, lower and upper bound widths) per
+        # level, leaves first
+        self.levels: list[tuple] = []
+        span = BRANCHING
+        while True:
+            start = np.arange(0, len(self.a), span)  # node g: vertices start[g] .. end[g]
+            end = np.minimum(start + span - int(vertices), len(v) - 1)
+            a, ab = v[start], v[end] - v[start]
+            ab2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+            node = np.minimum(np.arange(len(v)) // span, len(start) - 1)
+            h = np.maximum.reduceat(_to_segments(v, a[node], ab[node], ab2[node]), start) + slack
+            g = np.maximum.reduceat(half_step, start) if vertices else 0.0
+            self.levels.append((a, ab, ab2, h, h + g))
+            if len(start) == 1:
+                break
+            span *= BRANCHING
 
     def nearest(self, points: np.ndarray, chunk: int = 1024) -> tuple[np.ndarray, np.ndarray]:
         """Distance of each point to the polyline and the index of its nearest segment
-        (of the merged vertices; the first one at the minimum)."""
+        (of the merged vertices; the first one at the minimum), or with ``vertices=True``
+        to the nearest vertex and its index."""
         dist = np.empty(len(points))
         index = np.empty(len(points), dtype=int)
         for lo in range(0, len(points), chunk):
@@ -60,41 +97,39 @@ class Segments:
 
     def distance_to_segments(self, points: np.ndarray, segments: np.ndarray) -> np.ndarray:
         """Distance of ``points[i]`` to segment ``segments[i]`` (exact)."""
-        a, ab = self.a[segments], self.ab[segments]
-        s = np.clip(np.einsum("ij,ij->i", points - a, ab) / self.ab2[segments], 0.0, 1.0)
-        return np.linalg.norm(points - (a + s[:, None] * ab), axis=1)
+        return _to_segments(points, self.a[segments], self.ab[segments], self.ab2[segments])
 
     def _nearest_chunk(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`nearest` for one chunk of points (split further if it has too many
-        candidate segments)."""
-        classes = self.classes
-        bound = np.min([tree.query(p)[0] for tree, _, _ in classes], axis=0) * (1.0 + 1e-12)
-        reach = [bound + half + 1e-12 for _, _, half in classes]  # 1e-12: rounding
-        counts = [tree.query_ball_point(p, r, return_length=True) for (tree, _, _), r in
-                  zip(classes, reach, strict=True)]  # fmt: skip
-        if len(p) > 1 and int(np.sum(counts)) > MAX_PAIRS:
-            mid = len(p) // 2
-            d_lo, i_lo = self._nearest_chunk(p[:mid])
-            d_hi, i_hi = self._nearest_chunk(p[mid:])
-            return np.r_[d_lo, d_hi], np.r_[i_lo, i_hi]
-        best = np.full(len(p), np.inf)
-        arg = np.full(len(p), len(self.a))
-        for (tree, members, _), r, n in zip(classes, reach, counts, strict=True):
-            has = np.flatnonzero(n)
-            if has.size == 0:
-                continue
-            found = tree.query_ball_point(p, r, return_sorted=False)
-            rows = np.repeat(np.arange(len(p)), n)  # grouped by point
-            cols = members[np.concatenate(found).astype(int)]
-            d = self.distance_to_segments(p[rows], cols)
-            starts = (np.cumsum(n) - n)[has]
-            c_best = np.minimum.reduceat(d, starts)
-            tie = d == np.repeat(c_best, n[has])
-            c_arg = np.minimum.reduceat(np.where(tie, cols, len(self.a)), starts)
-            # the classes are disjoint: keep the nearer, the lower segment index on a tie
-            better = (c_best < best[has]) | ((c_best == best[has]) & (c_arg < arg[has]))
-            best[has[better]], arg[has[better]] = c_best[better], c_arg[better]
-        return best, arg
+        candidate nodes).
+
+        Down the hierarchy from its root, (point, node) pairs grouped by point: a node
+        whose lower bound (chord distance - h) exceeds the point's smallest upper bound
+        (chord distance + h, + g for vertices) cannot hold the nearest item and is dropped,
+        the others are replaced by their children. The items left are measured exactly.
+        """
+        rows = np.arange(len(p))
+        nodes = np.zeros(len(p), dtype=int)
+        upper = np.full(len(p), np.inf)
+        children = [len(self.a)] + [len(level[0]) for level in self.levels[:-1]]
+        levels = zip(self.levels[::-1], children[::-1], strict=True)
+        for (a, ab, ab2, h_lower, h_upper), below in levels:
+            d = _to_segments(p[rows], a[nodes], ab[nodes], ab2[nodes])
+            upper = np.minimum(upper, np.minimum.reduceat(d + h_upper[nodes], _group_starts(rows)))
+            kept = d - h_lower[nodes] <= upper[rows] * (1.0 + 1e-12)
+            child = nodes[kept, None] * BRANCHING + np.arange(BRANCHING)
+            exists = child < below
+            rows, nodes = np.broadcast_to(rows[kept, None], child.shape)[exists], child[exists]
+            if len(rows) > MAX_PAIRS and len(p) > 1:
+                mid = len(p) // 2
+                d_lo, i_lo = self._nearest_chunk(p[:mid])
+                d_hi, i_hi = self._nearest_chunk(p[mid:])
+                return np.r_[d_lo, d_hi], np.r_[i_lo, i_hi]
+        d = self.distance_to_segments(p[rows], nodes)
+        starts = _group_starts(rows)
+        best = np.minimum.reduceat(d, starts)
+        tie = d == best[rows]  # the lowest segment index among those at the minimum
+        return best, np.minimum.reduceat(np.where(tie, nodes, len(self.a)), starts)
 
 
 def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 1024) -> tuple:
@@ -119,12 +154,14 @@ def distance_to_path(points: np.ndarray, path: np.ndarray, chunk: int = 1024) ->
 
     Notes
     -----
-    Exact, without testing every segment: a segment of length L is at least (its
-    midpoint's distance - L / 2) away, and the nearest midpoint is an upper bound d of the
-    distance; so only segments with a midpoint within d + L / 2 can be the nearest. k-d
-    trees of the midpoints, one per class of segment lengths (a factor 4 apart), find them.
-    Repeated vertices (a vehicle at rest) are merged first; the index returned is then
-    the first of the repeats.
+    Exact, without testing every segment: a run of consecutive segments whose vertices
+    lie within h of the chord joining its ends is between ``c - h`` and ``c + h`` from a
+    point at distance c from the chord; so a run whose lower bound exceeds the smallest
+    upper bound cannot hold the nearest segment. A hierarchy of such runs
+    (:class:`Segments`: 8, 64, 512, ... segments) is descended from the whole polyline
+    down to the segments that can be the nearest, which are measured exactly. Repeated
+    vertices (a vehicle at rest) are merged first; the index returned is then the first
+    of the repeats.
     """
     segments = Segments(np.asarray(path, dtype=float))
     dist, index = segments.nearest(np.asarray(points, dtype=float), chunk)

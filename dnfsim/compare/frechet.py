@@ -1,4 +1,4 @@
-"""The Fréchet distance of two paths (order-aware; pure numpy/scipy): the shortest leash for
+"""The Fréchet distance of two paths (order-aware; pure numpy): the shortest leash for
 two walkers going forward along the two paths, computed as the discrete Fréchet distance
 of both paths resampled by arc length, an upper bound of the continuous one at most
 ``resolution`` above it.
@@ -10,6 +10,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from dnfsim.compare.crosstrack import Segments
 from dnfsim.compare.polyline import arc_fractions, arc_length, as_path, merge_repeats, resample
 
 FRECHET_SAMPLES = 10_000  # default resampling: spacing = longer path length / this
@@ -53,8 +54,6 @@ def discrete_frechet(p: np.ndarray, q: np.ndarray) -> float:
     for a band ``w`` cells wide (the cells within ``e`` of each other): narrow for two
     paths near each other, ``O(n m)`` at worst (a path against its reversal).
     """
-    from scipy.spatial import cKDTree  # on first use (see crosstrack.Segments)
-
     p = as_path(p, "p")
     q = as_path(q, "q")
     ip, iq = _fraction_coupling(p, q)
@@ -66,8 +65,8 @@ def discrete_frechet(p: np.ndarray, q: np.ndarray) -> float:
     lower = max(
         float(np.linalg.norm(p[0] - q[0])),
         float(np.linalg.norm(p[-1] - q[-1])),
-        float(cKDTree(q).query(p)[0].max()),
-        float(cKDTree(p).query(q)[0].max()),
+        float(Segments(q, vertices=True).nearest(p)[0].max()),
+        float(Segments(p, vertices=True).nearest(q)[0].max()),
     )
     bound2 = (1.25 * lower) ** 2 if lower > 0.0 else upper2 / 256.0
     while True:
