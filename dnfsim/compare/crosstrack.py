@@ -12,7 +12,8 @@ import numpy as np
 
 from dnfsim.compare.polyline import as_path, merge_repeats
 
-MAX_PAIRS = 2_000_000  # candidate (point, node) pairs held at once
+MAX_PAIRS = 65_536  # candidate (point, node) pairs held at once (~40 bytes each)
+DISTANCE_BATCH = 8_192  # of them measured at once (~170 bytes each)
 BRANCHING = 8  # children of each node of the segment hierarchy
 HAUSDORFF_RTOL = 1e-9  # default tolerance of hausdorff(): this times the paths' extent
 MAX_HALVINGS = 200  # hausdorff(): bound on the refinement rounds (each halves the segments)
@@ -31,6 +32,16 @@ def _to_segments(x: np.ndarray, a: np.ndarray, ab: np.ndarray, ab2: np.ndarray) 
     its squared length, > 0)."""
     s = np.clip(np.einsum("ij,ij->i", x - a, ab) / ab2, 0.0, 1.0)
     return _norm(x - (a + s[:, None] * ab))
+
+
+def _pair_distances(p, rows, a, ab, ab2, items) -> np.ndarray:
+    """:func:`_to_segments` of points ``p[rows]`` and segments ``items`` (of ``a``, ``ab``,
+    ``ab2``), :data:`DISTANCE_BATCH` pairs at a time (their temporaries bounded)."""
+    d = np.empty(len(rows))
+    for lo in range(0, len(rows), DISTANCE_BATCH):
+        r, c = rows[lo : lo + DISTANCE_BATCH], items[lo : lo + DISTANCE_BATCH]
+        d[lo : lo + DISTANCE_BATCH] = _to_segments(p[r], a[c], ab[c], ab2[c])
+    return d
 
 
 def _group_starts(rows: np.ndarray) -> np.ndarray:
@@ -90,18 +101,23 @@ class Segments:
         to the nearest vertex and its index."""
         dist = np.empty(len(points))
         index = np.empty(len(points), dtype=int)
-        for lo in range(0, len(points), chunk):
-            hi = min(lo + chunk, len(points))
-            dist[lo:hi], index[lo:hi] = self._nearest_chunk(points[lo:hi])
+        todo = [(lo, min(lo + chunk, len(points))) for lo in range(0, len(points), chunk)]
+        while todo:
+            lo, hi = todo.pop()
+            found = self._nearest_chunk(points[lo:hi])
+            if found is None:  # too many candidates at once: halve the chunk
+                todo += [(lo, (lo + hi) // 2), ((lo + hi) // 2, hi)]
+            else:
+                dist[lo:hi], index[lo:hi] = found
         return dist, index
 
     def distance_to_segments(self, points: np.ndarray, segments: np.ndarray) -> np.ndarray:
         """Distance of ``points[i]`` to segment ``segments[i]`` (exact)."""
         return _to_segments(points, self.a[segments], self.ab[segments], self.ab2[segments])
 
-    def _nearest_chunk(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`nearest` for one chunk of points (split further if it has too many
-        candidate nodes).
+    def _nearest_chunk(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """:meth:`nearest` for one chunk of points; ``None`` if the chunk (of more than one
+        point) has more than :data:`MAX_PAIRS` candidates at some level.
 
         Down the hierarchy from its root, (point, node) pairs grouped by point: a node
         whose lower bound (chord distance - h) exceeds the point's smallest upper bound
@@ -114,18 +130,15 @@ class Segments:
         children = [len(self.a)] + [len(level[0]) for level in self.levels[:-1]]
         levels = zip(self.levels[::-1], children[::-1], strict=True)
         for (a, ab, ab2, h_lower, h_upper), below in levels:
-            d = _to_segments(p[rows], a[nodes], ab[nodes], ab2[nodes])
+            d = _pair_distances(p, rows, a, ab, ab2, nodes)
             upper = np.minimum(upper, np.minimum.reduceat(d + h_upper[nodes], _group_starts(rows)))
             kept = d - h_lower[nodes] <= upper[rows] * (1.0 + 1e-12)
+            if np.count_nonzero(kept) * BRANCHING > MAX_PAIRS and len(p) > 1:
+                return None
             child = nodes[kept, None] * BRANCHING + np.arange(BRANCHING)
             exists = child < below
             rows, nodes = np.broadcast_to(rows[kept, None], child.shape)[exists], child[exists]
-            if len(rows) > MAX_PAIRS and len(p) > 1:
-                mid = len(p) // 2
-                d_lo, i_lo = self._nearest_chunk(p[:mid])
-                d_hi, i_hi = self._nearest_chunk(p[mid:])
-                return np.r_[d_lo, d_hi], np.r_[i_lo, i_hi]
-        d = self.distance_to_segments(p[rows], nodes)
+        d = _pair_distances(p, rows, self.a, self.ab, self.ab2, nodes)
         starts = _group_starts(rows)
         best = np.minimum.reduceat(d, starts)
         tie = d == best[rows]  # the lowest segment index among those at the minimum

@@ -1,5 +1,5 @@
 """Distances between two paths, in the paths' own units: all of them at once
-(:func:`path_metrics`).
+(:func:`path_metrics`, :func:`nearest_and_path_metrics`).
 
 A *path* is a polyline (:mod:`dnfsim.compare.polyline`). The metrics, from the weakest to
 the strictest notion of "the same path":
@@ -30,7 +30,7 @@ from dnfsim.compare.frechet import frechet
 from dnfsim.compare.polyline import as_path, as_times
 
 
-def path_metrics(
+def nearest_and_path_metrics(
     t_ref,
     p_ref: np.ndarray,
     t_flown,
@@ -38,8 +38,10 @@ def path_metrics(
     *,
     max_spacing: float | None = None,
     atol: float | None = None,
-) -> dict[str, float]:
-    """Every path metric of a flown path against a reference, in the paths' units.
+) -> tuple[dict[str, float], np.ndarray]:
+    """Every path metric of a flown path against a reference, in the paths' units, and
+    the nearest reference segment of each flown sample (:func:`path_metrics` beside the
+    index of :func:`distance_to_path`, from the same search).
 
     Parameters
     ----------
@@ -49,7 +51,7 @@ def path_metrics(
 
     Returns
     -------
-    dict
+    metrics : dict
         ``cross_track_max``, ``cross_track_rms``: of the flown samples' distances to the
         reference polyline (:func:`distance_to_path`; RMS over samples; one-sided).
         ``hausdorff`` (symmetric), ``hausdorff_flown_to_ref`` (the continuous cross-track
@@ -59,6 +61,7 @@ def path_metrics(
         ``aligned_arclength_max``, ``aligned_arclength_rms``: :func:`aligned_arclength`.
         ``aligned_time_max``, ``aligned_time_rms``: :func:`aligned_time` over the common
         time span.
+    nearest : (N,) index into ``p_ref`` of the start of each flown sample's nearest segment.
     """
     p_ref, p_flown = as_path(p_ref, "p_ref"), as_path(p_flown, "p_flown")
     t_ref = as_times(t_ref, len(p_ref), "t_ref")
@@ -72,7 +75,7 @@ def path_metrics(
     f = frechet(p_ref, p_flown, max_spacing)
     arc = aligned_arclength(p_ref, p_flown)
     timed = aligned_time(t_ref, p_ref, t_flown, p_flown)
-    return {
+    metrics = {
         "cross_track_max": float(cross.max()),
         "cross_track_rms": float(np.sqrt(np.mean(cross**2))),
         "hausdorff": h.distance,
@@ -85,3 +88,19 @@ def path_metrics(
         "aligned_time_max": timed.max,
         "aligned_time_rms": timed.rms,
     }
+    return metrics, seg_ref.first[cross_seg]
+
+
+def path_metrics(
+    t_ref,
+    p_ref: np.ndarray,
+    t_flown,
+    p_flown: np.ndarray,
+    *,
+    max_spacing: float | None = None,
+    atol: float | None = None,
+) -> dict[str, float]:
+    """Every path metric of a flown path against a reference, in the paths' units:
+    :func:`nearest_and_path_metrics` without the nearest segments."""
+    return nearest_and_path_metrics(t_ref, p_ref, t_flown, p_flown, max_spacing=max_spacing,
+                                    atol=atol)[0]  # fmt: skip

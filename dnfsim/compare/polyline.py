@@ -34,7 +34,8 @@ def merge_repeats(path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def arc_length(path: np.ndarray) -> np.ndarray:
     """(N,) cumulative length along the polyline from its first vertex (``[0]`` for a point)."""
-    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    step = np.diff(path, axis=0)
+    seg = np.sqrt(np.einsum("ij,ij->i", step, step))  # no (N, D) temporaries but the step
     return np.r_[0.0, np.cumsum(seg)]
 
 

@@ -14,7 +14,7 @@ import numpy as np
 from dnfsim.compare.aligned import aligned_time
 from dnfsim.compare.crosstrack import distance_to_path
 from dnfsim.compare.feasibility import reference_feasibility
-from dnfsim.compare.paths import path_metrics
+from dnfsim.compare.paths import nearest_and_path_metrics, path_metrics
 from dnfsim.compare.polyline import arc_length
 from fdm_bridge.flight_result import FlightResult
 from nav import KinematicResult
@@ -23,12 +23,17 @@ from nav.result import wrap
 Result = KinematicResult | FlightResult
 
 
+def positions(result: Result) -> np.ndarray:
+    """(N, 3) the path in workspace units: a flight's ``p_units`` (not the six columns of
+    its ``n``, built afresh on each call), a kinematic run's state's first three."""
+    return result.p_units if isinstance(result, FlightResult) else result.n[:, :3]
+
+
 def deviation(reference: Result, flown: Result) -> tuple[np.ndarray, np.ndarray]:
     """Cross-track deviation (units) of ``flown``'s path from ``reference``'s (each flown
     sample to the nearest reference segment), and the height (units) it flew below the
     nearest reference point (negative: above)."""
-    p_flown = flown.n[:, :3]
-    p_ref = reference.n[:, :3]
+    p_flown, p_ref = positions(flown), positions(reference)
     dist, index = distance_to_path(p_flown, p_ref)
     return dist, p_flown[:, 2] - p_ref[index, 2]
 
@@ -50,10 +55,9 @@ FRECHET_SAMPLES = 2000  # arc-length resampling of the longer path for the Frech
 CURVE_POINTS = 20_000  # longer paths are compared as curves at this many points
 
 
-def along(path: np.ndarray, points: int) -> np.ndarray:
+def along(path: np.ndarray, points: int, s: np.ndarray) -> np.ndarray:
     """``path`` interpolated at ``points`` equally spaced arc lengths (the same curve within
-    the sagitta of the new spacing)."""
-    s = arc_length(path)
+    the sagitta of the new spacing); ``s`` its :func:`arc_length`."""
     at = np.linspace(0.0, s[-1], points)
     return np.column_stack([np.interp(at, s, path[:, k]) for k in range(path.shape[1])])
 
@@ -67,16 +71,17 @@ def path_comparison(reference: Result, flown: Result, mpu: float | None) -> dict
     flight) is compared as a curve (Hausdorff, Frechet, arc-length aligned) at that many
     points along its length, ``curve_resolution`` apart; the cross-track and the
     time-aligned deviation always use every sample."""
-    p_ref, p_flown = reference.n[:, :3], flown.n[:, :3]
-    length = max(float(arc_length(p_ref)[-1]), float(arc_length(p_flown)[-1]), 1e-9)
+    p_ref, p_flown = positions(reference), positions(flown)
+    s_ref, s_flown = arc_length(p_ref), arc_length(p_flown)
+    length = max(float(s_ref[-1]), float(s_flown[-1]), 1e-9)
     if max(len(p_ref), len(p_flown)) <= CURVE_POINTS:
-        out = path_metrics(reference.t, p_ref, flown.t, p_flown,
-                           max_spacing=length / FRECHET_SAMPLES)  # fmt: skip
+        out, nearest = nearest_and_path_metrics(reference.t, p_ref, flown.t, p_flown,
+                                                max_spacing=length / FRECHET_SAMPLES)  # fmt: skip
         out["curve_resolution"] = 0.0
-        _, below = deviation(reference, flown)
+        below = p_flown[:, 2] - p_ref[nearest, 2]  # deviation()'s, from the same search
     else:
-        a = along(p_ref, min(len(p_ref), CURVE_POINTS))
-        b = along(p_flown, min(len(p_flown), CURVE_POINTS))
+        a = along(p_ref, min(len(p_ref), CURVE_POINTS), s_ref)
+        b = along(p_flown, min(len(p_flown), CURVE_POINTS), s_flown)
         out = path_metrics(np.linspace(0, 1, len(a)), a, np.linspace(0, 1, len(b)), b,
                            max_spacing=length / FRECHET_SAMPLES)  # fmt: skip
         cross, nearest = distance_to_path(p_flown, p_ref)
@@ -136,10 +141,18 @@ def wind_statistics(flight: FlightResult) -> dict:
     }
 
 
-def compare(kin: KinematicResult, flight: FlightResult) -> dict:
+def compare(
+    kin: KinematicResult,
+    flight: FlightResult,
+    kin_summary: dict | None = None,
+    flight_summary: dict | None = None,
+) -> dict:
     """The ``comparison`` section of ``summary.json``: the twin against the flight (the
-    JSBSim flight, or a point-mass rung: the sections are named by its kind)."""
-    ks, fs = kin.summary(), flight.summary()
+    JSBSim flight, or a point-mass rung: the sections are named by its kind).
+    ``kin_summary``, ``flight_summary``: the two results' ``summary()`` where the caller
+    has them already (computed here otherwise)."""
+    ks = kin.summary() if kin_summary is None else kin_summary
+    fs = flight.summary() if flight_summary is None else flight_summary
     mpu = flight.metres_per_unit
     k = flight.kind
 
@@ -174,15 +187,17 @@ def closed_loop_summary(
     """``summary.json`` of a flight: the twin's, the flight's (named by its kind: ``jsbsim``,
     ``envelope``, ``reduced``) and the comparison (and, in steady wind, the drifting twin's
     with its comparison to the flight)."""
+    ks, fs = kin.summary(), flight.summary()  # each once: the sections and the comparisons
     out = {
         "scenario": flight.scenario.name,
-        "kinematic": kin.summary(),
-        flight.kind: flight.summary(),
-        "comparison": compare(kin, flight),
+        "kinematic": ks,
+        flight.kind: fs,
+        "comparison": compare(kin, flight, ks, fs),
     }
     if drift is not None:
-        out["kinematic_drift"] = drift.summary()
-        out["comparison_drift"] = compare(drift, flight) | {
+        ds = drift.summary()
+        out["kinematic_drift"] = ds
+        out["comparison_drift"] = compare(drift, flight, ds, fs) | {
             "vs_still_air_twin": path_comparison(kin, drift, flight.metres_per_unit)
         }
     return out
