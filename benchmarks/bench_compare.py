@@ -9,13 +9,18 @@ Two cases:
 
 For each, side by side in one run (best of several repeats, interleaved):
 
-* cross-track: the k-d tree search (``distance_to_path``) against testing every segment
-  (numpy, in chunks of points; on an evenly spaced ninth of the flown samples for
-  ``long``); both must give the same distances;
-* Fréchet: the banded dynamic programme (``discrete_frechet`` inside ``frechet``) against
-  the same programme over every cell of the grid (once for ``long``); both must agree;
+* cross-track: the capsule hierarchy (``distance_to_path``, pure numpy) against the k-d
+  tree search it replaced (``compare_references.py``, scipy.spatial) and testing every
+  segment (numpy, in chunks of points; on an evenly spaced ninth of the flown samples for
+  ``long``); all must give the same distances;
+* Fréchet: ``frechet`` (the corridor's proof, else the band) against the band alone from
+  the nearest-vertex bound as before (``compare_references.py``) and the same programme
+  over every cell of the grid (once for ``long``); all must agree;
 * Hausdorff (continuous, ``hausdorff``) beside its vertex-only lower bound;
-* the arc-length and time aligned deviations, and ``path_metrics`` (all of them at once).
+* the arc-length and time aligned deviations, and ``path_metrics`` (all of them at once);
+* for ``paper``, what one ``dnfsim run`` pays: ``path_comparison`` against its former
+  computation (``before_path_comparison``: k-d trees, a second search for the height below,
+  the band), and the two summaries the comparison no longer computes again.
 
 The last line is one JSON object of the figures.
 """
@@ -26,6 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from compare_references import before_path_comparison, kdtree_distance_to_path, kdtree_frechet
 
 import nav
 from dnfsim.compare.aligned import aligned_arclength, aligned_time
@@ -33,6 +39,7 @@ from dnfsim.compare.crosstrack import distance_to_path, hausdorff
 from dnfsim.compare.frechet import frechet
 from dnfsim.compare.paths import path_metrics
 from dnfsim.compare.polyline import resample
+from dnfsim.compare.summary import path_comparison
 from fdm_bridge import load_profile
 from fdm_bridge.flight import fly
 
@@ -115,25 +122,32 @@ def bench(name: str, t_ref, p_ref, t_flown, p_flown, full_reference_repeats: int
     step = max(1, round(n_ref * n_flown / CROSS_TRACK_PAIRS))
     sub = p_flown[::step]
     times, values = best_of(
-        {"tree": lambda: distance_to_path(sub, p_ref)[0],
+        {"capsules": lambda: distance_to_path(sub, p_ref)[0],
+         "tree": lambda: kdtree_distance_to_path(sub, p_ref)[0],
          "every_segment": lambda: every_segment(sub, p_ref)},
         REPEATS if step == 1 else 1,
     )  # fmt: skip
-    cross_diff = float(np.max(np.abs(values["tree"] - values["every_segment"])))
+    cross_diff = max(float(np.max(np.abs(values[k] - values["every_segment"])))
+                     for k in ("capsules", "tree"))  # fmt: skip
     if cross_diff > 1e-9:
-        raise RuntimeError(f"{name}: the two cross-track searches differ by {cross_diff}")
-    # Fréchet: the banded programme against every cell, on the same resampled paths
-    f_times, f_values = best_of({"frechet": lambda: frechet(p_ref, p_flown)}, REPEATS)
-    result = f_values["frechet"]
+        raise RuntimeError(f"{name}: the cross-track searches differ by {cross_diff}")
+    # Fréchet: as now, as before, and the programme over every cell, on the same paths
     spacing = max(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)) for p in (p_ref, p_flown))
+    f_times, f_values = best_of(
+        {"frechet": lambda: frechet(p_ref, p_flown),
+         "before": lambda: kdtree_frechet(p_ref, p_flown, spacing / 10_000)},
+        REPEATS,
+    )  # fmt: skip
+    result = f_values["frechet"]
     ra, rb = resample(p_ref, spacing / 10_000), resample(p_flown, spacing / 10_000)
     assert (len(ra), len(rb)) == result.samples
     full_times, full_values = best_of(
         {"every_cell": lambda: every_cell_frechet(ra, rb)}, full_reference_repeats
     )
-    frechet_diff = abs(full_values["every_cell"] - result.distance)
-    if frechet_diff > 1e-9:
-        raise RuntimeError(f"{name}: banded and every-cell Fréchet differ by {frechet_diff}")
+    frechet_diff = max(abs(full_values["every_cell"] - v)
+                       for v in (result.distance, f_values["before"]))  # fmt: skip
+    if frechet_diff > 1e-9 * full_values["every_cell"]:
+        raise RuntimeError(f"{name}: the Fréchet programmes differ by {frechet_diff}")
     # the rest
     m_times, m_values = best_of(
         {
@@ -153,11 +167,15 @@ def bench(name: str, t_ref, p_ref, t_flown, p_flown, full_reference_repeats: int
         "ref_samples": n_ref,
         "flown_samples": n_flown,
         "cross_track_compared_samples": len(sub),
+        "cross_track_s": times["capsules"],
         "cross_track_tree_s": times["tree"],
         "cross_track_every_segment_s": times["every_segment"],
-        "cross_track_speedup": times["every_segment"] / times["tree"],
+        "cross_track_speedup": times["every_segment"] / times["capsules"],
+        "cross_track_vs_tree": times["tree"] / times["capsules"],
         "cross_track_max_difference": cross_diff,
         "frechet_s": f_times["frechet"],
+        "frechet_before_s": f_times["before"],
+        "frechet_vs_before": f_times["before"] / f_times["frechet"],
         "frechet_every_cell_s": full_times["every_cell"],
         "frechet_speedup": full_times["every_cell"] / f_times["frechet"],
         "frechet_samples": list(result.samples),
@@ -172,10 +190,12 @@ def bench(name: str, t_ref, p_ref, t_flown, p_flown, full_reference_repeats: int
     }
     print(
         f"{name}: {n_flown} flown samples against a {n_ref}-sample reference\n"
-        f"  cross-track  k-d tree {times['tree'] * 1e3:8.1f} ms, every segment "
+        f"  cross-track  capsules {times['capsules'] * 1e3:8.1f} ms, k-d tree (before) "
+        f"{times['tree'] * 1e3:8.1f} ms: {figures['cross_track_vs_tree']:.2f} x; every segment "
         f"{times['every_segment'] * 1e3:8.1f} ms: {figures['cross_track_speedup']:.1f} x "
         f"(on {len(sub)} flown samples, max difference {cross_diff:.1e})\n"
-        f"  Fréchet      banded   {f_times['frechet'] * 1e3:8.1f} ms, every cell   "
+        f"  Fréchet      {f_times['frechet'] * 1e3:8.1f} ms, before {f_times['before'] * 1e3:8.1f} "
+        f"ms: {figures['frechet_vs_before']:.2f} x; every cell "
         f"{full_times['every_cell'] * 1e3:8.1f} ms: {figures['frechet_speedup']:.1f} x "
         f"({result.samples[0]} x {result.samples[1]} resampled, difference {frechet_diff:.1e})\n"
         f"  Hausdorff    {m_times['hausdorff'] * 1e3:8.1f} ms (vertex-only lower bound "
@@ -189,16 +209,46 @@ def bench(name: str, t_ref, p_ref, t_flown, p_flown, full_reference_repeats: int
     return figures
 
 
+def bench_run(kin, flight) -> dict:
+    """What one ``dnfsim run`` of the paper's scenario pays for its comparison, now and before."""
+    mpu = flight.metres_per_unit
+    times, values = best_of(
+        {"path_comparison": lambda: path_comparison(kin, flight, mpu),
+         "before": lambda: before_path_comparison(kin, flight),
+         "summaries": lambda: (kin.summary(), flight.summary())},
+        REPEATS,
+    )  # fmt: skip
+    now, before = values["path_comparison"], values["before"]
+    moved = {k: abs(now[k] - v) for k, v in before.items()}
+    if max(moved.values()) > 1e-9 * max(1.0, max(abs(v) for v in before.values())):
+        raise RuntimeError(f"path_comparison moved: {moved}")
+    figures = {
+        "path_comparison_s": times["path_comparison"],
+        "path_comparison_before_s": times["before"],
+        "path_comparison_vs_before": times["before"] / times["path_comparison"],
+        "summaries_no_longer_repeated_s": times["summaries"],
+        "largest_change": max(moved.values()),
+    }
+    print(
+        f"one run (paper, c172p): path_comparison {times['path_comparison'] * 1e3:.0f} ms, "
+        f"before {times['before'] * 1e3:.0f} ms: {figures['path_comparison_vs_before']:.2f} x "
+        f"(largest change {figures['largest_change']:.1e}); the two summaries computed once "
+        f"instead of twice: {times['summaries'] * 1e3:.0f} ms saved"
+    )
+    return figures
+
+
 def main() -> None:
     scenario = nav.load_scenario(SCENARIO)
     flight = fly(scenario, load_profile("c172p"))
     kin = nav.simulate(scenario)
     rng = np.random.default_rng(SEED)
+    run = bench_run(kin, flight)
     results = [
         bench("paper", kin.t, kin.state[:, :3], flight.t, flight.p_units, REPEATS),
         bench("long", *long_paths(rng), 1),
     ]
-    print(json.dumps({"compare_benchmark": results}))
+    print(json.dumps({"compare_benchmark": results, "one_run": run}))
 
 
 if __name__ == "__main__":

@@ -17,6 +17,8 @@ FRECHET_SAMPLES = 10_000  # default resampling: spacing = longer path length / t
 CERTIFY_CELLS = 1_000_000  # discrete_frechet(): above this n m, the corridor is tried first
 COARSE_VERTICES = 512  # discrete_frechet(): vertices of each sequence the corridor is drawn from
 CORRIDOR_BLOCK = 64  # diagonals of the corridor whose distances are computed at once
+CORRIDOR_CELLS = 4_000_000  # discrete_frechet(): the largest corridor tried
+LOWER_BOUND_VERTICES = 4096  # discrete_frechet(): about this many vertices bound it below
 CERTIFY_TRIES = 64  # cells at the corridor's value tried as the proof that it is the distance
 
 
@@ -50,9 +52,10 @@ def discrete_frechet(p: np.ndarray, q: np.ndarray) -> float:
     exceeds ``e`` cannot lead to a coupling within ``e``, so each diagonal spans only the
     cells reachable from the previous ones within ``e``; every cell with ``D <= e`` is
     then exact (its best predecessor is within ``e`` too), so if the end cell is within
-    ``e``, its value is the answer. Up to :data:`CERTIFY_CELLS` cells, ``e`` starts
+    ``e``, its value is the answer. Without the corridor below, ``e`` starts
     a quarter above a lower bound (the two end pairs; every vertex is paired with some
-    vertex of the other sequence, so the largest nearest-vertex distance) and doubles on
+    vertex of the other sequence, so the largest nearest-vertex distance, of every
+    vertex or, for long sequences, of about :data:`LOWER_BOUND_VERTICES`) and doubles on
     failure, up to an upper bound (the largest distance of the coupling walking both
     sequences by arc-length fraction), where it cannot fail. The cost is ``O((n + m) w)``
     for a band ``w`` cells wide (the cells within ``e`` of each other): narrow for two
@@ -60,7 +63,8 @@ def discrete_frechet(p: np.ndarray, q: np.ndarray) -> float:
 
     Most often one vertex's excursion sets the distance: its distance to the nearest
     vertex of the other sequence, which every coupling pays. Above :data:`CERTIFY_CELLS`
-    cells the programme is therefore first run inside a corridor of the grid
+    cells (and up to :data:`CORRIDOR_CELLS` in the corridor) the programme is therefore
+    first run inside a corridor of the grid
     (:func:`_corridor`: the optimal coupling of every few vertices, widened; ``~ 4 (n + m)
     / COARSE_VERTICES`` cells wide instead of the band): its value U is that of a
     coupling, an upper bound; if a cell at U pairs a vertex whose nearest vertex of the
@@ -76,18 +80,19 @@ def discrete_frechet(p: np.ndarray, q: np.ndarray) -> float:
     if upper2 == 0.0:
         return 0.0
     upper2 *= 1.0 + 1e-9  # slack for rounding: a wider band only costs time
-    if len(p) * len(q) > CERTIFY_CELLS and min(len(p), len(q)) > 1:
-        corridor = _corridor(p, q)
+    corridor = _corridor(p, q) if len(p) * len(q) > CERTIFY_CELLS else None
+    if corridor is not None:
         end2 = _corridor_frechet2(p, q, *corridor)  # a coupling's: an upper bound
         if _certified(p, q, *corridor, end2):
             return float(np.sqrt(end2))
         upper2 = bound2 = min(upper2, end2 * (1.0 + 1e-9))  # the band cannot fail within it
     else:
+        step = max(1, max(len(p), len(q)) // LOWER_BOUND_VERTICES)  # any vertices bound it
         lower = max(
             float(np.linalg.norm(p[0] - q[0])),
             float(np.linalg.norm(p[-1] - q[-1])),
-            float(Segments(q, vertices=True).nearest(p)[0].max()),
-            float(Segments(p, vertices=True).nearest(q)[0].max()),
+            float(Segments(q, vertices=True).nearest(p[::step])[0].max()),
+            float(Segments(p, vertices=True).nearest(q[::step])[0].max()),
         )
         bound2 = (1.25 * lower) ** 2 if lower > 0.0 else upper2 / 256.0
     while True:
@@ -122,19 +127,22 @@ def _optimal_coupling(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndar
     return ij[:, 0], ij[:, 1]
 
 
-def _corridor(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _corridor(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """Per anti-diagonal ``k`` of the ``n x m`` grid, the first and last cell ``i`` of a
     corridor around a good coupling: the optimal coupling of every ``s``-th vertex of each
     sequence (about :data:`COARSE_VERTICES` of each), drawn on the full grid, ``2 s + 8``
-    cells either side."""
+    cells either side; ``None`` for one vertex, or where the corridor would hold more
+    than :data:`CORRIDOR_CELLS` cells (long sequences: their band is cheaper to run)."""
     n, m = len(p), len(q)
     sp, sq = -(-n // COARSE_VERTICES), -(-m // COARSE_VERTICES)
+    width = 2 * max(sp, sq) + 8
+    if min(n, m) < 2 or (n + m) * (2 * width + 1) > CORRIDOR_CELLS:
+        return None
     ip, iq = np.r_[np.arange(0, n - 1, sp), n - 1], np.r_[np.arange(0, m - 1, sq), m - 1]
     ci, cj = _optimal_coupling(p[ip], q[iq])
     fi, fj = ip[ci], iq[cj]
     k = np.arange(n + m - 1)
     centre = np.interp(k, fi + fj, fi)  # fi + fj increases along the coupling
-    width = 2 * max(sp, sq) + 8
     lo = np.maximum(np.floor(centre - width), np.maximum(0, k - m + 1)).astype(int)
     hi = np.minimum(np.ceil(centre + width), np.minimum(k, n - 1)).astype(int)
     return lo, hi
