@@ -375,6 +375,12 @@ def test_the_comparison_section_is_made_of_the_two_summaries(c172p_approach):
     assert with_drift["comparison_drift"] == compare(drift, f) | {
         "vs_still_air_twin": path_comparison(kin, drift, f.metres_per_unit)
     }
+    # the summaries a caller has are used as given, not computed again: a changed copy
+    # shows in the comparison
+    moved = {**ks, "capture": {**ks["capture"], "t": 2.0 * ks["capture"]["t"]}}
+    given = compare(kin, f, moved, fs)
+    assert given["capture"]["kinematic"] == moved["capture"]
+    assert given["capture_time_ratio"] == pytest.approx(c["capture_time_ratio"] / 2.0)
 
 
 def test_an_observers_rows_are_the_results_rows():
