@@ -65,8 +65,8 @@ def discrete_frechet(p: np.ndarray, q: np.ndarray) -> float:
     vertex of the other sequence, which every coupling pays. Above :data:`CERTIFY_CELLS`
     cells (and up to :data:`CORRIDOR_CELLS` in the corridor) the programme is therefore
     first run inside a corridor of the grid
-    (:func:`_corridor`: the optimal coupling of every few vertices, widened; ``~ 4 (n + m)
-    / COARSE_VERTICES`` cells wide instead of the band): its value U is that of a
+    (:func:`_corridor`: the optimal coupling of every few vertices, widened; ``~ 4 max(n,
+    m) / COARSE_VERTICES`` cells wide instead of the band): its value U is that of a
     coupling, an upper bound; if a cell at U pairs a vertex whose nearest vertex of the
     other sequence is at U (to a relative ``1e-12``, :func:`_certified`), U is also a
     lower bound, and the answer (at most ``1e-12`` relative above the distance: the same
@@ -269,7 +269,8 @@ def frechet(
 
     Both paths are resampled by arc length (:func:`resample`, the same curves with extra
     vertices, at most ``max_spacing`` apart) and the discrete Fréchet distance of the
-    vertex sequences is computed exactly (:func:`discrete_frechet`).
+    vertex sequences is computed exactly (:func:`discrete_frechet`; where its corridor
+    proves the value, to a relative 1e-12: a coupling's cost, so still an upper bound).
 
     Parameters
     ----------
