@@ -195,10 +195,11 @@ def _corridor_blocks(p: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarra
 
 def _certified(p: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, end2: float) -> bool:
     """Whether every coupling costs at least ``end2`` (squared, to a relative ``1e-12``):
-    a cell of the corridor at ``end2`` pairs a vertex whose nearest vertex of the other
-    sequence is that far (every coupling pairs it with some vertex). The first
-    :data:`CERTIFY_TRIES` such cells are tried."""
-    if end2 == 0.0:
+    an end pair is that far, or a cell of the corridor at ``end2`` pairs a vertex whose
+    nearest vertex of the other sequence is that far (every coupling pairs it with some
+    vertex). The first :data:`CERTIFY_TRIES` such cells are tried."""
+    ends = (p[0] - q[0], p[-1] - q[-1])  # every coupling pays its two end pairs
+    if max(float(e @ e) for e in ends) >= end2 * (1.0 - 1e-12):
         return True
     tries = CERTIFY_TRIES
     for _, _, _, i, j, d2 in _corridor_blocks(p, q, lo, hi, 0):

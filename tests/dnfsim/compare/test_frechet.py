@@ -80,6 +80,20 @@ def test_a_bump_is_proven_by_its_vertex_and_a_backtrack_is_not():
     assert discrete_frechet(straight, backtrack) == pytest.approx(1.0, abs=0.01)
 
 
+def test_the_proof_needs_a_vertex_whose_nearest_vertex_is_that_far():
+    # the cell (P, Q) is 2 apart, but P's nearest vertex of q (Q2) and Q's of p (P2) are
+    # 1.9999 away, and the end pairs 0.1: no proof that every coupling pays 2; with Q2
+    # and P2 farther than 2, P's does prove it, as an end pair 2 apart does
+    p = np.array([[0.0, 0, 0], [5, 0, 0], [5, 3.9999, 0], [10, 0, 0]])
+    q = np.array([[0.0, 0.1, 0], [5, -1.9999, 0], [5, 2, 0], [10, 0.1, 0]])
+    whole = whole_grid(len(p), len(q))
+    assert not frechet_module._certified(p, q, *whole, 4.0)
+    farther = q.copy()
+    farther[1, 1] = -2.1  # Q2 2.1 from P: P's nearest vertex is Q, 2 away
+    assert frechet_module._certified(p, farther, *whole, 4.0)
+    assert frechet_module._certified(p, q + [0, 1.9, 0], *whole, 4.0)  # the end pairs: 2
+
+
 # --- random sequences against the textbook programme ----------------------------------------
 
 
