@@ -92,6 +92,9 @@ def test_the_proof_needs_a_vertex_whose_nearest_vertex_is_that_far():
     farther[1, 1] = -2.1  # Q2 2.1 from P: P's nearest vertex is Q, 2 away
     assert frechet_module._certified(p, farther, *whole, 4.0)
     assert frechet_module._certified(p, q + [0, 1.9, 0], *whole, 4.0)  # the end pairs: 2
+    near_ends = q.copy()
+    near_ends[[0, -1], 1] = 1.9999  # the end pairs just short of 2 prove nothing either
+    assert not frechet_module._certified(p, near_ends, *whole, 4.0)
 
 
 # --- random sequences against the textbook programme ----------------------------------------
