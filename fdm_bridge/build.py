@@ -87,16 +87,20 @@ def make_build(profile: AircraftProfile, dt_s: float, autopilot: str = "classic"
 
 
 def load_fdm(profile: AircraftProfile, build: Build, dt_s: float) -> jsbsim.FGFDMExec:
-    """A quiet JSBSim executive with the build's copy of ``profile.model`` loaded."""
+    """A quiet JSBSim executive with the build's copy of ``profile.model`` loaded, stepping
+    ``dt_s``. The step is set before the model loads: JSBSim's control components (the
+    inner loop's filters, integrators, rate limits) take the executive's step when they are
+    built, so a step set after the load leaves them at JSBSim's default 1/120 s while the
+    model runs at ``dt_s`` (at 240 Hz the inner loop ran twice as fast)."""
     os.environ["JSBSIM_DEBUG"] = "0"
     fdm = jsbsim.FGFDMExec(str(jsbsim_root()))
     fdm.set_debug_level(0)
+    fdm.set_dt(dt_s)
     ok = fdm.load_model_with_paths(
         profile.model, str(build.aircraft_dir), str(build.engine_dir), str(build.systems_dir)
     )
     if not ok:
         raise FlightModelError(f"{profile.source}: JSBSim failed to load model {profile.model!r}")
-    fdm.set_dt(dt_s)
     return fdm
 
 
