@@ -60,10 +60,14 @@ and changes how it is flown:
   turns the long way: its course demand is then ``TURN_CHECK`` to that side of the vehicle's
   course (so that the guidance adapter, which turns the short way to a demand, turns that
   way too), held until the field's error is within ``TURN_CHECK`` again.
-* **the capture sphere's guard** -- ``V_g`` holds the target's capture sphere (the finish
-  line's radius) as one more obstacle, so that its lines to the gate go round the target
-  instead of through it: a vehicle that starts beside or in front of the target is not
-  captured on its way to the gate, misaligned. ``V`` itself (the final approach) is the
+* **the capture sphere's guard** -- near the target (within ``GUARD_ENTRY`` turn radii
+  past the gate's distance, let go beyond ``GUARD_EXIT``), ``V_g`` holds the target's
+  capture sphere (the finish line's radius) as one more obstacle, so that its lines to the
+  gate go round the target instead of through it: a vehicle that comes from beside or in
+  front of the target is not captured on its way to the gate, misaligned. Far from the
+  target the gate's field is the plain ``V_g``: one more obstacle term multiplies V's
+  obstacle product by ``|p - p_t|^2``, which flattens the field far away (gradients of
+  1e-7 where the vehicle then wanders). ``V`` itself (the final approach) is the
   scenario's.
 
 With ``vehicle = None`` (the paper's kinematic model) the law flies a vehicle with the
@@ -107,6 +111,9 @@ HELIX_RADIUS = 1.5
 """The helix's radius, in minimum turn radii (a third of the turn rate left to hold it)."""
 TURN_CHECK = math.radians(90.0)
 """Course error beyond which the law checks the turn it is about to make (the turn side)."""
+GUARD_ENTRY, GUARD_EXIT = 3.0, 4.0
+"""The capture sphere's guard holds within ``D + GUARD_ENTRY R_min`` of the target and is let
+go beyond ``D + GUARD_EXIT R_min`` (hysteresis): turn radii past the gate."""
 
 KINEMATIC_SPEED = 1.5
 KINEMATIC_TURN_RATE = math.radians(10.0)
@@ -226,8 +233,9 @@ class FixedWingLaw:
     """The law of one scenario and vehicle: ``law(n) -> Command`` (see the module docstring).
 
     Its state is the helix being flown (``helix``: ``(centre_x, centre_y, side)`` or
-    ``None``) and the turn side it holds (``turn``: +1 right, -1 left, or ``None``);
-    everything else depends on ``n`` only. Everything that does not depend on
+    ``None``), the turn side it holds (``turn``: +1 right, -1 left, or ``None``) and
+    whether the capture sphere's guard holds (``guarded``); everything else depends on
+    ``n`` only. Everything that does not depend on
     ``n`` (the fields' constants, the gate, the obstacles' column reach) is computed here,
     once. One instance flies one flight (a rung makes its own).
     """
@@ -241,10 +249,15 @@ class FixedWingLaw:
         gate = np.asarray(nf.target_ned) - d * nf.target_axis
         ws = nf.workspace
         guard = Obstacle(tuple(float(c) for c in nf.target_ned), capture_radius)
-        self.gate_nf = replace(nf, target_ned=tuple(float(c) for c in gate),
+        self.open_gate_nf = replace(nf, target_ned=tuple(float(c) for c in gate))
+        self.gate_nf = replace(self.open_gate_nf,
                                workspace=replace(ws, obstacles=(*ws.obstacles, guard)))  # fmt: skip
         self._field = nf.scalar_hessian()
         self._gate_field = self.gate_nf.scalar_hessian()
+        self._open_gate_field = self.open_gate_nf.scalar_hessian()
+        r = params.turn_radius
+        self._guard_in2, self._guard_out2 = (d + GUARD_ENTRY * r) ** 2, (d + GUARD_EXIT * r) ** 2
+        self.guarded = False
         self._v_and_gradient = nf.scalar_gradient()  # the logged V and grad V
         self._k_rate = params.max_turn_rate / PROPORTIONAL_REGION  # the proportional gain
         self._target = tuple(float(c) for c in nf.target_ned)
@@ -267,11 +280,15 @@ class FixedWingLaw:
         return -d <= x <= 0.0 and off_axis <= FINAL_CONE * d
 
     def field_for(self, p_ned: Sequence[float]) -> DipolarNavigationFunction:
-        """The field flown at ``p_ned``: the scenario's V between the gate and the target
-        within ``FINAL_CONE * D`` of the axis, the gate's V_g elsewhere."""
+        """The field a law that holds no guard yet flies at ``p_ned``: the scenario's V
+        between the gate and the target within ``FINAL_CONE * D`` of the axis, elsewhere the
+        gate's V_g, with the capture sphere's guard within its entry distance."""
         tx, ty, tz = self._target
         x, y, z = (float(c) for c in p_ned)
-        return self.nf if self._final(x - tx, y - ty, z - tz) else self.gate_nf
+        dx, dy, dz = x - tx, y - ty, z - tz
+        if self._final(dx, dy, dz):
+            return self.nf
+        return self.gate_nf if dx * dx + dy * dy + dz * dz < self._guard_in2 else self.open_gate_nf
 
     def _altitude_budget(self, dx: float, dy: float, dz: float, to_gate: bool) -> float:
         """The flight-path angle that closes the altitude error ``dz`` to the target over the
@@ -366,7 +383,13 @@ class FixedWingLaw:
         final = self._final(dx, dy, dz)
         budget = self._altitude_budget(dx, dy, dz, not final)
         self._update_helix(x, y, z, phi3, abs(budget) / prm.max_gamma)
-        field = self._field if final else self._gate_field
+        r2 = dx * dx + dy * dy + dz * dz
+        if r2 < self._guard_in2:
+            self.guarded = True
+        elif r2 > self._guard_out2:
+            self.guarded = False
+        field = self._field if final else (
+            self._gate_field if self.guarded else self._open_gate_field)  # fmt: skip
         demand = unit_field(field, x, y, z)
         if demand is not None:
             _, _, _, course, gamma, course_curvature, gamma_curvature = demand

@@ -240,8 +240,9 @@ def test_the_command_flies_the_envelope_and_the_budget(paper_law):
 def test_the_course_is_the_fields_at_the_targets_altitude_where_the_column_is_clear(paper_law):
     p = (-100.0, -50.0, 3.0)
     assert paper_law._column_clear(*p)
-    level = field_demand(paper_law.gate_nf, np.array([p[0], p[1], 0.0]))
-    own = field_demand(paper_law.gate_nf, np.array(p))
+    assert paper_law.field_for(np.array(p)) is paper_law.open_gate_nf  # far: no guard
+    level = field_demand(paper_law.open_gate_nf, np.array([p[0], p[1], 0.0]))
+    own = field_demand(paper_law.open_gate_nf, np.array(p))
     _, gamma_d, chi_d = _command(paper_law, (*p, 0.0, 0.0, 0.0))
     assert chi_d == level.course and chi_d != own.course
     assert gamma_d == pytest.approx(max(-0.087, min(0.087, own.gamma)))  # 3 units: no budget

@@ -15,7 +15,15 @@ import nav
 from dnfsim.models.envelope import fly_envelope
 from fdm_bridge import load_profile
 from fdm_bridge.setup import Setup, vehicle_limits
-from nav.fixedwing import ALTITUDE_BUDGET, HELIX_ENTRY, HELIX_RADIUS, TURN_CHECK, FixedWingLaw
+from nav.fixedwing import (
+    ALTITUDE_BUDGET,
+    GUARD_ENTRY,
+    GUARD_EXIT,
+    HELIX_ENTRY,
+    HELIX_RADIUS,
+    TURN_CHECK,
+    FixedWingLaw,
+)
 from nav.law import make_law
 from tests.conftest import SCENARIOS
 
@@ -175,3 +183,25 @@ def test_paper_t6texan2_turns_away_from_the_boundary_and_arrives():
     flight = fly_envelope(setup, recorded)
     assert turns[0] == -1.0  # the long way (left) from the first sample
     assert flight.status == "arrived" and flight.clearance_boundary.min() > 0
+
+
+def test_the_guard_holds_near_the_target_with_hysteresis():
+    """V_g with the capture sphere's guard within D + GUARD_ENTRY R_min of the target, the
+    plain V_g beyond D + GUARD_EXIT R_min, the last one held between the two."""
+    law = _law()
+    d, r = law.params.gate_distance, law.params.turn_radius
+    in_, out = d + GUARD_ENTRY * r, d + GUARD_EXIT * r
+    at = lambda dist: (0.0, dist, 0.0, 0.0, 0.0, 0.0)  # beside the target  # noqa: E731
+    law(at(out + 1.0))
+    assert not law.guarded
+    law(at((in_ + out) / 2))
+    assert not law.guarded  # between: as it was
+    law(at(in_ - 1.0))
+    assert law.guarded
+    law(at((in_ + out) / 2))
+    assert law.guarded  # between: held
+    law(at(out + 1.0))
+    assert not law.guarded
+    assert law.field_for(np.array(at(in_ - 1.0)[:3])) is law.gate_nf
+    assert law.field_for(np.array(at(out + 1.0)[:3])) is law.open_gate_nf
+    assert len(law.gate_nf.workspace.obstacles) == len(law.open_gate_nf.workspace.obstacles) + 1

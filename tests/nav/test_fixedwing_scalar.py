@@ -20,6 +20,7 @@ from nav.fixedwing import (
     ALTITUDE_BUDGET,
     FINAL_CONE,
     GATE_CLEARANCE,
+    GUARD_ENTRY,
     HELIX_ENTRY,
     HELIX_RADIUS,
     PROPORTIONAL_REGION,
@@ -133,7 +134,8 @@ def reference_command(law: FixedWingLaw, n) -> Command:
     along = float(rel @ axis)
     off_axis = math.sqrt(max(float(rel @ rel) - along * along, 0.0))
     final = -d <= along <= 0.0 and off_axis <= FINAL_CONE * d
-    field = nf if final else law.gate_nf
+    reach = d + GUARD_ENTRY * prm.turn_radius  # the capture sphere's guard, from a fresh law
+    field = nf if final else (law.gate_nf if float(rel @ rel) < reach**2 else law.open_gate_nf)
     demand = _vectorised_demand(field, p)
     if demand is not None and _column_clear(law, x, y, z):
         level = _vectorised_demand(field, np.array([x, y, target[2]]))
@@ -203,10 +205,12 @@ def _states(law: FixedWingLaw, rng: np.random.Generator, n: int) -> list[tuple]:
 
 
 def _assert_same(law: FixedWingLaw, states: list[tuple]) -> None:
-    """Each state from a law that flies no helix and holds no turn yet (its state)."""
+    """Each state from a law that flies no helix and holds no turn or guard yet (its
+    state)."""
 
     def fresh(n):
         law.helix = law.turn = None
+        law.guarded = False
         return law(n)
 
     got = np.array([fresh(n) for n in states])
