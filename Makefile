@@ -33,12 +33,19 @@ lint: $(STAMP)
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(BIN)/mkdocs build --strict
 
+# two passes (docs/testing.md, "Two workers"): the tests spread over JOBS pytest-xdist
+# workers (a module's tests that share a flight stay on one worker: tests/conftest.py), then
+# the `serial` ones alone, which must not share a core (live streaming, Ctrl-C, Dask)
+JOBS ?= 2
+PYTEST := $(BIN)/python -m pytest -q
 test: lint docs
-	$(BIN)/python -m pytest -q
+	$(PYTEST) -n $(JOBS) --dist loadgroup -m "not serial"
+	$(PYTEST) -m serial
 
 # the edit loop's tier: everything but the JSBSim flights and the slow packaging tests
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not jsbsim and not slow"
+	$(PYTEST) -n $(JOBS) --dist loadgroup -m "not jsbsim and not slow and not serial"
+	$(PYTEST) -m "not jsbsim and not slow and serial"
 
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done

@@ -1,4 +1,5 @@
-"""Shared fixtures: the repository's scenarios."""
+"""Shared fixtures (the repository's scenarios) and how ``make test`` spreads the tests over
+pytest-xdist's workers (docs/testing.md, "Two workers")."""
 
 import os
 import signal
@@ -29,6 +30,29 @@ def shared(fixture_name: str, config: pytest.Config) -> str:
     would credit its calls to the first test using it only, and every other test using it
     would not be run against the mutants of the functions it reaches."""
     return "function" if os.environ.get("MUTANT_UNDER_TEST") == "stats" else "session"
+
+
+# tests of folders other engineers own that must not share a core (the `serial` marker):
+# marked here until their modules carry the mark themselves
+SERIAL_ELSEWHERE = (
+    "tests/dnfsim/suite/test_suite.py::test_small_suite_same_locally_and_on_dask_and_resumes",
+)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Keep a module's tests on one xdist worker when they share a fixture the module (or a
+    conftest) computes once: a module- or session-scoped fixture of the tests' own, such as
+    a flight. Split across the two workers, each worker would compute it again. The other
+    tests go to whichever worker is free (``--dist loadgroup``: an ``xdist_group`` mark
+    keeps its tests together, the rest are spread one by one). A session fixture used by
+    several modules is computed at most once per worker."""
+    for item in items:
+        if item.nodeid in SERIAL_ELSEWHERE:
+            item.add_marker(pytest.mark.serial)
+        # pytest has no public accessor for the fixtures an item resolved (their scopes)
+        defs = item._fixtureinfo.name2fixturedefs.values()  # type: ignore[attr-defined]
+        if any(d[-1].baseid and d[-1].scope in ("module", "session") for d in defs):
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
 
 
 @pytest.fixture(scope=shared)

@@ -30,7 +30,8 @@ import pytest
 from dnfsim.log.reader import LogError, load_channels, load_run
 from tests.conftest import ROOT, SCENARIOS
 
-pytestmark = pytest.mark.jsbsim  # flies JSBSim (`make test-fast` leaves it out)
+# flies JSBSim (`make test-fast` leaves it out); its moments need a core of their own (serial)
+pytestmark = [pytest.mark.jsbsim, pytest.mark.serial]
 
 SEED = 20261223
 MOMENTS = 16

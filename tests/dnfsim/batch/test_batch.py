@@ -192,16 +192,33 @@ def test_generated_scenario_depends_only_on_seed_and_index(tmp_path):
 # --- execution ----------------------------------------------------------------------------
 
 
-def test_same_results_for_1_and_2_workers_and_dask(tmp_path):
+@pytest.fixture(scope="module")
+def cluster():
+    """One Dask cluster of two worker processes for the module's Dask tests (started once:
+    a start costs seconds; each test's batch is its own on it)."""
     from dask.distributed import LocalCluster
 
+    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                      dashboard_address=None) as cluster:  # fmt: skip
+        yield cluster
+
+
+@pytest.fixture(scope="module")
+def family_run(tmp_path_factory) -> Path:
+    """The FAMILY batch run once on one local worker (its results.csv, .parquet, report),
+    for the tests that only read its output folder."""
+    folder = tmp_path_factory.mktemp("family")
+    run_batch(write(folder, "b.toml", FAMILY), folder / "out", workers=1, progress=False)
+    return folder / "out"
+
+
+@pytest.mark.serial  # a Dask cluster of two worker processes and two local workers
+def test_same_results_for_1_and_2_workers_and_dask(tmp_path, cluster):
     path = write(tmp_path, "b.toml", FAMILY)
     one = run_batch(path, tmp_path / "w1", workers=1, progress=False)
     run_batch(path, tmp_path / "w2", workers=2, progress=False)
-    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                      dashboard_address=None) as cluster:  # fmt: skip
-        run_batch(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False,
-                  report=False)  # fmt: skip
+    run_batch(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False,
+              report=False)  # fmt: skip
     batch_rows.write_results(tmp_path / "dask")
     reference = (tmp_path / "w1" / "results.csv").read_bytes()
     assert one.total == one.ran == 8 and one.failed == 0
@@ -219,16 +236,18 @@ def test_same_results_for_1_and_2_workers_and_dask(tmp_path):
     }
 
 
-def test_turbulent_batch_with_sensor_errors_same_on_1_and_2_workers_and_dask(tmp_path):
-    from dask.distributed import LocalCluster
-
-    path = write(tmp_path, "t.toml", TURBULENT)
+@pytest.mark.serial  # a Dask cluster of two worker processes and two local workers
+def test_turbulent_batch_with_sensor_errors_same_on_1_and_2_workers_and_dask(tmp_path, cluster):
+    """TURBULENT's two fields, each flown three times (1 and 2 local workers, Dask): the
+    same bytes. 15 s of flight (TURBULENT's 30 s halved): the claim is the equality, which
+    a shorter flight tests as well; the air and the sensors are still far above the
+    bounds below (measured at 15 s: turbulence RMS 3.0 and 1.2 m/s north, position errors
+    10.4 and 9.8 m RMS; at 30 s 3.1 and 1.4, 10.2 and 10.0)."""
+    path = write(tmp_path, "t.toml", TURBULENT.replace("= [30.0]", "= [15.0]"))
     one = run_batch(path, tmp_path / "w1", workers=1, progress=False, logs=False)
     run_batch(path, tmp_path / "w2", workers=2, progress=False, logs=False, report=False)
-    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                      dashboard_address=None) as cluster:  # fmt: skip
-        run_batch(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False,
-                  logs=False, report=False)  # fmt: skip
+    run_batch(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False,
+              logs=False, report=False)  # fmt: skip
     for folder in ("w2", "dask"):
         batch_rows.write_results(tmp_path / folder)
     reference = (tmp_path / "w1" / "results.csv").read_bytes()
@@ -248,12 +267,11 @@ def test_turbulent_batch_with_sensor_errors_same_on_1_and_2_workers_and_dask(tmp
     assert len(kinematic) == 2 and all(r["status"] != "error" for r in kinematic)
 
 
-def test_results_parquet_holds_the_csv_rows(tmp_path):
+def test_results_parquet_holds_the_csv_rows(family_run):
     pq = pytest.importorskip("pyarrow.parquet")  # the optional [parquet] extra
-    run_batch(write(tmp_path, "b.toml", FAMILY), tmp_path / "out", workers=1, progress=False)
-    with (tmp_path / "out" / "results.csv").open(newline="") as f:
+    with (family_run / "results.csv").open(newline="") as f:
         header, *rows = list(csv.reader(f))
-    table = pq.read_table(tmp_path / "out" / "results.parquet")
+    table = pq.read_table(family_run / "results.parquet")
     assert table.column_names == header and table.num_rows == len(rows) == 8
     cells = [["" if v is None else str(v) for v in row.values()] for row in table.to_pylist()]
     assert cells == rows
@@ -344,10 +362,12 @@ def test_killed_worker_is_an_error_and_the_rest_completes(tmp_path):
     assert "worker process died" in rows[0]["error"] and "SIGKILL" in rows[0]["error"]
 
 
+@pytest.mark.serial  # a Ctrl-C test (make test runs them alone)
 def test_resume_after_ctrl_c_keeps_finished_runs(tmp_path):
-    # six cases of about 0.5 s each (1e5 controller samples)
+    # six cases of about 1 s each on a loaded machine (12500-15000 controller samples, of
+    # which a third of a second is the simulation: SIGINT lands while the third one runs)
     for i in range(6):
-        scenario_file(tmp_path, f"{i}-case.toml", control={"rate_hz": 2000.0},
+        scenario_file(tmp_path, f"{i}-case.toml", control={"rate_hz": 500.0},
                       simulation={"duration": 25.0 + i})  # fmt: skip
     out, proc = _start_batch(tmp_path, "resume", "*-case.toml", workers=1)
     results = lambda: sorted(out.glob("cases/*/kinematic/result.json"))  # noqa: E731
@@ -363,8 +383,9 @@ def test_resume_after_ctrl_c_keeps_finished_runs(tmp_path):
     assert not list(out.glob(f"cases/*/kinematic/{WORKER_PID}"))
 
 
-def test_output_folder_of_another_batch_is_refused(tmp_path):
-    run_batch(write(tmp_path, "b.toml", FAMILY), tmp_path / "out", progress=False, report=False)
+def test_output_folder_of_another_batch_is_refused(tmp_path, family_run):
     other = write(tmp_path, "c.toml", FAMILY.replace("seed = 11", "seed = 12"))
+    before = sorted(p.relative_to(family_run) for p in family_run.rglob("*"))
     with pytest.raises(BatchError, match="holds results of another batch"):
-        run_batch(other, tmp_path / "out", progress=False)
+        run_batch(other, family_run, progress=False)
+    assert sorted(p.relative_to(family_run) for p in family_run.rglob("*")) == before

@@ -132,6 +132,7 @@ class Client:
 
 
 @pytest.mark.jsbsim  # flies the c172p (`make test-fast` leaves it out)
+@pytest.mark.serial  # a 20x-paced stream: the client must keep up (a core of its own)
 def test_live_run_streams_the_flight_and_its_twin_and_ctrl_c_finishes_the_file(tmp_path):
     scenario = tmp_path.parent / f"{tmp_path.name}-long.toml"  # not in the output folder
     scenario.write_text(LONG_FLIGHT)

@@ -10,6 +10,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
 from mcap.reader import make_reader
 
 import nav
@@ -68,6 +69,7 @@ def test_sigkill_leaves_a_readable_log(tmp_path):
     assert prefix.t.size == rebuilt.t.size
 
 
+@pytest.mark.serial  # a Ctrl-C test (make test runs them alone)
 def test_ctrl_c_finishes_the_file(tmp_path):
     path = tmp_path / "run.mcap"
     proc = start_writer(path)

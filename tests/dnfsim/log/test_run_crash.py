@@ -48,6 +48,7 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
     assert (tmp_path / "fig" / "flight_tracking.png").exists()
 
 
+@pytest.mark.serial  # a Ctrl-C test (make test runs them alone)
 def test_ctrl_c_finishes_the_run_log(tmp_path):
     proc = start_run(tmp_path)
     try:
