@@ -42,10 +42,10 @@ test: lint docs
 	$(PYTEST) -n $(JOBS) --dist loadgroup -m "not serial"
 	$(PYTEST) -m serial
 
-# the edit loop's tier: everything but the JSBSim flights and the slow packaging tests
+# the edit loop's tier: everything but the JSBSim flights and the slow packaging tests, in
+# one pass (its few `serial` tests on one worker, one after the other, beside the rest)
 test-fast: $(STAMP)
-	$(PYTEST) -n $(JOBS) --dist loadgroup -m "not jsbsim and not slow and not serial"
-	$(PYTEST) -m "not jsbsim and not slow and serial"
+	$(PYTEST) -n $(JOBS) --dist loadgroup -m "not jsbsim and not slow"
 
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done

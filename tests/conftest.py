@@ -45,13 +45,16 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     a flight. Split across the two workers, each worker would compute it again. The other
     tests go to whichever worker is free (``--dist loadgroup``: an ``xdist_group`` mark
     keeps its tests together, the rest are spread one by one). A session fixture used by
-    several modules is computed at most once per worker."""
+    several modules is computed at most once per worker. The ``serial`` tests form one
+    group: where they run beside the others (``make test-fast``), one at a time."""
     for item in items:
         if item.nodeid in SERIAL_ELSEWHERE:
             item.add_marker(pytest.mark.serial)
         # pytest has no public accessor for the fixtures an item resolved (their scopes)
         defs = item._fixtureinfo.name2fixturedefs.values()  # type: ignore[attr-defined]
-        if any(d[-1].baseid and d[-1].scope in ("module", "session") for d in defs):
+        if item.get_closest_marker("serial"):
+            item.add_marker(pytest.mark.xdist_group("serial"))
+        elif any(d[-1].baseid and d[-1].scope in ("module", "session") for d in defs):
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
 
 

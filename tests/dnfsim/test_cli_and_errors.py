@@ -6,6 +6,7 @@ import sys
 import orjson
 import pytest
 
+from dnfsim.cli import main
 from tests.conftest import ROOT, SCENARIOS
 
 pytestmark = pytest.mark.jsbsim  # flies JSBSim (`make test-fast` leaves it out)
@@ -92,15 +93,26 @@ BAD_SCENARIOS = {
 
 
 @pytest.mark.parametrize("case", sorted(BAD_SCENARIOS))
-def test_bad_scenarios_give_one_line_errors(tmp_path, case):
+def test_bad_scenarios_give_one_line_errors(tmp_path, case, capsys):
+    """Through :func:`main`, which the console script runs (its exit status is main's), in
+    this process: a traceback would be an exception here. The one subprocess run below
+    checks the console script itself on a bad file."""
     text, expected = BAD_SCENARIOS[case]
     path = tmp_path / "bad.toml"
     path.write_text(text)
-    p = dnfsim("kinematic", path, "--out", tmp_path / "out")
-    assert p.returncode == 2
-    assert "Traceback" not in p.stderr
-    lines = p.stderr.strip().splitlines()
+    assert main(["kinematic", str(path), "--out", str(tmp_path / "out")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and expected in lines[0], lines
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_bad_scenario_through_the_console_script(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(BAD_SCENARIOS["unknown key"][0])
+    p = dnfsim("kinematic", path, "--out", tmp_path / "out")
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"dnfsim: error: {path}: speed: unknown key")
 
 
 def test_unknown_aircraft_and_missing_files(tmp_path):

@@ -167,12 +167,17 @@ def test_the_flight_reports_throttle_saturation(demo_run):
 # --- help ---------------------------------------------------------------------------------
 
 
-def test_help_is_plain_shows_defaults_aircraft_and_valid_examples():
+def test_help_is_plain_shows_defaults_aircraft_and_valid_examples(capsys, monkeypatch):
+    """Each subcommand's help through :func:`main` in this process (80 columns, as a
+    subprocess without a terminal prints it), then ``dnfsim run --help`` as a user runs it."""
+    monkeypatch.setenv("COLUMNS", "80")
     for command in ("kinematic", "run", "plot", "info", "export", "batch", "report",
                     "identify", "suite", "cards"):  # fmt: skip
-        p = dnfsim(command, "--help")
-        assert p.returncode == 0 and "``" not in p.stdout and ":func:" not in p.stdout
-        examples = p.stdout.split("examples:")[1].strip().splitlines()
+        with pytest.raises(SystemExit) as done:
+            main([command, "--help"])
+        stdout = capsys.readouterr().out
+        assert done.value.code == 0 and "``" not in stdout and ":func:" not in stdout
+        examples = stdout.split("examples:")[1].strip().splitlines()
         for line in examples:
             argv = line.split()[1:]
             assert argv[0] == command
