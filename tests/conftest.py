@@ -20,6 +20,12 @@ from dnfsim.log.reader import LogError, load_channels
 settings.register_profile("dnfsim", derandomize=True, print_blob=True, deadline=None)
 settings.load_profile("dnfsim")
 
+# a shell's background job starts with SIGINT ignored, and every process it starts (the
+# xdist workers, the runs they start) inherits that: the runs the Ctrl-C and live-view tests
+# stop with a SIGINT, as a terminal's Ctrl-C, would ignore it and hang
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 
