@@ -61,19 +61,20 @@ def test_set_reaches_arrays_of_tables_and_replaces_either_spelling(tmp_path):
 
 
 def test_a_run_replaces_its_own_outputs_and_refuses_foreign_folders(tmp_path):
+    """The runs are 5 s long (the twin's too): what is checked is which files they leave."""
     out = tmp_path / "out"
-    short = ["--set", "flight.duration=5", "--quiet"]
+    short = ["--set", "flight.duration=5", "--set", "simulation.duration=5", "--quiet"]
     assert dnfsim("run", SCENARIOS / "paper.toml", "--out", out, *short).returncode == 0
     assert (out / "compare_trajectory.png").exists()
-    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out, "--quiet")
+    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out, *short)
     assert p.returncode == 0, p.stderr
     assert not (out / "compare_trajectory.png").exists()  # the old run's outputs are gone
     assert (out / "fig6_rates.png").exists()
     mine = out / "notes.txt"
     mine.write_text("my notes")
-    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out)
+    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out, *short[:-1])
     assert p.returncode == 2 and "holds files dnfsim did not write (notes.txt)" in p.stderr
-    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out, "--force")
+    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out, "--force", *short)
     assert p.returncode == 0 and mine.read_text() == "my notes"  # --force keeps it
 
 
