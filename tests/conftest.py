@@ -1,4 +1,5 @@
-"""Shared fixtures: the repository's scenarios."""
+"""Shared fixtures (the repository's scenarios) and how ``make test`` spreads the tests over
+pytest-xdist's workers (docs/testing.md, "Two workers")."""
 
 import os
 import signal
@@ -19,6 +20,12 @@ from dnfsim.log.reader import LogError, load_channels
 settings.register_profile("dnfsim", derandomize=True, print_blob=True, deadline=None)
 settings.load_profile("dnfsim")
 
+# a shell's background job starts with SIGINT ignored, and every process it starts (the
+# xdist workers, the runs they start) inherits that: the runs the Ctrl-C and live-view tests
+# stop with a SIGINT, as a terminal's Ctrl-C, would ignore it and hang
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 
@@ -29,6 +36,32 @@ def shared(fixture_name: str, config: pytest.Config) -> str:
     would credit its calls to the first test using it only, and every other test using it
     would not be run against the mutants of the functions it reaches."""
     return "function" if os.environ.get("MUTANT_UNDER_TEST") == "stats" else "session"
+
+
+# tests of folders other engineers own that must not share a core (the `serial` marker):
+# marked here until their modules carry the mark themselves
+SERIAL_ELSEWHERE = (
+    "tests/dnfsim/suite/test_suite.py::test_small_suite_same_locally_and_on_dask_and_resumes",
+)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Keep a module's tests on one xdist worker when they share a fixture the module (or a
+    conftest) computes once: a module- or session-scoped fixture of the tests' own, such as
+    a flight. Split across the two workers, each worker would compute it again. The other
+    tests go to whichever worker is free (``--dist loadgroup``: an ``xdist_group`` mark
+    keeps its tests together, the rest are spread one by one). A session fixture used by
+    several modules is computed at most once per worker. The ``serial`` tests form one
+    group: where they run beside the others (``make test-fast``), one at a time."""
+    for item in items:
+        if item.nodeid in SERIAL_ELSEWHERE:
+            item.add_marker(pytest.mark.serial)
+        # pytest has no public accessor for the fixtures an item resolved (their scopes)
+        defs = item._fixtureinfo.name2fixturedefs.values()  # type: ignore[attr-defined]
+        if item.get_closest_marker("serial"):
+            item.add_marker(pytest.mark.xdist_group("serial"))
+        elif any(d[-1].baseid and d[-1].scope in ("module", "session") for d in defs):
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
 
 
 @pytest.fixture(scope=shared)

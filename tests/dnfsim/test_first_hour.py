@@ -61,19 +61,20 @@ def test_set_reaches_arrays_of_tables_and_replaces_either_spelling(tmp_path):
 
 
 def test_a_run_replaces_its_own_outputs_and_refuses_foreign_folders(tmp_path):
+    """The runs are 5 s long (the twin's too): what is checked is which files they leave."""
     out = tmp_path / "out"
-    short = ["--set", "flight.duration=5", "--quiet"]
+    short = ["--set", "flight.duration=5", "--set", "simulation.duration=5", "--quiet"]
     assert dnfsim("run", SCENARIOS / "paper.toml", "--out", out, *short).returncode == 0
     assert (out / "compare_trajectory.png").exists()
-    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out, "--quiet")
+    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out, *short)
     assert p.returncode == 0, p.stderr
     assert not (out / "compare_trajectory.png").exists()  # the old run's outputs are gone
     assert (out / "fig6_rates.png").exists()
     mine = out / "notes.txt"
     mine.write_text("my notes")
-    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out)
+    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out, *short[:-1])
     assert p.returncode == 2 and "holds files dnfsim did not write (notes.txt)" in p.stderr
-    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out, "--force")
+    p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--out", out, "--force", *short)
     assert p.returncode == 0 and mine.read_text() == "my notes"  # --force keeps it
 
 
@@ -167,12 +168,17 @@ def test_the_flight_reports_throttle_saturation(demo_run):
 # --- help ---------------------------------------------------------------------------------
 
 
-def test_help_is_plain_shows_defaults_aircraft_and_valid_examples():
+def test_help_is_plain_shows_defaults_aircraft_and_valid_examples(capsys, monkeypatch):
+    """Each subcommand's help through :func:`main` in this process (80 columns, as a
+    subprocess without a terminal prints it), then ``dnfsim run --help`` as a user runs it."""
+    monkeypatch.setenv("COLUMNS", "80")
     for command in ("kinematic", "run", "plot", "info", "export", "batch", "report",
                     "identify", "suite", "cards"):  # fmt: skip
-        p = dnfsim(command, "--help")
-        assert p.returncode == 0 and "``" not in p.stdout and ":func:" not in p.stdout
-        examples = p.stdout.split("examples:")[1].strip().splitlines()
+        with pytest.raises(SystemExit) as done:
+            main([command, "--help"])
+        stdout = capsys.readouterr().out
+        assert done.value.code == 0 and "``" not in stdout and ":func:" not in stdout
+        examples = stdout.split("examples:")[1].strip().splitlines()
         for line in examples:
             argv = line.split()[1:]
             assert argv[0] == command
