@@ -13,8 +13,9 @@ For each, side by side in one run (best of several repeats, interleaved):
   tree search it replaced (``compare_references.py``, scipy.spatial) and testing every
   segment (numpy, in chunks of points; on an evenly spaced ninth of the flown samples for
   ``long``); all must give the same distances;
-* Fréchet: ``frechet`` (the corridor's proof, else the band) against the band alone from
-  the nearest-vertex bound as before (``compare_references.py``) and the same programme
+* Fréchet: ``frechet`` (the band from the nearest-vertex bound, its vertices from the
+  capsule search) against the same band with the k-d trees as before
+  (``compare_references.py``) and the same programme
   over every cell of the grid (once for ``long``); all must agree;
 * Hausdorff (continuous, ``hausdorff``) beside its vertex-only lower bound;
 * the arc-length and time aligned deviations, and ``path_metrics`` (all of them at once);

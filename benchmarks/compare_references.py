@@ -1,6 +1,6 @@
-"""The path metrics as they were before the capsule hierarchy and the Fréchet corridor
+"""The path metrics as they were before the capsule hierarchy
 (dnfsim 0.1.0's ``dnfsim.compare``, on scipy.spatial's k-d trees): the references
-``benchmarks/bench_compare.py`` times the pure-numpy search and the corridor against, side
+``benchmarks/bench_compare.py`` times the pure-numpy search against, side
 by side. ``before_path_comparison`` is ``path_comparison`` as it was for a run's paths
 (fewer than ``CURVE_POINTS`` samples): the k-d tree search, once more for the height below
 the reference, and the Fréchet band from the nearest-vertex bound."""
