@@ -2,7 +2,7 @@
 (``scenarios/*.toml``) flown under ``[control] safety = "backup"`` by each law on each
 rung of each aircraft, with each flight's status, override share, least clearance (units:
 obstacles, boundary and ground at the guidance samples) and the tracking bound it measured
-(:class:`nav.safety.SafeLaw`'s ``delta_step`` and ``delta_loiter``, A6 of the proposition).
+(:class:`nav.safe_law.SafeLaw`'s ``delta_step`` and ``delta_loiter``, A6 of the proposition).
 
 One line per flight (tab-separated: aircraft, rung, scenario, law, status, override share,
 least clearance, delta_step, delta_loiter, the filter's closed-form step bound at the
@@ -32,7 +32,7 @@ from dnfsim.models.jsbsim import fly_jsbsim
 from dnfsim.models.reduced import fly_reduced
 from fdm_bridge import load_profile
 from fdm_bridge.setup import Setup
-from nav.safety import SafeLaw
+from nav.safe_law import SafeLaw
 
 ROOT = Path(__file__).resolve().parents[1]
 FAILURES = ("collision", "boundary", "ground")

@@ -43,7 +43,7 @@ from nav.environment import derive_seed
 from nav.law import Law, law_name
 from nav.loop import run, samples
 from nav.monitor import FinishMonitor, path_clearances
-from nav.safety import SafeLaw, measured_premise
+from nav.safe_law import SafeLaw, measured_premise
 
 P_NED = slice(COL["north_m"], COL["down_m"] + 1)  # the NED position's columns of a sample
 # the vehicle reads these as runs of consecutive record columns (north, east, down; v_north,

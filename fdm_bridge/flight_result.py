@@ -114,7 +114,7 @@ class FlightResult:
     setup : the case's resolved set-up (:class:`fdm_bridge.setup.Setup`; rebuilt from the
         log's metadata when read back).
     safety_measured : the safety layer's premise as measured on the flight
-        (:func:`nav.safety.measured_premise`; ``None`` without the layer).
+        (:func:`nav.safe_law.measured_premise`; ``None`` without the layer).
     """
 
     scenario: Scenario
@@ -218,7 +218,7 @@ class FlightResult:
         """The safety layer's section (``None`` when ``control.safety`` is ``"none"``):
         its mode and margin (units), the share of guidance samples it overrode and their
         time (s), and the premise of its proposition as measured on the flight
-        (:meth:`nav.safety.SafeLaw.measured`: ``delta_step``, ``delta_step_excess``,
+        (:meth:`nav.safe_law.SafeLaw.measured`: ``delta_step``, ``delta_step_excess``,
         ``delta_loiter``, ``sample_gap`` in units, ``premise_held``)."""
         safety = None if self.setup is None else self.setup.scenario.safety
         if safety is None or safety.mode == "none":

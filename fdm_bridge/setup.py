@@ -22,7 +22,7 @@ from nav.control import clamp
 from nav.environment import derive_seed
 from nav.finish import FinishLine, finish_line
 from nav.law import Law, VehicleLimits, make_law
-from nav.safety import safe_law
+from nav.safe_law import safe_law
 from nav.scenario import DEFAULT_FLIGHT_DURATION_S
 from nav.sensors import Sensors
 
@@ -137,7 +137,7 @@ class Setup:
     def make_law(self, name: str | None = None, kind: str = "jsbsim") -> Law:
         """The law ``name`` (default: the set-up's) made for this case's vehicle, flown by
         the model ``kind``; with ``[control] safety = "backup"`` and a vehicle (an
-        aircraft's models) flown under the runtime safety layer (:func:`nav.safety.safe_law`:
+        aircraft's models) flown under the runtime safety layer (:func:`nav.safe_law.safe_law`:
         the guidance period, the ground at sea level, the steady wind, the margin and the
         turn lag of :attr:`safety_margin` and :attr:`safety_turn_lag_s` -- no lag on the
         ``envelope`` rung, which turns at once -- and the cruise's true

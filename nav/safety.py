@@ -58,13 +58,10 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import NamedTuple
 
 from nav.control import Command, clamp, wrap_angle
-from nav.law import Law, VehicleLimits, law_name
-
-if TYPE_CHECKING:
-    from nav.scenario import Scenario
+from nav.law import VehicleLimits
 
 RADIAL_GAIN = 2.0  # course correction atan(RADIAL_GAIN (rho - R) / R) towards the loiter
 MAX_LEVEL_GAMMA = 1.2  # rad: tan(gamma) is evaluated at most here (a steeper state is bad)
@@ -384,9 +381,10 @@ def step_bound(vehicle: VehicleLimits, radius: float, airspeed_max: float, wind:
     a heading rate through the air at most ``max_turn_rate cruise_speed / floor_speed`` (the
     bank's cap at the floor speed), a course rate over ground at most that times ``V / (V -
     w)``, the flight-path angle anywhere within the climb limits. The terms of
-    :func:`one_step_loss`: both displacements are shorter than ``V_g,max h`` (``2 V_g,max
-    h``); both course changes are within their caps (``R (omega_hi + omega_cap) h``, the
-    prediction's cap ``max_turn_rate`` taken over ground in wind, a conservative rounding); both
+    :func:`nav.safe_law.one_step_loss`: both displacements are shorter than ``V_g,max h``
+    (``2 V_g,max h``); both course changes are within their caps (``R (omega_hi +
+    omega_cap) h``, the prediction's cap ``max_turn_rate`` taken over ground in wind, a
+    conservative rounding); both
     flight-path angles are within the limits (``V_g,max (tan climb + tan descent) /
     level_gain``); no drift term (0 without a turn lag, the envelope model's case)."""
     v_lo = min(vehicle.floor_speed, vehicle.cruise_speed)
@@ -397,125 +395,3 @@ def step_bound(vehicle: VehicleLimits, radius: float, airspeed_max: float, wind:
     g = MAX_LEVEL_GAMMA
     tans = math.tan(min(vehicle.max_climb, g)) + math.tan(min(vehicle.max_descent, g))
     return period * (2.0 * v_g + radius * (omega_hi + omega_cap)) + v_g * tans / level_gain
-
-
-def one_step_loss(backup: BackupFilter, n: Sequence[float], cmd: Command,
-                  n_next: Sequence[float]) -> float:  # fmt: skip
-    """How much the flown state ``n_next`` may have lost of the predicted one's clearance
-    (units): a bound from the loiter's geometry, ``|dp| + R |d chi| + V_g,max |d tan(gamma)|
-    / level_gain + |d drift|`` (a loiter's centre moves with the position and ``R`` times
-    the course, its band with the level-off, its drift with the bank). Its largest value
-    over a flight is the one-step part of the tracking bound delta (docs/safety.md)."""
-    x, y, z, bank, gamma, chi = backup.predict(n, cmd)
-    g = MAX_LEVEL_GAMMA
-    r, v_max = backup.speeds_at(z)
-    d_tan = math.tan(clamp(n_next[4], -g, g)) - math.tan(clamp(gamma, -g, g))
-    d_drift = max(abs(backup.drift(n_next[3], side, r, v_max) - backup.drift(bank, side, r, v_max))
-                  for side in (1.0, -1.0))  # fmt: skip
-    return (
-        math.dist((x, y, z), n_next[:3])
-        + r * abs(wrap_angle(n_next[5] - chi))
-        + v_max * abs(d_tan) / backup.level_gain
-        + d_drift
-    )
-
-
-def loiter_offset(loiter: Loiter, n: Sequence[float]) -> float:
-    """The distance (units) of the vehicle at ``n`` from the loiter's circle (thickened by
-    its ``drift``) and altitude band: while the backup flies, its largest value is the
-    loiter part of delta."""
-    x, y, z = n[0], n[1], n[2]
-    cx, cy, r, _, z_lo, z_hi, _, drift = loiter
-    dz = z_lo - z if z < z_lo else (z - z_hi if z > z_hi else 0.0)
-    return math.hypot(max(abs(math.hypot(x - cx, y - cy) - r) - drift, 0.0), dz)
-
-
-class SafeLaw:
-    """A law flown under a :class:`BackupFilter`: ``SafeLaw(law, filter)(n) -> Command``
-    through the interface of :mod:`nav.law`.
-
-    Per call it keeps ``last_overridden`` (the backup flew the last command: the flag the
-    loop logs per sample), and counts ``samples`` and ``overrides`` (the override share is
-    their ratio). ``name`` is the law's, with ``+backup``. It measures the tracking bound
-    of the proposition (docs/safety.md) on the states it is called with: ``delta_step``,
-    the largest :func:`one_step_loss` after a passed command (A6's ``delta_s``), and
-    ``delta_loiter``, the largest :func:`loiter_offset` from a loiter flown the sample
-    before (A6's ``delta_L``); ``delta_step_excess``, the largest excess of a one-step loss
-    over the filter's step bound at that altitude (the proposition's ``delta_s'``), and
-    ``v_ground_max``, the largest ground speed at the altitudes flown (``V_g,max``). The premise
-    check is :meth:`measured`.
-    """
-
-    def __init__(self, law: Law, backup: BackupFilter, name: str):
-        self.law = law
-        self.filter = backup
-        self.name = name
-        self.last_overridden = False
-        self.samples = 0
-        self.overrides = 0
-        self.delta_step = 0.0
-        self.delta_step_excess = 0.0
-        self.delta_loiter = 0.0
-        self.v_ground_max = 0.0
-        self._last: tuple[Sequence[float], Command, Loiter | None] | None = None
-
-    def __call__(self, n: Sequence[float]) -> Command:
-        """The command to fly at state ``n``."""
-        last = self._last
-        if last is not None:
-            if last[2] is None:
-                loss = one_step_loss(self.filter, *last[:2], n)
-                self.delta_step = max(self.delta_step, loss)
-                excess = loss - self.filter.step_bound(n[2])
-                self.delta_step_excess = max(self.delta_step_excess, excess)
-            else:
-                self.delta_loiter = max(self.delta_loiter, loiter_offset(last[2], n))
-        self.v_ground_max = max(self.v_ground_max, self.filter.speeds_at(n[2])[1])
-        cmd, overridden = self.filter(n, self.law(n))
-        self._last = (n, cmd, self.filter.loiter)
-        self.last_overridden = overridden
-        self.samples += 1
-        self.overrides += overridden
-        return cmd
-
-    def measured(self) -> dict[str, float | bool]:
-        """The premise A6 as measured on this flight (units): ``delta_step`` (the largest
-        one-step loss), ``delta_step_excess`` (``delta_s'``), ``delta_loiter``
-        (``delta_L``), ``sample_gap`` (``V_g,max h / 2``: how far the path strays between
-        samples), and ``premise_held``: ``margin > delta_s' + delta_L + V_g,max h / 2``,
-        the proposition's condition (docs/safety.md) -- where it held, the clearance it
-        promises is the margin less that sum."""
-        gap = self.v_ground_max * self.filter.period / 2.0
-        spent = self.delta_step_excess + self.delta_loiter + gap
-        return {
-            "delta_step": self.delta_step,
-            "delta_step_excess": self.delta_step_excess,
-            "delta_loiter": self.delta_loiter,
-            "sample_gap": gap,
-            "premise_held": self.filter.margin > spent,
-        }
-
-
-def measured_premise(law: Law) -> dict[str, float | bool] | None:
-    """:meth:`SafeLaw.measured` of a law flown under the layer, ``None`` for any other."""
-    return law.measured() if isinstance(law, SafeLaw) else None
-
-
-def safe_law(
-    law: Law,
-    scenario: Scenario,
-    vehicle: VehicleLimits,
-    margin: float,
-    *,
-    period: float,
-    **options: Any,
-) -> SafeLaw:
-    """``law`` made safe for ``scenario``'s workspace and ``vehicle``: a :class:`SafeLaw`
-    over a :class:`BackupFilter` with the scenario's obstacles, boundary and ``k_phi``.
-    ``period``: the loop's guidance period (``1 / flight.guidance_rate_hz`` on an aircraft,
-    ``1 / control.rate_hz`` on the kinematic model); ``options``: the filter's keyword-only
-    parameters (``floor_down``, ``wind_units``, ``g_units``, ``turn_lag``, ...)."""
-    centers, radii_sum, r_bound = scenario.workspace.chord_geometry()
-    k_phi = scenario.control.k_phi
-    backup = BackupFilter(centers, radii_sum, r_bound, vehicle, margin, period, k_phi, **options)
-    return SafeLaw(law, backup, f"{law_name(law, scenario.law)}+backup")

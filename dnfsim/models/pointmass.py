@@ -34,7 +34,7 @@ from nav import Command
 from nav.law import Law, law_name
 from nav.loop import run, samples
 from nav.monitor import FinishMonitor
-from nav.safety import SafeLaw, measured_premise
+from nav.safe_law import SafeLaw, measured_premise
 
 ROW = (
     "t_s", "north_m", "east_m", "down_m", "phi_rad", "theta_rad", "psi_rad", "course_rad",
@@ -47,7 +47,7 @@ ROW = (
 where it points), its load factor, angle of attack and throttle (NaN where it has none),
 the law's command, the
 references, what it saw, its energy limit as the throttle's saturation, the safety layer's
-override (:class:`nav.safety.SafeLaw`; 0 without it)."""
+override (:class:`nav.safe_law.SafeLaw`; 0 without it)."""
 GUIDANCE_HZ = 20.0  # as JSBSim's flights by default: the rungs sample the law alike
 NAN = math.nan
 

@@ -13,7 +13,8 @@ import pytest
 import nav
 from nav.control import Command
 from nav.law import VehicleLimits, make_law
-from nav.safety import BackupFilter, Loiter, loiter_offset, loiter_radius, one_step_loss, safe_law
+from nav.safe_law import loiter_offset, one_step_loss, safe_law
+from nav.safety import BackupFilter, Loiter, loiter_radius
 from nav.simulate import segment_clearances
 
 ROOT = Path(__file__).resolve().parents[2]

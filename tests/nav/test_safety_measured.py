@@ -1,4 +1,4 @@
-"""The safety layer's premise as each flight measures it (:meth:`nav.safety.SafeLaw.measured`,
+"""The safety layer's premise as each flight measures it (:meth:`nav.safe_law.SafeLaw.measured`,
 docs/safety.md "Wiring"): its terms against the filter's own functions, the proposition's
 condition, and the record in ``summary.json`` and in the log (read back from ``run.mcap``)."""
 
@@ -12,7 +12,7 @@ from dnfsim.models.envelope import fly_envelope
 from dnfsim.runner import run_case
 from fdm_bridge import load_profile
 from fdm_bridge.setup import Setup
-from nav.safety import SafeLaw, loiter_offset, measured_premise, one_step_loss
+from nav.safe_law import SafeLaw, loiter_offset, measured_premise, one_step_loss
 from tests.conftest import SCENARIOS
 
 BACKUP = ["control.safety=backup"]

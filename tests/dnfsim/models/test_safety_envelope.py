@@ -14,7 +14,7 @@ import nav
 from dnfsim.models.envelope import fly_envelope
 from fdm_bridge import load_profile
 from fdm_bridge.setup import Setup
-from nav.safety import SafeLaw
+from nav.safe_law import SafeLaw
 from tests.conftest import SCENARIOS
 from tests.nav.test_safety import random_field
 

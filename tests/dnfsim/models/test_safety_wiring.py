@@ -1,5 +1,5 @@
 """``[control] safety = "backup"`` on the aircraft models (docs/safety.md, "Wiring"): the
-law is flown under :func:`nav.safety.safe_law`, the flag column ``safety_override`` is the
+law is flown under :func:`nav.safe_law.safe_law`, the flag column ``safety_override`` is the
 layer's per-sample override and each aircraft section's ``safety`` summary its share."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from fdm_bridge import load_profile
 from fdm_bridge.errors import ProfileError
 from fdm_bridge.flight_result import FLIGHT_FLAGS
 from fdm_bridge.setup import Setup
-from nav.safety import SafeLaw
+from nav.safe_law import SafeLaw
 from tests.conftest import SCENARIOS
 
 pytestmark = pytest.mark.jsbsim  # the last test flies JSBSim (`make test-fast` leaves it out)
