@@ -55,8 +55,8 @@ and changes how it is flown:
   the budget closes the rest.
 * **the turn side** -- a course error beyond ``TURN_CHECK`` is a turn of a minimum turn
   radius or more; the short way round is the proportional law's, but where the short way's
-  circle (a minimum-radius turn from the vehicle, at its altitude) does not stay a minimum
-  turn radius clear of the boundary and the obstacles while the long way's does, the law
+  circle (a minimum-radius turn from the vehicle, at its altitude) does not stay
+  ``GATE_CLEARANCE`` clear of the boundary and the obstacles while the long way's does, the law
   turns the long way: its course demand is then ``TURN_CHECK`` to that side of the vehicle's
   course (so that the guidance adapter, which turns the short way to a demand, turns that
   way too), held until the field's error is within ``TURN_CHECK`` again.
@@ -234,10 +234,10 @@ class FixedWingLaw:
 
     Its state is the helix being flown (``helix``: ``(centre_x, centre_y, side)`` or
     ``None``), the turn side it holds (``turn``: +1 right, -1 left, or ``None``) and
-    whether the capture sphere's guard holds (``guarded``); everything else depends on
-    ``n`` only. Everything that does not depend on
-    ``n`` (the fields' constants, the gate, the obstacles' column reach) is computed here,
-    once. One instance flies one flight (a rung makes its own).
+    whether the capture sphere's guard holds (``guarded``); the command depends on these and
+    ``n`` only. What depends on neither (the fields' constants, the gate, the obstacles'
+    column reach) is computed here, once. One instance flies one flight (a rung makes its
+    own).
     """
 
     def __init__(self, nf: DipolarNavigationFunction, params: FixedWingParams, k_phi1: float,
@@ -328,6 +328,13 @@ class FixedWingLaw:
             room = min(room, math.hypot(ring, dz) - o.radius - ws.vehicle_radius - margin)
         return room
 
+    @staticmethod
+    def _tangent_centre(x: float, y: float, course: float, radius: float,
+                        side: float) -> tuple[float, float]:  # fmt: skip
+        """The centre of the circle of ``radius`` tangent to ``course`` at ``(x, y)``, to
+        its right (``side = +1``, course increasing) or left (``-1``)."""
+        return x - side * radius * math.sin(course), y + side * radius * math.cos(course)
+
     def _update_helix(self, x: float, y: float, z: float, course: float, need: float) -> None:
         """Enter the helix (``need`` above :data:`HELIX_ENTRY`, a side clear) or leave it
         (``need`` at most :data:`ALTITUDE_BUDGET`)."""
@@ -341,7 +348,7 @@ class FixedWingLaw:
         sides = []
         lo, hi = min(z, self._target[2]), max(z, self._target[2])
         for side in (1.0, -1.0):  # right of the course (course increasing), left
-            cx, cy = x - side * radius * math.sin(course), y + side * radius * math.cos(course)
+            cx, cy = self._tangent_centre(x, y, course, radius, side)
             room = self._circle_room(cx, cy, radius, lo, hi, self.params.turn_radius)
             sides.append((room, cx, cy, side))
         room, cx, cy, side = max(sides)
@@ -359,7 +366,7 @@ class FixedWingLaw:
         radius = self.params.turn_radius
         room = {}
         for side in (1.0, -1.0):
-            cx, cy = x - side * radius * math.sin(course), y + side * radius * math.cos(course)
+            cx, cy = self._tangent_centre(x, y, course, radius, side)
             room[side] = self._circle_room(cx, cy, radius, z, z, GATE_CLEARANCE)
         short = math.copysign(1.0, error)
         if room[short] < 0.0 <= room[-short]:
@@ -390,7 +397,8 @@ class FixedWingLaw:
             self.guarded = False
         field = self._field if final else (
             self._gate_field if self.guarded else self._open_gate_field)  # fmt: skip
-        demand = unit_field(field, x, y, z)
+        # on the helix the field is not flown: its course is the circle's
+        demand = None if self.helix is not None else unit_field(field, x, y, z)
         if demand is not None:
             _, _, _, course, gamma, course_curvature, gamma_curvature = demand
             if self._column_clear(x, y, z):  # the level course
