@@ -17,6 +17,10 @@ if TYPE_CHECKING:
     from nav.law import VehicleLimits
     from nav.scenario import Scenario
 
+LAYER = "+backup"
+"""What a law's name gains under the layer (``dnf-fixedwing+backup``): a run's ``law``, and
+a law the suite flies under the layer."""
+
 
 def one_step_loss(backup: BackupFilter, n: Sequence[float], cmd: Command,
                   n_next: Sequence[float]) -> float:  # fmt: skip
@@ -137,4 +141,4 @@ def safe_law(
     centers, radii_sum, r_bound = scenario.workspace.chord_geometry()
     k_phi = scenario.control.k_phi
     backup = BackupFilter(centers, radii_sum, r_bound, vehicle, margin, period, k_phi, **options)
-    return SafeLaw(law, backup, f"{law_name(law, scenario.law)}+backup")
+    return SafeLaw(law, backup, law_name(law, scenario.law) + LAYER)

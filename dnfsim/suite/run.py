@@ -38,6 +38,7 @@ from dnfsim.suite.cards import write_cards
 from dnfsim.suite.scoreboard import write_scoreboard
 from fdm_bridge import BridgeError, load_profile
 from nav.law import BUILTIN, check_law_name
+from nav.safe_law import LAYER
 
 DEFAULT_RUNGS = ("envelope", "jsbsim")
 FLOWN_RUNGS = tuple(r for r in RUNGS if r != "kinematic")
@@ -64,10 +65,6 @@ class SuiteRun:
             f"{self.out}: {len(self.batches)} batches, {total} runs ({done} already done); "
             f"{self.errors} errors; {len(self.skipped)} family x aircraft not sized"
         )
-
-
-LAYER = "+backup"
-"""The suffix of a law flown under the safety layer (``dnf-fixedwing+backup``)."""
 
 
 def law_spec(law: str) -> str:
