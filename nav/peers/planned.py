@@ -5,8 +5,11 @@ The plan: OMPL's (Sucan, Moll & Kavraki 2012) RRT* (Karaman & Frazzoli 2011) on
 ``OwenStateSpace`` (Owen, Beard & McLain 2015: the Dubins airplane, turns of a radius and a
 climb-angle limit), from the start pose to a gate on the target's approach line, in a
 world where every obstacle is inflated by the vehicle's minimum turn radius and a margin
-(the boundary shrunk alike). The path then goes straight through the target, a line past
-it and a loiter circle (:func:`nav.peers.path.clearer_loiter`).
+(the boundary shrunk alike); where that world has no path within the iteration budget (an
+obstacle across the target's approach line leaves no room to line up), the next, thinner
+inflation of :attr:`PlannerParams.inflation_turn_radii` is tried, and the plan records the
+inflation it kept. The path then goes straight through the target, a line past it and a
+loiter circle (:func:`nav.peers.path.clearer_loiter`).
 
 * **frames** -- OMPL's position is ``(x, y, -z)`` of NED (altitude up) and its yaw is the
   course: its Dubins curves have ``dp/ds = (cos yaw, sin yaw)``, the same as NED's
@@ -30,6 +33,7 @@ OMPL is optional (``pip install dnfsim[planner]``); without it the law is a one-
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -58,8 +62,13 @@ class PlannerParams:
 
     Attributes
     ----------
-    iterations : RRT*'s iteration budget (the plan's only termination).
-    margin_turn_radii : the margin added to the turn-radius inflation, minimum turn radii.
+    iterations : RRT*'s iteration budget per inflation but the last (the plan's only
+        termination: no wall clock).
+    inflation_turn_radii : the inflations tried in turn, thickest first, minimum turn
+        radii (added to the vehicle radius): the first whose world is clear at the start and
+        the target and has an exact path within its budget is the plan's.
+    last_iterations : RRT*'s budget at the thinnest inflation (its passages are the
+        narrowest: on the suite's clutter, 1000 iterations found paths 300 did not).
     gate_turn_radii : the goal pose's distance behind the target, planning turn radii
         (shortened while it, or the line from it to the target, is not clear).
     range_turn_radii : RRT*'s longest extension, planning turn radii; ``None``: the
@@ -72,7 +81,8 @@ class PlannerParams:
     """
 
     iterations: int = 300
-    margin_turn_radii: float = 0.25
+    inflation_turn_radii: tuple[float, ...] = (1.25, 1.0, 0.75, 0.5, 0.25)
+    last_iterations: int = 1000
     gate_turn_radii: float = 4.0
     range_turn_radii: float | None = None
     shortcuts: int = 200
@@ -85,8 +95,9 @@ class Plan:
     to the target; ``raw_length`` of RRT*'s path, ``length`` after the shortcuts (start to
     gate) and the Dubins-airplane
     ``optimum`` between the same poses without obstacles (units); ``inflation`` (units) the
-    clearance every checked state keeps; ``seconds`` the wall-clock planning time (for
-    reports only)."""
+    clearance every checked state keeps (the first of the schedule that had a path);
+    ``iterations`` RRT*'s budget at the inflation kept, ``tries`` the inflations tried (the last
+    one kept); ``seconds`` the wall-clock planning time over every try (for reports only)."""
 
     poses: np.ndarray
     raw_length: float
@@ -95,6 +106,7 @@ class Plan:
     inflation: float
     turn_radius: float
     iterations: int
+    tries: int
     seed: int
     seconds: float
 
@@ -134,9 +146,14 @@ def _gate(scenario: Scenario, world: Clearance, preferred: float, step: float) -
     return 0.0
 
 
+#: The validity-checking resolution along every motion, minimum turn radii.
+CHECK_STEP_TURN_RADII = 0.125
+
+
 @functools.lru_cache(maxsize=32)
 def plan(scenario: Scenario, fl: Flight, params: PlannerParams = PlannerParams()) -> Plan:
-    """Plan from the scenario's start pose to its gate (see the module docstring).
+    """Plan from the scenario's start pose to its gate (see the module docstring), with the
+    thickest inflation of ``params.inflation_turn_radii`` that has a path.
 
     Memoised per process (the plan is a pure function of its arguments, seeded): a run
     makes the law for its pre-flight check, the twin and the flight, which would plan the
@@ -145,85 +162,107 @@ def plan(scenario: Scenario, fl: Flight, params: PlannerParams = PlannerParams()
     Raises
     ------
     LawError
-        OMPL is not installed, the start or the target is not clear of the inflated
-        obstacles, or no exact path was found within the iteration budget.
+        OMPL is not installed, or no inflation of the schedule has an exact path within
+        the iteration budget (the message gives the thinnest one's reason).
     """
     from nav.law import LawError
 
     try:
-        from ompl import base as ob
-        from ompl import geometric as og
         from ompl import util as ou
     except ImportError:
         raise LawError(f"law planned: needs OMPL, which is not installed: {INSTALL}") from None
+    seed = params.seed if params.seed is not None else derive_seed(scenario.seed, "planner")
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)  # OMPL's info and RRT*'s symmetry warning
+    seconds, reason = 0.0, "no inflation to try (PlannerParams.inflation_turn_radii)"
+    try:
+        schedule = params.inflation_turn_radii
+        for tries, thickness in enumerate(schedule, start=1):
+            world = Clearance(scenario, thickness * fl.turn_radius)
+            budget = params.last_iterations if tries == len(schedule) else params.iterations
+            t0 = time.perf_counter()
+            made = _plan_in(scenario, fl, params, world, seed, budget)
+            seconds += time.perf_counter() - t0
+            if isinstance(made, str):
+                reason = made
+                continue
+            return dataclasses.replace(made, tries=tries, seconds=seconds)
+    finally:
+        ou.setLogLevel(level)
+    raise LawError(f"law planned: {reason}")
+
+
+def _plan_in(
+    scenario: Scenario,
+    fl: Flight,
+    params: PlannerParams,
+    world: Clearance,
+    seed: int,
+    iterations: int,
+) -> Plan | str:
+    """One RRT* plan in ``world`` within ``iterations`` (OMPL's log already quieted), or why
+    there is none."""
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
     radius = PATH_TURN_RADII * fl.turn_radius
-    margin = params.margin_turn_radii * fl.turn_radius
-    world = Clearance(scenario, fl.turn_radius + margin)
-    step = 0.5 * margin  # the validity-checking resolution, units
+    step = CHECK_STEP_TURN_RADII * fl.turn_radius
     tx, ty, tz = scenario.target_ned
     azimuth = scenario.target_azimuth
     sx, sy, sz = scenario.start_ned
     if not world.clear(sx, sy, sz):
-        raise LawError("law planned: the start is within a turn radius and margin "
-                       f"({world.inflation:.3g} units) of an obstacle or the boundary")  # fmt: skip
+        return (f"the start is within {world.inflation:.3g} units (the thinnest inflation) "
+                "of an obstacle or the boundary")  # fmt: skip
     gate = _gate(scenario, world, params.gate_turn_radii * radius, step)
     gx, gy = tx - gate * math.cos(azimuth), ty - gate * math.sin(azimuth)
     if not world.clear(gx, gy, tz):
-        raise LawError("law planned: the target is within a turn radius and margin "
-                       f"({world.inflation:.3g} units) of an obstacle or the boundary")  # fmt: skip
-    seed = params.seed if params.seed is not None else derive_seed(scenario.seed, "planner")
-    level = ou.getLogLevel()
-    ou.setLogLevel(ou.LogLevel.LOG_NONE)  # OMPL's info and RRT*'s symmetry warning
-    try:
-        ou.RNG.setSeed(seed)
-        space = ob.OwenStateSpace(radius, min(fl.max_climb, fl.max_descent))
-        bounds = ob.RealVectorBounds(3)
-        r_ws = scenario.workspace.radius
-        bounds.setLow(-r_ws)
-        bounds.setHigh(r_ws)
-        bounds.setLow(2, min(-sz, -tz) - 2.0 * radius)
-        bounds.setHigh(2, max(-sz, -tz) + 2.0 * radius)
-        space.setBounds(bounds)
-        setup = og.SimpleSetup(space)
-        setup.setStateValidityChecker(lambda s: world.clear(s[0], s[1], -s[2]))
-        info = setup.getSpaceInformation()
-        info.setStateValidityCheckingResolution(step / space.getMaximumExtent())
-        start, goal = space.allocState(), space.allocState()
-        for state, (x, y, z), course in ((start, (sx, sy, sz), scenario.start_attitude[2]),
-                                         (goal, (gx, gy, tz), azimuth)):  # fmt: skip
-            state[0], state[1], state[2] = x, y, -z
-            state.setYaw(wrap_angle(course))  # OMPL's yaw bounds: (-pi, pi]
-        setup.setStartAndGoalStates(start, goal)
-        planner = og.RRTstar(info)
-        reach = params.range_turn_radii
-        planner.setRange(space.getMaximumExtent() if reach is None else reach * radius)
-        setup.setPlanner(planner)
-        count = [0]
+        return (f"the target is within {world.inflation:.3g} units (the thinnest inflation) "
+                "of an obstacle or the boundary")  # fmt: skip
+    ou.RNG.setSeed(seed)
+    space = ob.OwenStateSpace(radius, min(fl.max_climb, fl.max_descent))
+    bounds = ob.RealVectorBounds(3)
+    r_ws = scenario.workspace.radius
+    bounds.setLow(-r_ws)
+    bounds.setHigh(r_ws)
+    bounds.setLow(2, min(-sz, -tz) - 2.0 * radius)
+    bounds.setHigh(2, max(-sz, -tz) + 2.0 * radius)
+    space.setBounds(bounds)
+    setup = og.SimpleSetup(space)
+    setup.setStateValidityChecker(lambda s: world.clear(s[0], s[1], -s[2]))
+    info = setup.getSpaceInformation()
+    info.setStateValidityCheckingResolution(step / space.getMaximumExtent())
+    start, goal = space.allocState(), space.allocState()
+    for state, (x, y, z), course in ((start, (sx, sy, sz), scenario.start_attitude[2]),
+                                     (goal, (gx, gy, tz), azimuth)):  # fmt: skip
+        state[0], state[1], state[2] = x, y, -z
+        state.setYaw(wrap_angle(course))  # OMPL's yaw bounds: (-pi, pi]
+    setup.setStartAndGoalStates(start, goal)
+    planner = og.RRTstar(info)
+    reach = params.range_turn_radii
+    planner.setRange(space.getMaximumExtent() if reach is None else reach * radius)
+    setup.setPlanner(planner)
+    count = [0]
 
-        def done() -> bool:
-            count[0] += 1
-            return count[0] > params.iterations
+    def done() -> bool:
+        count[0] += 1
+        return count[0] > iterations
 
-        t0 = time.perf_counter()
-        setup.solve(ob.PlannerTerminationCondition(done))
-        seconds = time.perf_counter() - t0
-        if not setup.haveExactSolutionPath():
-            raise LawError(f"law planned: no path to the target within {params.iterations} "
-                           "iterations (PlannerParams.iterations)")  # fmt: skip
-        solution = setup.getSolutionPath()
-        raw_length = solution.length()
-        og.PathSimplifier(info).reduceVertices(solution, params.shortcuts, params.shortcuts)
-        length = solution.length()
-        solution.interpolate(max(2, math.ceil(length / (radius / 8.0)) + 1))
-        states = [solution.getState(i) for i in range(solution.getStateCount())]
-        poses = [(st[0], st[1], -st[2], st.getYaw()) for st in states]
-        optimum = space.distance(start, goal)
-    finally:
-        ou.setLogLevel(level)
+    setup.solve(ob.PlannerTerminationCondition(done))
+    if not setup.haveExactSolutionPath():
+        return (f"no path to the target within {iterations} iterations at the thinnest "
+                f"inflation, {world.inflation:.3g} units (PlannerParams)")  # fmt: skip
+    solution = setup.getSolutionPath()
+    raw_length = solution.length()
+    og.PathSimplifier(info).reduceVertices(solution, params.shortcuts, params.shortcuts)
+    length = solution.length()
+    solution.interpolate(max(2, math.ceil(length / (radius / 8.0)) + 1))
+    states = [solution.getState(i) for i in range(solution.getStateCount())]
+    poses = [(st[0], st[1], -st[2], st.getYaw()) for st in states]
     if gate > 0.0:
         poses.append((tx, ty, tz, azimuth))
-    return Plan(np.array(poses, dtype=float), raw_length, length, optimum, world.inflation, radius,
-                params.iterations, seed, seconds)  # fmt: skip
+    return Plan(np.array(poses, dtype=float), raw_length, length, space.distance(start, goal),
+                world.inflation, radius, iterations, 1, seed, 0.0)  # fmt: skip
 
 
 def plan_path(p: Plan, workspace: Workspace) -> Path:

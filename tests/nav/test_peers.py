@@ -228,6 +228,25 @@ def test_planned_path_in_ned(blocked_plan):
     assert turn.max() < 0.2  # one interpolation step of R / 8 turns by 1/16 rad on an arc
 
 
+def test_planner_keeps_the_thickest_inflation_that_has_a_path(approach):
+    """An inflation that leaves the start inside an obstacle has no path: the next, thinner
+    one of the schedule is tried and kept, with its own clearance and budget."""
+    scenario = _blocked(approach)
+    fl = flight_of(None)
+    params = PlannerParams(inflation_turn_radii=(6.0, 1.25), iterations=300, last_iterations=150)
+    p = plan(scenario, fl, params)
+    assert (p.tries, p.iterations) == (2, 150)
+    assert p.inflation == pytest.approx(1.25 * fl.turn_radius)
+    obs, _ = scenario.workspace.clearances(p.poses[:, :3])
+    assert obs.min() >= p.inflation - 1e-2
+
+
+def test_planner_with_no_inflation_left_names_the_thinnest(approach):
+    fl = flight_of(None)
+    with pytest.raises(LawError, match=r"the start is within 51.6 units \(the thinnest"):
+        plan(_blocked(approach), fl, PlannerParams(inflation_turn_radii=(8.0, 6.0)))
+
+
 def test_planner_is_deterministic_for_a_fixed_seed(approach):
     scenario = _blocked(approach)
     fl = flight_of(None)
