@@ -12,6 +12,7 @@ import numpy as np
 
 import nav
 from nav.finish import FinishLine, finish_line
+from nav.monitor import capture_sentence
 
 # --- the straightforward plain-float reference --------------------------------------------
 
@@ -154,6 +155,7 @@ def float_run(scenario: nav.Scenario) -> nav.KinematicResult:
     clear_b = r_bound - math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
     t_, states, commands, clears, clears_b = [], [], [], [], []
     captured = failure = None
+    t_capture, capture_detail = 0.0, ""
     for i in range(n_steps + 1):
         t = i / rate
         cmd = law(n)
@@ -164,9 +166,13 @@ def float_run(scenario: nav.Scenario) -> nav.KinematicResult:
         clears_b.append(clear_b)
         dx, dy, dz = n[0] - tx, n[1] - ty, n[2] - tz
         d2 = dx * dx + dy * dy + dz * dz
-        if captured is None and d2 <= capture2:  # the finish line: first entry, aligned?
-            heading = math.remainder(n[5] - psi_d, tau)
-            captured = "arrived" if finish.aligned(heading, n[4]) else "captured"
+        if captured is None:
+            if d2 <= capture2:  # the finish line: first entry, aligned?
+                heading = math.remainder(n[5] - psi_d, tau)
+                captured = "arrived" if finish.aligned(heading, n[4]) else "captured"
+                t_capture, capture_detail = t, capture_sentence(finish, t, heading, n[4])
+        elif d2 > capture2 or t - t_capture >= finish.fly_past_s - 1e-9:
+            break  # flown past the capture: the one stop rule (nav.monitor)
         if math.sqrt(d2) <= pos_tol and all(
             abs(math.remainder(a, tau)) <= ang_tol for a in (n[3], n[4], n[5] - psi_d)
         ):
@@ -187,7 +193,12 @@ def float_run(scenario: nav.Scenario) -> nav.KinematicResult:
             commands.append(law(n))
             clears.append(clear)
             clears_b.append(clear_b)
-            failure = ("collision", f"obstacles[{hit[0]}]" if hit else "boundary")
+            if hit:
+                failure = ("collision", f"obstacles[{hit[0]}]")
+            else:
+                failure = ("boundary", f"left the world sphere at t = {(i + 1) / rate:.2f} s")
+            if captured is not None:  # the failure names the capture before it
+                failure = (failure[0], f"{failure[1]}, after it had {capture_detail} ({captured})")
             break
     return finished(scenario, finish, failure or (captured or "timeout", ""),
                     t_, states, commands, clears, clears_b)  # fmt: skip
@@ -331,6 +342,7 @@ def numpy_run(scenario: nav.Scenario) -> nav.KinematicResult:
     clear_b = r_bound - np.linalg.norm(n[:3])
     t_, states, commands, clears, clears_b = [], [], [], [], []
     captured = failure = None
+    t_capture, capture_detail = 0.0, ""
     for i in range(n_steps + 1):
         t = i / rate
         cmd = law(n)
@@ -341,8 +353,14 @@ def numpy_run(scenario: nav.Scenario) -> nav.KinematicResult:
         clears_b.append(clear_b)
         d = n[:3] - target
         d2 = d @ d
-        if captured is None and d2 <= capture2:  # the finish line: first entry, aligned?
-            captured = "arrived" if finish.aligned(wrap(n[5] - att_d[2]), n[4]) else "captured"
+        if captured is None:
+            if d2 <= capture2:  # the finish line: first entry, aligned?
+                aligned = finish.aligned(wrap(n[5] - att_d[2]), n[4])
+                captured = "arrived" if aligned else "captured"
+                t_capture = t
+                capture_detail = capture_sentence(finish, t, wrap(n[5] - att_d[2]), n[4])
+        elif d2 > capture2 or t - t_capture >= finish.fly_past_s - 1e-9:
+            break  # flown past the capture: the one stop rule (nav.monitor)
         if np.sqrt(d2) <= pos_tol and np.all(np.abs(wrap(n[3:] - att_d)) <= ang_tol):
             break  # the paper's six-state convergence
         if i == n_steps:
@@ -361,7 +379,12 @@ def numpy_run(scenario: nav.Scenario) -> nav.KinematicResult:
             commands.append(law(n))
             clears.append(clear)
             clears_b.append(clear_b)
-            failure = ("collision", f"obstacles[{hit[0]}]" if hit.size else "boundary")
+            if hit.size:
+                failure = ("collision", f"obstacles[{hit[0]}]")
+            else:
+                failure = ("boundary", f"left the world sphere at t = {(i + 1) / rate:.2f} s")
+            if captured is not None:  # the failure names the capture before it
+                failure = (failure[0], f"{failure[1]}, after it had {capture_detail} ({captured})")
             break
     return finished(scenario, finish, failure or (captured or "timeout", ""),
                     t_, states, commands, clears, clears_b)  # fmt: skip
