@@ -205,3 +205,17 @@ def test_the_guard_holds_near_the_target_with_hysteresis():
     assert law.field_for(np.array(at(in_ - 1.0)[:3])) is law.gate_nf
     assert law.field_for(np.array(at(out + 1.0)[:3])) is law.open_gate_nf
     assert len(law.gate_nf.workspace.obstacles) == len(law.open_gate_nf.workspace.obstacles) + 1
+
+
+@pytest.mark.parametrize("inside", [0.0, 1e-9], ids=["on the edge", "just within"])
+def test_field_for_names_the_field_a_new_law_flies_at_the_guards_entry(inside):
+    """The guard holds *within* D + GUARD_ENTRY R_min: on that sphere a law that holds no
+    guard yet flies the plain V_g, a hair inside the guarded one, and ``field_for`` names
+    the same field as the law flies, on the edge as well."""
+    law = _law()
+    d, r = law.params.gate_distance, law.params.turn_radius
+    n = (0.0, d + GUARD_ENTRY * r - inside, 0.0, 0.0, 0.0, 0.0)  # beside the target
+    law(n)
+    assert law.guarded is (inside > 0.0)
+    flown = law.gate_nf if law.guarded else law.open_gate_nf
+    assert law.field_for(np.array(n[:3])) is flown
