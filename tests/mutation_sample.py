@@ -32,8 +32,9 @@ def sample(spec: str, per: int, seed: int, root: Path = Path("mutants")) -> list
     """``per`` names of ``MODULE[:FUNCTION]`` (all of them when it has fewer)."""
     module, _, function = spec.partition(":")
     names = names_of(module, root)
-    if function:  # a method's mutants are named ...ǁCLASSǁFUNCTION__mutmut_N
-        ends = ("ǁ" + function, "." + function)
+    # a method's mutants are named ...ǁCLASSǁFUNCTION__mutmut_N, a function's x_FUNCTION__...
+    if function:
+        ends = ("ǁ" + function, "." + function, ".x_" + function)
         names = [n for n in names if n.split("__mutmut_")[0].endswith(ends)]
     return sorted(random.Random(f"{spec}#{seed}").sample(names, min(per, len(names))))
 
