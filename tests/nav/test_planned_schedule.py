@@ -2,7 +2,7 @@
 budget of each try, the message of an empty schedule, and OMPL's log quieted while it plans
 and given back after. ``plan`` is memoised (``functools.lru_cache``), and mutmut does not
 mutate a decorated function: these tests were checked against mutants made by hand
-(docs/testing.md, the issue-27 sample)."""
+(docs/testing.md, the 2026-12-24 sample)."""
 
 from __future__ import annotations
 
