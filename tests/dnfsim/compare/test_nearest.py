@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from dnfsim.compare.crosstrack import MAX_PAIRS, Segments, distance_to_path
-from dnfsim.compare.polyline import merge_repeats
+from dnfsim.compare.polyline import MERGE_RTOL, merge_repeats
 
 
 def every_segment(x: np.ndarray, path: np.ndarray) -> np.ndarray:
@@ -134,3 +134,21 @@ def test_nearest_vertex_equals_every_vertex(path, points):
     all_d = np.linalg.norm(points[:, None] - merged[None], axis=2)
     np.testing.assert_allclose(dist, all_d.min(axis=1), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(all_d[np.arange(len(points)), index], dist, rtol=1e-12, atol=1e-12)
+
+
+def test_a_path_at_rest_with_rounding_jitter_is_one_vertex():
+    """A vehicle at rest in floating point moves by ~1e-12 units a sample: the vertices are
+    one (within MERGE_RTOL (1 + max |x|) of arc length), so that a search against the path
+    does not measure 30 000 segments a point; every distance moves by no more than that."""
+    rng = np.random.default_rng(5)
+    rest = np.array([-40.0, 25.0, 3.0]) + np.cumsum(rng.normal(0.0, 1e-12, (30_000, 3)), axis=0)
+    tol = MERGE_RTOL * (1.0 + np.abs(rest).max())
+    merged, first = merge_repeats(rest)
+    assert len(merged) <= 2 and first[0] == 0
+    points = rng.uniform(-60.0, 60.0, (200, 3))
+    dist, _ = distance_to_path(points, rest)
+    exact = np.linalg.norm(points[:, None] - rest[None, ::97], axis=2).min(axis=1)
+    np.testing.assert_allclose(dist, exact, rtol=0.0, atol=tol)
+    # a real motion of steps above the tolerance keeps every vertex
+    moving = np.cumsum(np.full((1000, 3), 1e-6), axis=0)
+    assert len(merge_repeats(moving)[0]) == 1000
