@@ -408,6 +408,26 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("dnfsim: interrupted", file=sys.stderr)
         return 130
+    except Exception as err:
+        if not interrupted(err):
+            raise
+        print("dnfsim: interrupted", file=sys.stderr)
+        return 130
+
+
+def interrupted(err: BaseException) -> bool:
+    """True when ``err`` was raised while a Ctrl-C was being handled: a library's cleanup
+    that fails as the ``KeyboardInterrupt`` passes through it (matplotlib's renderer,
+    interrupted while drawing a figure, raised ``AttributeError: 'RendererAgg' object has
+    no attribute 'draw_path'`` from its ``finally``) is the interruption, not a crash."""
+    seen: set[int] = set()
+    cause: BaseException | None = err
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return True
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return False
 
 
 def console() -> None:
