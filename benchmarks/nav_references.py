@@ -193,15 +193,22 @@ def float_run(scenario: nav.Scenario) -> nav.KinematicResult:
             commands.append(law(n))
             clears.append(clear)
             clears_b.append(clear_b)
-            if hit:
-                failure = ("collision", f"obstacles[{hit[0]}]")
-            else:
-                failure = ("boundary", f"left the world sphere at t = {(i + 1) / rate:.2f} s")
-            if captured is not None:  # the failure names the capture before it
-                failure = (failure[0], f"{failure[1]}, after it had {capture_detail} ({captured})")
+            failure = failed(hit[0] if hit else None, (i + 1) / rate, captured, capture_detail)
             break
     return finished(scenario, finish, failure or (captured or "timeout", ""),
                     t_, states, commands, clears, clears_b)  # fmt: skip
+
+
+def failed(hit: int | None, t: float, captured: str | None, capture_detail: str) -> tuple:
+    """The status and detail of a run that hit obstacle ``hit`` (``None``: left the world)
+    at ``t``, naming the capture before it as :class:`nav.monitor.FinishMonitor` does."""
+    if hit is not None:
+        status, detail = "collision", f"obstacles[{hit}]"
+    else:
+        status, detail = "boundary", f"left the world sphere at t = {t:.2f} s"
+    if captured is not None:
+        detail += f", after it had {capture_detail} ({captured})"
+    return status, detail
 
 
 def finished(scenario: nav.Scenario, finish: FinishLine, status_detail: tuple[str, str], t,
@@ -355,10 +362,9 @@ def numpy_run(scenario: nav.Scenario) -> nav.KinematicResult:
         d2 = d @ d
         if captured is None:
             if d2 <= capture2:  # the finish line: first entry, aligned?
-                aligned = finish.aligned(wrap(n[5] - att_d[2]), n[4])
-                captured = "arrived" if aligned else "captured"
-                t_capture = t
-                capture_detail = capture_sentence(finish, t, wrap(n[5] - att_d[2]), n[4])
+                heading = wrap(n[5] - att_d[2])
+                captured = "arrived" if finish.aligned(heading, n[4]) else "captured"
+                t_capture, capture_detail = t, capture_sentence(finish, t, heading, n[4])
         elif d2 > capture2 or t - t_capture >= finish.fly_past_s - 1e-9:
             break  # flown past the capture: the one stop rule (nav.monitor)
         if np.sqrt(d2) <= pos_tol and np.all(np.abs(wrap(n[3:] - att_d)) <= ang_tol):
@@ -379,12 +385,9 @@ def numpy_run(scenario: nav.Scenario) -> nav.KinematicResult:
             commands.append(law(n))
             clears.append(clear)
             clears_b.append(clear_b)
-            if hit.size:
-                failure = ("collision", f"obstacles[{hit[0]}]")
-            else:
-                failure = ("boundary", f"left the world sphere at t = {(i + 1) / rate:.2f} s")
-            if captured is not None:  # the failure names the capture before it
-                failure = (failure[0], f"{failure[1]}, after it had {capture_detail} ({captured})")
+            failure = failed(
+                int(hit[0]) if hit.size else None, (i + 1) / rate, captured, capture_detail
+            )
             break
     return finished(scenario, finish, failure or (captured or "timeout", ""),
                     t_, states, commands, clears, clears_b)  # fmt: skip
