@@ -173,6 +173,7 @@ def run_case(
             decimation=log_every,
             live=live,
             twins=plan.twins(),
+            models=plan.models(),
         ) as rl:
             summary: dict | None = None
             try:
@@ -291,13 +292,15 @@ class _Plan:
             }
         return params | {"setup": self.setup.as_dict()}
 
+    def models(self) -> tuple[str, ...]:
+        """The models the run logs, in the order it runs them."""
+        drift = ("kinematic-drift",) if self.kinds and self.wind_units is not None else ()
+        return ("kinematic", *drift, *self.kinds)
+
     def twins(self) -> tuple[str, ...]:
         """The models run ahead of the run's own (its last rung): drawn as ghosts, streamed
         on the run's clock by a live view."""
-        if not self.kinds:
-            return ()
-        drift = ("kinematic-drift",) if self.wind_units is not None else ()
-        return ("kinematic", *drift, *self.kinds[:-1])
+        return self.models()[:-1] if self.kinds else ()
 
     def _kinematic(self, run_log: Log | None, model: str, wind) -> nav.KinematicResult:
         observer = None if run_log is None else run_log.kinematic_observer(model)

@@ -44,6 +44,28 @@ def _thinned(points: array, limit: int) -> list[tuple[float, float, float]]:
     return [tuple(p) for p in keep.tolist()]
 
 
+ChannelArgs = tuple[str, str, bytes]
+"""``(topic, schema name, JSON schema)``: the arguments of
+:meth:`~dnfsim.log.writer.RunLog.channel`."""
+TF_CHANNEL: ChannelArgs = ("/tf", fx.FRAME_TRANSFORM, fx.schema_bytes(fx.FRAME_TRANSFORM))
+
+
+def sample_channels(spec: ch.ModelSpec) -> list[ChannelArgs]:
+    """The channels of ``spec``'s sample rows, in the order of their messages."""
+    return [(c.topic, c.schema_name, c.schema_bytes()) for c in spec.channels]
+
+
+def location_channel(spec: ch.ModelSpec) -> ChannelArgs:
+    """``/<model>/location``, the ``foxglove.LocationFix`` of a model with a geodetic pose."""
+    return (f"/{spec.name}/location", fx.LOCATION_FIX, fx.schema_bytes(fx.LOCATION_FIX))
+
+
+def model_channels(spec: ch.ModelSpec) -> list[ChannelArgs]:
+    """Every channel a :class:`ModelStream` of ``spec`` writes."""
+    fix = [location_channel(spec)] if spec.pose.geodetic else []
+    return [*sample_channels(spec), TF_CHANNEL, *fix]
+
+
 class ModelStream:
     """The samples of one model going into a :class:`~dnfsim.log.writer.RunLog` (made by
     :meth:`~dnfsim.log.writer.RunLog.stream`)."""
@@ -52,17 +74,13 @@ class ModelStream:
         self._log = log
         self.spec = spec
         self._scale = position_scale
-        channels = [log.channel(c.topic, c.schema_name, c.schema_bytes()) for c in spec.channels]
+        channels = [log.channel(*c) for c in sample_channels(spec)]
         # foxglove.Channel.base.log(bytes, log_time) is the SDK's native log call that
         # foxglove.Channel.log wraps (type checks, keywords): 1.7 instead of 2.2 us a message
         # (benchmarks/bench_mcap.py), and a sample writes five or six messages
         self._logs = [c.base.log for c in channels]
-        self._tf = log.channel("/tf", fx.FRAME_TRANSFORM, fx.schema_bytes(fx.FRAME_TRANSFORM))
-        self._fix = (
-            log.channel(f"/{spec.name}/location", fx.LOCATION_FIX, fx.schema_bytes(fx.LOCATION_FIX))
-            if spec.pose.geodetic
-            else None
-        )
+        self._tf = log.channel(*TF_CHANNEL)
+        self._fix = log.channel(*location_channel(spec)) if spec.pose.geodetic else None
         self._log_tf = self._tf.base.log
         self._log_fix = None if self._fix is None else self._fix.base.log
         self._channels = channels

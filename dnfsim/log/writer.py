@@ -65,7 +65,7 @@ from dnfsim.log import foxglove as fx
 from dnfsim.log import live as lv
 from dnfsim.log.base import LogBase, default_twins
 from dnfsim.log.metadata import start_records
-from dnfsim.log.stream import ModelStream, json_bytes
+from dnfsim.log.stream import TF_CHANNEL, ChannelArgs, ModelStream, json_bytes, model_channels
 from nav.simulate import Observer
 
 _CODECS = {"zstd": MCAPCompression.Zstd, "lz4": MCAPCompression.Lz4, "none": None}
@@ -111,6 +111,28 @@ that keeps a flight's log under 0.9 MB per simulated minute without costing 2-3x
 lz4 is faster but 1.7x the size, no compression 3.5x."""
 
 
+def log_channels(models: Iterable[str]) -> list[ChannelArgs]:
+    """The channels a run of ``models`` writes: ``/scene``, ``/tf``, ``/events`` and each
+    model's (:func:`dnfsim.log.stream.model_channels`), without repeats.
+
+    :class:`RunLog` makes them before its live server starts. A channel made while a client
+    is connected is advertised to it by foxglove-sdk (0.30) before the server records the
+    channel as advertised to that client: a client that subscribes at once (as Foxglove
+    does) can be refused ("attempted to subscribe to unknown channel") and never get the
+    channel's messages; a live test saw it once in about ten runs."""
+    scene = ("/scene", fx.SCENE_UPDATE, fx.schema_bytes(fx.SCENE_UPDATE))
+    events = ("/events", fx.LOG, fx.schema_bytes(fx.LOG))
+    channels: dict[str, ChannelArgs] = {}
+    for args in [
+        scene,
+        TF_CHANNEL,
+        events,
+        *(c for m in models for c in model_channels(ch.MODELS[m])),
+    ]:
+        channels.setdefault(args[0], args)
+    return list(channels.values())
+
+
 class RunLog(LogBase):
     """One MCAP log of one run (a context manager).
 
@@ -127,6 +149,10 @@ class RunLog(LogBase):
     compression : the chunks' compression (default :data:`COMPRESSION`).
     twins : models simulated ahead beside the run's own (drawn as ghosts; a live view
         streams them on the run's clock); default :func:`~dnfsim.log.base.default_twins`.
+    models : the models the run will log (keys of :data:`dnfsim.log.channels.MODELS`):
+        their channels are made at the start, with ``/scene``, ``/tf`` and ``/events``
+        (:func:`log_channels`), so that a live view advertises all of them when a client
+        connects; a model not named gets its channels when its first sample comes.
     live : also serve every message to Foxglove over WebSocket
         (:func:`dnfsim.log.live.start_server`; :attr:`server`). Raises
         :class:`~dnfsim.log.live.LiveError` if the server cannot listen.
@@ -145,6 +171,7 @@ class RunLog(LogBase):
         flush_period_s: float = 1.0,
         compression: Compression = COMPRESSION,
         twins: Iterable[str] | None = None,
+        models: Iterable[str] = (),
         live: lv.LiveOptions | None = None,
     ):
         if decimation < 1:
@@ -161,6 +188,9 @@ class RunLog(LogBase):
         self.twins = tuple(default_twins(aircraft_profile) if twins is None else twins)
         self.latest_ns = self.start_time_ns  # the latest log time written
         self._context = foxglove.Context()  # one per file: its channels go to this file only
+        self._channels: dict[str, foxglove.Channel] = {}
+        for args in log_channels(models):
+            self.channel(*args)
         self.server, self.subscriptions = (
             lv.start_server(self._context, live) if live is not None else (None, None)
         )
@@ -174,7 +204,6 @@ class RunLog(LogBase):
         except BaseException:
             self.stop_server()
             raise
-        self._channels: dict[str, foxglove.Channel] = {}
         self._streams: dict[str, ModelStream] = {}
         self._events: list[bytes] | None = [] if self.server is not None else None
         self.closed = False

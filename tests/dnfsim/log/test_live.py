@@ -26,8 +26,10 @@ import pytest
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
+import nav
 from dnfsim.log import live as lv
 from dnfsim.log.reader import LogError, load_channels, load_run
+from dnfsim.log.writer import RunLog, log_channels
 from tests.conftest import ROOT, SCENARIOS
 
 WAIT_S = 120.0  # upper bound of every wait below (a loaded machine); the runs take seconds
@@ -98,6 +100,9 @@ class Client:
                 continue
             if isinstance(frame, str):
                 msg = json.loads(frame)
+                # a subscription the server refuses (level 2: error) would leave its topic
+                # silent and the wait running out: fail with the server's reason instead
+                assert msg["op"] != "status" or msg["level"] < 2, msg["message"]
                 if msg["op"] == "advertise":
                     subs = []
                     for channel in msg["channels"]:
@@ -269,6 +274,22 @@ def test_sigkill_of_a_live_run_leaves_a_readable_log_and_no_server(tmp_path):
     assert not run.complete
     assert run.results["jsbsim"].status == "incomplete"
     assert run.results["jsbsim"].t[-1] >= seen
+
+
+def test_every_channel_of_the_run_is_advertised_when_a_client_connects(tmp_path):
+    # channels made while a client is connected can be refused to its subscription
+    # (dnfsim.log.writer.log_channels): the log makes them all before the server starts
+    scenario = nav.load_scenario(SCENARIOS / "paper.toml")
+    models = ("kinematic", "jsbsim")
+    with RunLog(tmp_path / "run.mcap", scenario, models=models,
+                live=lv.LiveOptions(port=0, speed=0)) as log:  # fmt: skip
+        with Client(lv.url("127.0.0.1", log.server.port)) as client:
+            expected = {c[0] for c in log_channels(models)}
+            client.receive_until(lambda c: expected <= c.advertised, seconds=10.0)
+        assert {"/jsbsim/state", "/jsbsim/location", "/kinematic/clearance"} <= expected
+        log.close()
+    # the file has only the channels that got messages, as without the channels made first
+    assert set(load_channels(tmp_path / "run.mcap")) == {"/scene", "/tf"}
 
 
 def test_port_in_use_is_one_line_error(tmp_path):
