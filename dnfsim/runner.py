@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 import nav
-from dnfsim import outputs
+from dnfsim import interrupt, outputs
 from dnfsim.compare import closed_loop_summary
 from dnfsim.compare.feasibility import feasibility_warning, reference_feasibility
 from dnfsim.compare.optimality import with_optimality
@@ -189,12 +189,13 @@ def run_case(
     write_json(out / "summary.json", summary)
     written.append(write_json(out / TRACK, results.tracks(), indent=False))
     if figures:
-        from dnfsim.plots.data import release_memory
+        with interrupt.held():  # matplotlib's code cannot take a Ctrl-C at any bytecode
+            from dnfsim.plots.data import release_memory
 
-        drawing = _Drawing.of(results, summary)
-        del results  # the full runs: the figures draw decimated copies
-        release_memory()
-        written += drawing.draw(out)
+            drawing = _Drawing.of(results, summary)
+            del results  # the full runs: the figures draw decimated copies
+            release_memory()
+            written += drawing.draw(out)
     outputs.record(out, written)
     return summary
 

@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 import nav
+from dnfsim import interrupt
 from dnfsim.plots.data import (
     DEFAULT_STYLE,
     Ending,
@@ -217,4 +218,5 @@ def save(fig: Figure, path: Path, style: Style = DEFAULT_STYLE) -> Path:
     fig.savefig(path, dpi=style.dpi)
     fig.clear()
     release_memory()
+    interrupt.checkpoint()  # a Ctrl-C held while the figure was drawn (dnfsim.interrupt)
     return path

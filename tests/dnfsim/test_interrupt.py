@@ -1,0 +1,54 @@
+"""Ctrl-C held back to checkpoints (:mod:`dnfsim.interrupt`): recorded inside the block,
+raised at a checkpoint or at the block's end, never inside; Python's handler back after."""
+
+from __future__ import annotations
+
+import signal
+import threading
+
+import pytest
+
+from dnfsim import interrupt
+
+
+def test_a_ctrl_c_waits_for_the_checkpoint():
+    reached = []
+    with pytest.raises(KeyboardInterrupt), interrupt.held():
+        signal.raise_signal(signal.SIGINT)  # as a terminal's Ctrl-C: Python runs the handler
+        reached.append("after the signal")  # ... at once, and it only records the request
+        interrupt.checkpoint()
+        reached.append("after the checkpoint")
+    assert reached == ["after the signal"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_a_ctrl_c_no_checkpoint_took_is_raised_at_the_end_of_the_block():
+    with pytest.raises(KeyboardInterrupt), interrupt.held():
+        signal.raise_signal(signal.SIGINT)
+    interrupt.checkpoint()  # outside a block: nothing to raise
+
+
+def test_without_a_ctrl_c_nothing_is_raised_and_nothing_stays_recorded():
+    with interrupt.held():
+        interrupt.checkpoint()
+    with pytest.raises(KeyboardInterrupt):  # Python's own handler again: raised at once
+        signal.raise_signal(signal.SIGINT)
+
+
+def test_another_handler_or_thread_is_left_alone():
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # e.g. a batch worker
+    try:
+        with interrupt.held():
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    seen = []
+
+    def worker() -> None:
+        with interrupt.held():  # signal handlers belong to the main thread
+            seen.append(signal.getsignal(signal.SIGINT))
+
+    thread = threading.Thread(target=worker)
+    thread.start()
+    thread.join()
+    assert seen == [signal.default_int_handler]
