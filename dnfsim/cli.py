@@ -26,7 +26,7 @@ try:
         from pathlib import Path
 
         import nav
-        from dnfsim import __version__, commands
+        from dnfsim import __version__, commands, interrupt
         from dnfsim.log import live
         from fdm_bridge import JSBSIM_VERSION, list_profiles
         from fdm_bridge.profile_types import AUTOPILOT_KINDS
@@ -409,25 +409,10 @@ def main(argv: list[str] | None = None) -> int:
         print("dnfsim: interrupted", file=sys.stderr)
         return 130
     except Exception as err:
-        if not interrupted(err):
+        if not interrupt.interrupted(err):
             raise
         print("dnfsim: interrupted", file=sys.stderr)
         return 130
-
-
-def interrupted(err: BaseException) -> bool:
-    """True when ``err`` was raised while a Ctrl-C was being handled: a library's cleanup
-    that fails as the ``KeyboardInterrupt`` passes through it (matplotlib's renderer,
-    interrupted while drawing a figure, raised ``AttributeError: 'RendererAgg' object has
-    no attribute 'draw_path'`` from its ``finally``) is the interruption, not a crash."""
-    seen: set[int] = set()
-    cause: BaseException | None = err
-    while cause is not None and id(cause) not in seen:
-        if isinstance(cause, KeyboardInterrupt):
-            return True
-        seen.add(id(cause))
-        cause = cause.__cause__ or cause.__context__
-    return False
 
 
 def console() -> None:

@@ -180,8 +180,9 @@ def run_case(
                 results = plan.run(rl)
                 summary = results.summary()
                 rl.finish(summary)
-            except KeyboardInterrupt:  # Ctrl-C: summary.json as the log has it, then exit 130
-                _write_interrupted(out, rl, written, summary)
+            except BaseException as err:  # Ctrl-C: summary.json as the log has it, exit 130
+                if interrupt.interrupted(err):
+                    _write_interrupted(out, rl, written, summary)
                 raise
     else:
         results = plan.run(None)

@@ -11,6 +11,8 @@ from collections.abc import Iterator
 from types import TracebackType
 from typing import Any
 
+from dnfsim.interrupt import interrupted
+
 
 def default_twins(aircraft_profile: str | None) -> tuple[str, ...]:
     """The twins of a run: the kinematic model beside a flight (a run with an aircraft
@@ -76,7 +78,7 @@ class LogBase:
     ) -> None:
         if exc_type is None:
             self.close("incomplete")
-        elif issubclass(exc_type, KeyboardInterrupt):
+        elif exc is not None and interrupted(exc):  # a Ctrl-C (or an error raised by it)
             self.close("interrupted")
         else:
             self.close("error")

@@ -6,7 +6,7 @@ import sys
 import orjson
 import pytest
 
-from dnfsim.cli import interrupted, main
+from dnfsim.cli import main
 from tests.conftest import ROOT, SCENARIOS
 
 pytestmark = pytest.mark.jsbsim  # flies JSBSim (`make test-fast` leaves it out)
@@ -137,27 +137,3 @@ def test_set_overrides_a_scenario_key(tmp_path):
 def test_a_run_too_long_to_hold_in_memory_is_refused():
     p = dnfsim("kinematic", SCENARIOS / "paper.toml", "--set", "simulation.duration=90000")
     assert p.returncode == 2 and "simulation.duration" in p.stderr and "samples" in p.stderr
-
-
-def test_an_error_raised_while_ctrl_c_unwinds_is_the_interruption():
-    """A library's cleanup that fails as the KeyboardInterrupt passes through it (seen once:
-    matplotlib's renderer interrupted while drawing) ends the run as interrupted (130, no
-    traceback); an error with no Ctrl-C behind it is still one."""
-
-    def cleanup_fails_during_ctrl_c() -> None:
-        try:
-            raise KeyboardInterrupt
-        finally:
-            raise AttributeError("'RendererAgg' object has no attribute 'draw_path'")
-
-    with pytest.raises(AttributeError) as during:
-        cleanup_fails_during_ctrl_c()
-    assert interrupted(during.value)
-    try:
-        try:
-            raise KeyboardInterrupt
-        except KeyboardInterrupt as ctrl_c:
-            raise RuntimeError("wrapped") from ctrl_c
-    except RuntimeError as wrapped:
-        assert interrupted(wrapped)
-    assert not interrupted(AttributeError("a plain bug"))

@@ -9,6 +9,7 @@ import threading
 import pytest
 
 from dnfsim import interrupt
+from dnfsim.interrupt import interrupted
 
 
 def test_a_ctrl_c_waits_for_the_checkpoint():
@@ -52,3 +53,28 @@ def test_another_handler_or_thread_is_left_alone():
     thread.start()
     thread.join()
     assert seen == [signal.default_int_handler]
+
+
+def test_an_error_raised_while_ctrl_c_unwinds_is_the_interruption():
+    """A library's cleanup that fails as the KeyboardInterrupt passes through it (seen once:
+    matplotlib's renderer interrupted while drawing) ends the run as interrupted (130, no
+    traceback); an error with no Ctrl-C behind it is still one."""
+
+    def cleanup_fails_during_ctrl_c() -> None:
+        try:
+            raise KeyboardInterrupt
+        finally:
+            raise AttributeError("'RendererAgg' object has no attribute 'draw_path'")
+
+    with pytest.raises(AttributeError) as during:
+        cleanup_fails_during_ctrl_c()
+    assert interrupted(during.value)
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ctrl_c:
+            raise RuntimeError("wrapped") from ctrl_c
+    except RuntimeError as wrapped:
+        assert interrupted(wrapped)
+    assert not interrupted(AttributeError("a plain bug"))
+    assert interrupted(KeyboardInterrupt())
