@@ -316,10 +316,14 @@ class BackgroundRunLog(LogBase):
         view, the child keeps serving (:func:`dnfsim.log.live.serve_until_interrupted`)."""
         if self.closed:
             return
-        self._stop(("finish", dict(summary)), paced=self._clock is not None)
         if self.url is not None:
-            lv.linger(self.url, self._end_child)
-        else:
+            # registered before the child is asked to finish: once it has, it serves on until
+            # the pipe closes, and a Ctrl-C landing between its answer and this call left the
+            # pipe open and the run's exit waiting for the child forever (1 run in 200 here)
+            with self.atomic():
+                lv.linger(self.url, self._end_child)
+        self._stop(("finish", dict(summary)), paced=self._clock is not None)
+        if self.url is None:
             self._end_child(wait=False)
 
     def close(self, status: str = "interrupted") -> dict[str, Any] | None:
