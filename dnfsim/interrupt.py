@@ -58,7 +58,6 @@ def held() -> Iterator[None]:
 def checkpoint() -> None:
     """Raise the Ctrl-C a :func:`held` block has recorded, if any (a no-op outside one)."""
     if _requested and _requested[-1]:
-        _requested[-1] = False
         raise KeyboardInterrupt
 
 

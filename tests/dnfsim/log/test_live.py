@@ -88,6 +88,7 @@ class Client:
         self.topics: dict[int, str] = {}  # subscription id -> topic
         self.messages: list[tuple[str, int, bytes]] = []
         self.counts: collections.Counter[str] = collections.Counter()  # messages per topic
+        self.first_advertised: set[str] | None = None  # the topics of the first advertisement
 
     def receive_until(self, done, seconds: float = WAIT_S) -> None:
         """Receive until ``done(self)``; fails after ``seconds``."""
@@ -104,6 +105,8 @@ class Client:
                 # silent and the wait running out: fail with the server's reason instead
                 assert msg["op"] != "status" or msg["level"] < 2, msg["message"]
                 if msg["op"] == "advertise":
+                    if self.first_advertised is None:
+                        self.first_advertised = {c["topic"] for c in msg["channels"]}
                     subs = []
                     for channel in msg["channels"]:
                         sid = len(self.topics) + 1
@@ -162,6 +165,9 @@ def test_live_run_streams_the_flight_and_its_twin_and_ctrl_c_finishes_the_file(t
     expected = {"/kinematic/state", "/scene", "/tf", *(f"/jsbsim/{name}" for name in (
         "state", "command", "reference", "clearance", "location"))}  # fmt: skip
     assert expected <= client.advertised
+    # every channel of the run was there when the client connected (made before the flight:
+    # dnfsim.log.writer.log_channels), the twin's and the flight's alike
+    assert expected | {"/events", "/jsbsim/sensed"} <= client.first_advertised
     # the twin, simulated before the flight, streams in step with it: its samples do not
     # all come first
     order = [t for t, _, _ in client.messages if t in ("/kinematic/state", "/jsbsim/state")]
