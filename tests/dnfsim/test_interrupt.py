@@ -5,11 +5,14 @@ from __future__ import annotations
 
 import signal
 import threading
+from pathlib import Path
 
 import pytest
 
+import nav
 from dnfsim import interrupt
 from dnfsim.interrupt import interrupted
+from tests.conftest import SCENARIOS
 
 
 def test_a_ctrl_c_waits_for_the_checkpoint():
@@ -78,3 +81,28 @@ def test_an_error_raised_while_ctrl_c_unwinds_is_the_interruption():
         assert interrupted(wrapped)
     assert not interrupted(AttributeError("a plain bug"))
     assert interrupted(KeyboardInterrupt())
+
+
+def test_a_ctrl_c_during_a_runs_figures_lets_the_figure_being_drawn_finish(tmp_path, monkeypatch):
+    """The run's figures are drawn with Ctrl-C held (dnfsim.runner.run_case): a Ctrl-C
+    pressed inside matplotlib's savefig ends the run after that figure is written, never
+    inside matplotlib, and no further figure is started."""
+    from matplotlib.figure import Figure
+
+    from dnfsim.runner import run_case
+
+    saved: list[str] = []
+    savefig = Figure.savefig
+
+    def pressed_while_saving(self, path, *args, **kwargs):
+        if not saved:
+            signal.raise_signal(signal.SIGINT)  # Python runs the handler at once: here
+        savefig(self, path, *args, **kwargs)
+        saved.append(Path(path).name)
+
+    monkeypatch.setattr(Figure, "savefig", pressed_while_saving)
+    scenario = nav.load_scenario(SCENARIOS / "paper.toml")
+    with pytest.raises(KeyboardInterrupt):
+        run_case(scenario, "kinematic", tmp_path, log=False, figures=True)
+    assert len(saved) == 1 and (tmp_path / saved[0]).stat().st_size > 0
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
