@@ -39,6 +39,12 @@ instrumented ``fly()`` calls give the per-call breakdown (law / translate / raw_
 each part's fastest of :data:`BREAKDOWN_ROUNDS`; JSBSim's steps timed inside ``run``) and
 the loop's Python per guidance sample beside the law (target <= 20 us).
 
+The same rounds fly the three closed-loop figures once more with ``dnf-fixedwing``
+(:data:`FIXEDWING`, built for the aircraft's envelope, its construction inside the timing as
+in a run), on the same scenarios: ``fixedwing_ratio``, ``fixedwing_ratio_logged`` (the log
+writer's first start included, target >= 0.5) and ``fixedwing_ratio_real_air`` (target >=
+0.55), each the law's simulated seconds per wall second over the stock model's.
+
 Then (unless ``--no-memory``) the peak resident memory of a long flight, as a user runs it:
 ``dnfsim run scenarios/paper.toml --aircraft c172p --set flight.duration=7200 --set
 flight.capture_radius=0.01`` in a subprocess (figures included), the largest resident set of
@@ -72,9 +78,10 @@ from closed_loop_breakdown import (
 import fdm_bridge.flight as flight
 from dnfsim.log.proc import open_log
 from fdm_bridge import Aircraft, InitialCondition, load_profile
-from fdm_bridge.setup import Setup
+from fdm_bridge.setup import Setup, vehicle_limits
 from fdm_bridge.trim import trim_start
 from nav import load_scenario
+from nav.law import make_law
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper.toml"
 SIM_S = 120.0
@@ -88,6 +95,8 @@ PROBE_SIM_S = 10.0
 MEMORY_RUN = ["run", "scenarios/paper.toml", "--aircraft", "c172p", "--set",
               "flight.duration=7200", "--set", "flight.capture_radius=0.01"]  # fmt: skip
 MEMORY_TARGET_MB = 120
+FIXEDWING = "dnf-fixedwing"
+FIXEDWING_LOGGED_TARGET = 0.5
 FALLBACK = {"start": {"position": [-120.0, 0.0, 0.0], "attitude": [0.0, 0.0, 0.0]}}
 
 
@@ -102,6 +111,12 @@ def scenario_for(profile) -> tuple:
         return paper, "paper.toml", paper_status
     fallback = paper.with_overrides(**FALLBACK)
     return fallback, "paper.toml, level start at [-120, 0, 0] on the target axis", paper_status
+
+
+def fixedwing(scenario, profile):
+    """A fresh ``dnf-fixedwing`` for the aircraft (the law keeps its modes between calls)."""
+    vehicle = vehicle_limits(profile, Setup.of(scenario, profile).metres_per_unit)
+    return make_law(FIXEDWING, scenario, vehicle)
 
 
 REAL_AIR = {
@@ -168,10 +183,14 @@ def children_cpu_s() -> float:
 LOGGED_PARTS = ("logged", "log_open", "log_fly", "log_finish", "logged_cpu", "writer_cpu")
 
 
-def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> tuple[float, ...]:
+def timed_logged_fly(
+    scenario, profile, aircraft: Aircraft, path: Path, law_of=None
+) -> tuple[float, ...]:
     """Wall times of fly() streaming to run.mcap exactly as ``dnfsim run`` does:
     (total, opening the log, the flight, summary and finishing the file), then the CPU
-    times of the run's process and of the log writer process over the whole."""
+    times of the run's process and of the log writer process over the whole. ``law_of``:
+    the law flown, made from (scenario, profile) inside the timing (default: the
+    scenario's, as fly() makes it)."""
     mpu = Setup.of(scenario, profile).metres_per_unit
     params = {"aircraft": profile.name, "metres_per_unit": mpu}
     text = Path(profile.source).read_text()
@@ -179,7 +198,9 @@ def timed_logged_fly(scenario, profile, aircraft: Aircraft, path: Path) -> tuple
     t0 = time.perf_counter()
     with open_log(path, scenario, parameters=params, aircraft_profile=text) as log:
         t1 = time.perf_counter()
-        flown = flight.fly(scenario, profile, observer=log.flight_observer(mpu), aircraft=aircraft)
+        law = None if law_of is None else law_of(scenario, profile)
+        observer = log.flight_observer(mpu)
+        flown = flight.fly(scenario, profile, observer=observer, aircraft=aircraft, law=law)
         t2 = time.perf_counter()
         log.end("jsbsim", flown.status, flown.detail)
         log.finish(flown.summary())
@@ -240,6 +261,11 @@ def bench(name: str, first_logged: dict) -> dict:
         air_result = flight.fly(air, profile, aircraft=aircraft)
         air_sim_s = float(air_result.t[-1])
         air_steps = round(air_sim_s / DT_S)
+        fw_sim_s = float(flight.fly(scenario, profile, aircraft=aircraft,
+                                    law=fixedwing(scenario, profile)).t[-1])  # fmt: skip
+        fw_air_sim_s = float(flight.fly(air, profile, aircraft=aircraft,
+                                        law=fixedwing(air, profile)).t[-1])  # fmt: skip
+        fw_log_path = log_path.with_name("bench-fixedwing.mcap")
         times: dict[str, list[float]] = defaultdict(list)
         for _ in range(REPEATS):  # interleaved: a load spike hits all sides alike
             fdm = stock_fdm(profile, initial)
@@ -268,6 +294,14 @@ def bench(name: str, first_logged: dict) -> dict:
             times["fly_air"].append(time.perf_counter() - t0)
             if flown.t[-1] != air_sim_s:
                 raise RuntimeError(f"{name}: fly() in real air is not deterministic")
+            for key, sc, sim in (("fly_fw", scenario, fw_sim_s), ("fly_air_fw", air, fw_air_sim_s)):
+                t0 = time.perf_counter()
+                flown = flight.fly(sc, profile, aircraft=aircraft, law=fixedwing(sc, profile))
+                times[key].append(time.perf_counter() - t0)
+                if flown.t[-1] != sim:
+                    raise RuntimeError(f"{name}: fly() with {FIXEDWING} is not deterministic")
+            logged_fw = timed_logged_fly(scenario, profile, aircraft, fw_log_path, fixedwing)
+            times["logged_fw"].append(logged_fw[0])
         log_bytes = log_path.stat().st_size
         bd = breakdown(scenario, profile, aircraft, guidance_samples)
 
@@ -342,6 +376,30 @@ def bench(name: str, first_logged: dict) -> dict:
         "run_python_overhead_s": bd["python_around_run_s"],
         "loop_python_us_per_sample": bd["loop_python_us"],
         "loop_python_pass": bd["loop_python_us"] <= LOOP_PYTHON_TARGET_US,
+        **fixedwing_figures(
+            med, rate["stock"], first_start_s, fw_sim_s, fw_air_sim_s, air_sim_s / stock_air
+        ),
+    }
+
+
+def fixedwing_figures(med: dict, stock_rate: float, first_start_s: float, sim_s: float,
+                      air_sim_s: float, stock_air_rate: float) -> dict:  # fmt: skip
+    """The closed-loop figures of ``dnf-fixedwing``: its real-time factors over the stock
+    model's (``stock_rate``, ``stock_air_rate``: simulated s per wall s), from the medians
+    ``med`` of its rounds; ``sim_s`` and ``air_sim_s``: how long its flights last."""
+    fly, logged = sim_s / med["fly_fw"], sim_s / (med["logged_fw"] + first_start_s)
+    air = air_sim_s / med["fly_air_fw"]
+    return {
+        "fixedwing_sim_s": sim_s,
+        "fixedwing_fly_s": med["fly_fw"],
+        "fixedwing_logged_s": med["logged_fw"] + first_start_s,
+        "fixedwing_real_air_sim_s": air_sim_s,
+        "fixedwing_fly_real_air_s": med["fly_air_fw"],
+        "fixedwing_ratio": fly / stock_rate,
+        "fixedwing_ratio_logged": logged / stock_rate,
+        "fixedwing_ratio_logged_pass": logged / stock_rate >= FIXEDWING_LOGGED_TARGET,
+        "fixedwing_ratio_real_air": air / stock_air_rate,
+        "fixedwing_ratio_real_air_pass": air / stock_air_rate >= REAL_AIR_TARGET,
     }
 
 
@@ -422,6 +480,15 @@ def report(r: dict) -> None:
         f"  the loop's Python beside the law: {r['loop_python_us_per_sample']:.1f} us per guidance "
         f"sample [{ok_py}: target <= {LOOP_PYTHON_TARGET_US:g}] ({' + '.join(BESIDE_THE_LAW)} "
         "+ other + the Python around JSBSim's steps)"
+    )
+    ok_fw = "PASS" if r["fixedwing_ratio_logged_pass"] else "FAIL"
+    ok_fw_air = "PASS" if r["fixedwing_ratio_real_air_pass"] else "FAIL"
+    print(
+        f"  {FIXEDWING} (same rounds, {r['fixedwing_sim_s']:.2f} sim-s; in real air "
+        f"{r['fixedwing_real_air_sim_s']:.2f}): fly()/stock {r['fixedwing_ratio']:.3f}, "
+        f"(fly + log)/stock {r['fixedwing_ratio_logged']:.3f} [{ok_fw}: target >= "
+        f"{FIXEDWING_LOGGED_TARGET}], real air {r['fixedwing_ratio_real_air']:.3f} "
+        f"[{ok_fw_air}: target >= {REAL_AIR_TARGET}]"
     )
 
 
