@@ -41,10 +41,12 @@ def c172p():
 
 @pytest.fixture(scope="module")
 def identified(c172p, tmp_path_factory):
-    import os
-
-    os.environ["DNFSIM_CACHE_DIR"] = str(tmp_path_factory.mktemp("cache"))
-    return identify(c172p, use_cache=False)
+    """The c172p identified afresh, into a cache of this module's own that its ladder runs
+    read (the environment is restored after the module: the tests after it on the same
+    worker use the cache they would have used)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("DNFSIM_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+        yield identify(c172p, use_cache=False)
 
 
 def _ref(gamma=0.0, bank=0.0, airspeed=50.0, rate=0.0):
