@@ -300,10 +300,11 @@ class RunLog(LogBase):
                     events.log(data, log_time=ns)
 
     def stop_server(self) -> None:
-        """Stop the live server, if any (the file is not affected)."""
-        if self.server is not None:
-            self.server.stop()
-            self.server = None
+        """Stop the live server, if any (the file is not affected); a second call, while the
+        first still waits for the server, does nothing."""
+        server, self.server = self.server, None
+        if server is not None:
+            server.stop()
 
     # --- models ----------------------------------------------------------------------
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import pickle
 import signal
+import threading
 import time
 import traceback
 from collections.abc import Iterator
@@ -49,7 +50,7 @@ def serve(conn, parent_end, path: Path, scenario: nav.Scenario, kwargs: dict, li
         try:
             _Writer(conn, log, live).run()
         finally:
-            log.stop_server()  # a close frame to every client
+            _stop_server(log)  # a close frame to every client
     except (BrokenPipeError, ConnectionResetError):  # the parent gave up on the child first
         pass
     except BaseException:
@@ -57,6 +58,21 @@ def serve(conn, parent_end, path: Path, scenario: nav.Scenario, kwargs: dict, li
         code = 1
     finally:
         os._exit(code)
+
+
+SERVER_STOP_S = 2.0
+"""How long the child waits for its live server to stop. foxglove-sdk sends each client its
+close frame after everything queued for it, so a client that has stopped reading (its socket
+full) holds the stop: the run's exit then waited 10 s for this process and that client got
+no close frame anyway (1006). Past this wait the child exits and such a client's connection
+drops; a client that reads gets its close frame within milliseconds."""
+
+
+def _stop_server(log: RunLog) -> None:
+    """:meth:`RunLog.stop_server`, waiting at most :data:`SERVER_STOP_S`."""
+    stopper = threading.Thread(target=log.stop_server, name="dnfsim-server-stop", daemon=True)
+    stopper.start()
+    stopper.join(SERVER_STOP_S)
 
 
 KINEMATIC_PACKED: tuple[tuple[str, int | None], ...] = (
@@ -208,4 +224,4 @@ class _Writer:
                 if self.conn.poll(0.1):  # readable only once the parent has closed it
                     return
         finally:
-            log.stop_server()
+            _stop_server(log)

@@ -150,13 +150,18 @@ def test_live_run_streams_the_flight_and_its_twin_and_ctrl_c_finishes_the_file(t
             # counted as they come (the done check runs after every frame: scanning all the
             # messages each time let a client on a loaded machine fall behind the stream)
             client.receive_until(lambda c: c.counts["/jsbsim/state"] >= 50)
-            code = stop(proc)  # Ctrl-C with the client connected: it gets a close frame
+            # Ctrl-C with the client connected and reading on, as Foxglove does: it gets a
+            # close frame (the server sends it after what is queued for the client; a client
+            # that stopped reading meanwhile filled its socket, and the run's exit, which
+            # waits 10 s for its log writer, cut the connection first: 1006 in a CI run)
+            os.killpg(proc.pid, signal.SIGINT)
             with pytest.raises(ConnectionClosed) as closed:
                 while True:
                     client.ws.recv(timeout=WAIT_S)
             assert closed.value.rcvd is not None, "dropped without a close frame (1006)"
+        code = proc.wait(timeout=WAIT_S)  # no second Ctrl-C: the run is writing summary.json
     finally:
-        code = stop(proc)
+        stop(proc)  # a no-op once it has exited
     assert code == 130
     assert "Traceback" not in proc.stderr.read()
     # as a plain run cut by Ctrl-C: summary.json, regenerated from the log
@@ -229,9 +234,14 @@ def test_a_client_that_does_not_read_neither_slows_nor_corrupts_the_run(tmp_path
         with Client(url) as client:  # subscribes to everything, then reads no more
             client.receive_until(lambda c: "/jsbsim/state" in c.advertised)
             wait_for_line(proc, "still serving")
+            # Ctrl-C while it still does not read: the server's stop waits on it (the SDK
+            # sends the close frame after what is queued), the writer for the stop at most
+            # writer_process.SERVER_STOP_S, and the second stop at the writer's exit is a no-op
+            code = stop(proc)
     finally:
-        code = stop(proc)
+        stop(proc)
     assert code == 0
+    assert "Traceback" not in proc.stderr.read()
     subprocess.run([sys.executable, "-m", "dnfsim.cli", "run", str(scenario), "--out",
                     str(plain_dir)], cwd=ROOT, check=True, capture_output=True,
                    timeout=WAIT_S)  # fmt: skip
