@@ -5,6 +5,7 @@
 #   make docs   -- the documentation site (mkdocs build --strict into site/; part of make test)
 #   make golden -- fly the golden cases again and rewrite tests/golden/*.json (meant moves only)
 #   make mutate -- mutation testing (mutmut, not in CI: slow), kill rate per module
+#   make stress -- Ctrl-C at 200 random moments of real runs (not in CI: about 15 min)
 #   make dist   -- the wheel and the sdist in dist/ (python -m build)
 PYTHON ?= python3
 VENV   := .venv
@@ -12,7 +13,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/demo
 
-.PHONY: demo test test-fast lint docs bench golden mutate dist clean
+.PHONY: demo test test-fast lint docs bench golden mutate stress dist clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -61,6 +62,11 @@ mutate: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[test,parquet,mutate]"
 	nice $(BIN)/mutmut run --max-children 2 $(MUTANTS)
 	$(BIN)/python tests/mutation_report.py
+
+# STRESS: its options (e.g. "--runs 50 --window 1.5 2.7")
+STRESS ?=
+stress: $(STAMP)
+	$(BIN)/python -m tests.stress_ctrl_c $(STRESS)
 
 dist: $(STAMP)
 	$(BIN)/python -m build --outdir dist

@@ -15,6 +15,7 @@ first line (``PYTHONDONTWRITEBYTECODE`` makes every run compile everything)."""
 
 from __future__ import annotations
 
+import collections
 import os
 import signal
 import subprocess
@@ -109,39 +110,43 @@ def interrupted_run(out: Path, awaited: str | None, delay: float, live: bool, en
         return None, proc.communicate()[1]
 
 
+def judged(out: Path, what: str, code: int | None, err: str) -> tuple[str, list[str]]:
+    """The phase an interrupted run ended in (``no log yet``, ``flight cut``, ``log
+    finished``) and what went wrong with it (``what`` names the run in each line)."""
+    if code is None:
+        return "hung", [f"{what}: hung"]
+    problems = []
+    if code not in (0, 130) or "Traceback" in err:
+        problems.append(f"{what}: exit {code}: {err[-800:]}")
+    log = out / "run.mcap"
+    if not log.exists():
+        if code == 0:
+            problems.append(f"{what}: exit 0 without run.mcap")
+        return "no log yet", problems
+    try:
+        load_channels(log)
+        run = load_run(log)
+    except LogError as e:
+        return "unreadable log", [*problems, f"{what}: unreadable log: {e}"]
+    if "interrupted" not in {r.status for r in run.results.values()}:
+        return "log finished", problems
+    summary = out / "summary.json"
+    if not summary.exists() or "interrupted" not in str(orjson.loads(summary.read_bytes())):
+        problems.append(f"{what}: no summary.json saying interrupted")
+    return "flight cut", problems
+
+
 def test_ctrl_c_at_16_seeded_moments_and_at_each_phase(tmp_path):
     runs, env = cases(), compiled_env(tmp_path / "pycache")
     with ThreadPoolExecutor(max_workers=4) as pool:
         ran = list(pool.map(lambda c: interrupted_run(tmp_path / f"{c[0]:02d}", *c[1], env),
                             enumerate(runs)))  # fmt: skip
-    problems, phases = [], {"no log yet": 0, "flight cut": 0, "log finished": 0}
+    problems, phases = [], collections.Counter()
     for i, ((awaited, delay, live), (code, err)) in enumerate(zip(runs, ran, strict=True)):
         after = f"{awaited} + " if awaited else ""
-        out, what = tmp_path / f"{i:02d}", f"#{i} at {after}{delay} s{' --live' if live else ''}"
-        if code is None:
-            problems.append(f"{what}: hung")
-            continue
-        if code not in (0, 130) or "Traceback" in err:
-            problems.append(f"{what}: exit {code}: {err[-800:]}")
-        log = out / "run.mcap"
-        if not log.exists():
-            if code == 0:
-                problems.append(f"{what}: exit 0 without run.mcap")
-            phases["no log yet"] += 1
-            continue
-        try:
-            load_channels(log)
-            run = load_run(log)
-        except LogError as e:
-            problems.append(f"{what}: unreadable log: {e}")
-            continue
-        statuses = {r.status for r in run.results.values()}
-        if "interrupted" in statuses:
-            phases["flight cut"] += 1
-            summary = out / "summary.json"
-            if not summary.exists() or "interrupted" not in str(orjson.loads(summary.read_bytes())):
-                problems.append(f"{what}: no summary.json saying interrupted")
-        else:
-            phases["log finished"] += 1
+        what = f"#{i} at {after}{delay} s{' --live' if live else ''}"
+        phase, wrong = judged(tmp_path / f"{i:02d}", what, code, err)
+        phases[phase] += 1
+        problems += wrong
     assert not problems, "\n".join(problems)
-    print(phases)  # where the moments landed (pytest -s)
+    print(dict(phases))  # where the moments landed (pytest -s)
