@@ -40,10 +40,11 @@ each part's fastest of :data:`BREAKDOWN_ROUNDS`; JSBSim's steps timed inside ``r
 the loop's Python per guidance sample beside the law (target <= 20 us).
 
 The same rounds fly the three closed-loop figures once more with ``dnf-fixedwing``
-(:data:`FIXEDWING`, built for the aircraft's envelope, its construction inside the timing as
-in a run), on the same scenarios: ``fixedwing_ratio``, ``fixedwing_ratio_logged`` (the log
-writer's first start included, target >= 0.5) and ``fixedwing_ratio_real_air`` (target >=
-0.55), each the law's simulated seconds per wall second over the stock model's.
+(:data:`FIXEDWING`, made by the case's set-up for the aircraft inside the timing, as in a
+run: :func:`fly_fixedwing`), on the same scenarios: ``fixedwing_ratio``,
+``fixedwing_ratio_logged`` (the log writer's first start included, target >= 0.5) and
+``fixedwing_ratio_real_air`` (target >= 0.55), each the law's simulated seconds per wall
+second over the stock model's.
 
 Then (unless ``--no-memory``) the peak resident memory of a long flight, as a user runs it:
 ``dnfsim run scenarios/paper.toml --aircraft c172p --set flight.duration=7200 --set
@@ -78,10 +79,9 @@ from closed_loop_breakdown import (
 import fdm_bridge.flight as flight
 from dnfsim.log.proc import open_log
 from fdm_bridge import Aircraft, InitialCondition, load_profile
-from fdm_bridge.setup import Setup, vehicle_limits
+from fdm_bridge.setup import Setup
 from fdm_bridge.trim import trim_start
 from nav import load_scenario
-from nav.law import make_law
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper.toml"
 SIM_S = 120.0
@@ -113,10 +113,12 @@ def scenario_for(profile) -> tuple:
     return fallback, "paper.toml, level start at [-120, 0, 0] on the target axis", paper_status
 
 
-def fixedwing(scenario, profile):
-    """A fresh ``dnf-fixedwing`` for the aircraft (the law keeps its modes between calls)."""
-    vehicle = vehicle_limits(profile, Setup.of(scenario, profile).metres_per_unit)
-    return make_law(FIXEDWING, scenario, vehicle)
+def fly_fixedwing(scenario, profile, observer=None, aircraft=None):
+    """``flight.fly`` with a fresh ``dnf-fixedwing`` (the law keeps its modes between calls),
+    made as a run makes it: by the case's set-up (``Setup.make_law``), inside the timing."""
+    setup = Setup.of(scenario, profile)
+    law = setup.make_law(FIXEDWING)
+    return flight.fly(scenario, profile, observer, aircraft, law=law, setup=setup)
 
 
 REAL_AIR = {
@@ -184,13 +186,12 @@ LOGGED_PARTS = ("logged", "log_open", "log_fly", "log_finish", "logged_cpu", "wr
 
 
 def timed_logged_fly(
-    scenario, profile, aircraft: Aircraft, path: Path, law_of=None
+    scenario, profile, aircraft: Aircraft, path: Path, fly=flight.fly
 ) -> tuple[float, ...]:
     """Wall times of fly() streaming to run.mcap exactly as ``dnfsim run`` does:
     (total, opening the log, the flight, summary and finishing the file), then the CPU
-    times of the run's process and of the log writer process over the whole. ``law_of``:
-    the law flown, made from (scenario, profile) inside the timing (default: the
-    scenario's, as fly() makes it)."""
+    times of the run's process and of the log writer process over the whole. ``fly``:
+    ``flight.fly`` (the scenario's law) or :func:`fly_fixedwing`."""
     mpu = Setup.of(scenario, profile).metres_per_unit
     params = {"aircraft": profile.name, "metres_per_unit": mpu}
     text = Path(profile.source).read_text()
@@ -198,9 +199,7 @@ def timed_logged_fly(
     t0 = time.perf_counter()
     with open_log(path, scenario, parameters=params, aircraft_profile=text) as log:
         t1 = time.perf_counter()
-        law = None if law_of is None else law_of(scenario, profile)
-        observer = log.flight_observer(mpu)
-        flown = flight.fly(scenario, profile, observer=observer, aircraft=aircraft, law=law)
+        flown = fly(scenario, profile, observer=log.flight_observer(mpu), aircraft=aircraft)
         t2 = time.perf_counter()
         log.end("jsbsim", flown.status, flown.detail)
         log.finish(flown.summary())
@@ -261,10 +260,8 @@ def bench(name: str, first_logged: dict) -> dict:
         air_result = flight.fly(air, profile, aircraft=aircraft)
         air_sim_s = float(air_result.t[-1])
         air_steps = round(air_sim_s / DT_S)
-        fw_sim_s = float(flight.fly(scenario, profile, aircraft=aircraft,
-                                    law=fixedwing(scenario, profile)).t[-1])  # fmt: skip
-        fw_air_sim_s = float(flight.fly(air, profile, aircraft=aircraft,
-                                        law=fixedwing(air, profile)).t[-1])  # fmt: skip
+        fw_sim_s = float(fly_fixedwing(scenario, profile, aircraft=aircraft).t[-1])
+        fw_air_sim_s = float(fly_fixedwing(air, profile, aircraft=aircraft).t[-1])
         fw_log_path = log_path.with_name("bench-fixedwing.mcap")
         times: dict[str, list[float]] = defaultdict(list)
         for _ in range(REPEATS):  # interleaved: a load spike hits all sides alike
@@ -296,11 +293,11 @@ def bench(name: str, first_logged: dict) -> dict:
                 raise RuntimeError(f"{name}: fly() in real air is not deterministic")
             for key, sc, sim in (("fly_fw", scenario, fw_sim_s), ("fly_air_fw", air, fw_air_sim_s)):
                 t0 = time.perf_counter()
-                flown = flight.fly(sc, profile, aircraft=aircraft, law=fixedwing(sc, profile))
+                flown = fly_fixedwing(sc, profile, aircraft=aircraft)
                 times[key].append(time.perf_counter() - t0)
                 if flown.t[-1] != sim:
                     raise RuntimeError(f"{name}: fly() with {FIXEDWING} is not deterministic")
-            logged_fw = timed_logged_fly(scenario, profile, aircraft, fw_log_path, fixedwing)
+            logged_fw = timed_logged_fly(scenario, profile, aircraft, fw_log_path, fly_fixedwing)
             times["logged_fw"].append(logged_fw[0])
         log_bytes = log_path.stat().st_size
         bd = breakdown(scenario, profile, aircraft, guidance_samples)
