@@ -29,18 +29,21 @@ flagged per sample (the ``Reference`` flags):
   - ``lateral = "plain"``: ``K = k_phi3`` of the law, no feed-forward, no latch (the adapter
     before the autopilot review, kept for A/B comparisons).
 
-  The cap is the air-relative turn: a heading rate ``psi_dot <= g tan(phi_max) / V_a`` (and
-  ``max_turn_rate``), i.e. ``chi_dot <= g tan(phi_max) cos(gamma) cos(chi - psi) / V_gh``
-  over ground (``V_gh``: horizontal ground speed, ``psi``: heading).
+  The cap is the air-relative turn: a heading rate ``psi_dot <= eta g tan(phi_max) / V_a``
+  (and ``max_turn_rate``), i.e. ``chi_dot <= eta g tan(phi_max) cos(gamma) cos(chi - psi) /
+  V_gh`` over ground (``V_gh``: horizontal ground speed, ``psi``: heading; ``eta``: the
+  profile's measured turn efficiency, the heading rate of a steady turn over ``g tan(phi) /
+  V_a``, 1 for a coordinated turn, below 1 for an aircraft that slips in its turns).
 * **flight-path angle** — ``gamma_d`` clipped to the sustained climb and descent at the
   current airspeed, bank and altitude (``gamma_clipped``): the profile's measured climb table
   where it has one (looked up every ``CLIMB_LIMITS_PERIOD_S``, as the TECS loop looks up its
   own), else its constant envelope limits. The autopilot protects the speed.
-* **bank** — ``coordinated``: the bank of a coordinated turn at the demanded course rate, in
-  the air: ``tan(phi) = V_a psi_dot / g`` with ``psi_dot = V_gh chi_dot / (V_a cos(gamma)
-  cos(chi - psi))``, i.e. ``tan(phi) = V_gh chi_dot / (g cos(gamma) cos(chi - psi))`` (in
-  still air ``tan(phi) = V chi_dot / g``); ``paper``: phi1_d of eq. (4b), clipped to
-  ``+-phi_max`` (it banks a fixed-wing away from its turn). Both fly the bank directly.
+* **bank** — ``coordinated``: the bank of a steady turn at the demanded course rate, in
+  the air: ``tan(phi) = V_a psi_dot / (eta g)`` with ``psi_dot = V_gh chi_dot / (V_a
+  cos(gamma) cos(chi - psi))``, i.e. ``tan(phi) = V_gh chi_dot / (eta g cos(gamma) cos(chi -
+  psi))`` (in still air, coordinated, ``tan(phi) = V chi_dot / g``); ``paper``: phi1_d of
+  eq. (4b), clipped to ``+-phi_max`` (it banks a fixed-wing away from its turn). Both fly the
+  bank directly.
 """
 
 from __future__ import annotations
@@ -77,6 +80,7 @@ class GuidanceLimits:
     cruise_airspeed_mps: float
     airspeed_rate_mps2: float
     speed_margin: float = 1.2
+    turn_efficiency: float = 1.0  # eta: the heading rate is eta g tan(bank) / V_a
 
     @cached_property
     def floor_airspeed_mps(self) -> float:
@@ -85,8 +89,8 @@ class GuidanceLimits:
 
     @cached_property
     def g_tan_max_bank(self) -> float:
-        """g tan(max bank): the turn-rate cap times the airspeed, m/s^2."""
-        return G0_MPS2 * math.tan(self.max_bank_rad)
+        """eta g tan(max bank): the turn-rate cap times the airspeed, m/s^2."""
+        return self.turn_efficiency * G0_MPS2 * math.tan(self.max_bank_rad)
 
 
 class AirState(NamedTuple):
@@ -173,6 +177,7 @@ class Guidance:
         # the settings as plain floats for translate(), the hot path (no attribute chains)
         self._mpu, self._cruise = settings.metres_per_unit, lim.cruise_airspeed_mps
         self._g_tan, self._max_rate = lim.g_tan_max_bank, lim.max_turn_rate_rps
+        self._g_turn = lim.turn_efficiency * G0_MPS2
         self._max_bank, self._k_phi3 = lim.max_bank_rad, settings.k_phi3
         self._coordinated = settings.bank_mode == "coordinated"
         self._climb_limits = settings.climb_limits
@@ -236,7 +241,7 @@ class Guidance:
         rate = -rate_cap if -rate_cap > rate else rate
         rate = rate_cap if rate_cap < rate else rate
         if self._coordinated:
-            bank = math.atan(v_a * (rate / air_to_ground) / G0_MPS2)
+            bank = math.atan(v_a * (rate / air_to_ground) / self._g_turn)
         else:
             bank = cmd.phi1_d
         max_bank = self._max_bank

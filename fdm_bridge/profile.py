@@ -71,6 +71,7 @@ _ENVELOPE: _Spec = {
     "min_load_factor": "(-inf, 1)",
     "upset_bank_deg": "(0, 180]",
 }
+_ENVELOPE_OPTIONAL: _Spec = {"turn_efficiency": "(0, 1]"}  # default 1: the coordinated turn
 _GAINS: _Spec = dict.fromkeys(Gains.__dataclass_fields__, _GAIN)
 _ACTUATORS: _Spec = {
     "aileron_rate_per_s": _NUMBER,
@@ -134,6 +135,7 @@ _SAFETY: _Spec = {"margin_m": _NUMBER, "turn_lag_s": "[0, inf)"}  # optional, ev
 _OPTIONAL = ("capture", "autopilot", "dispersion", "safety", CLIMB_TABLE)  # optional tables
 _OVERRIDABLE = {
     **_SECTIONS,
+    "envelope": _ENVELOPE | _ENVELOPE_OPTIONAL,
     "capture": _CAPTURE,
     "autopilot": _AUTOPILOT,
     "dispersion": _DISPERSION,
@@ -178,8 +180,9 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
     file = Table(src, "", data, [*_TOP, *_SECTIONS, *_OPTIONAL], ProfileError,
                  required=[*_TOP, *_SECTIONS])  # fmt: skip
     head = file.read(_TOP)
-    trim, env, gains, actuators = (file.table(name, spec).read(spec)
+    trim, env, gains, actuators = (file.table(name, _OVERRIDABLE[name]).read(spec)
                                    for name, spec in _SECTIONS.items())  # fmt: skip
+    env |= file.table("envelope", None).read(_ENVELOPE_OPTIONAL, required=False)
     models = Path(jsbsim.get_default_root_dir()) / "aircraft"
     if not (models / head["model"] / f"{head['model']}.xml").is_file():
         raise file.fail(
@@ -206,6 +209,7 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
         max_load_factor=env["max_load_factor"],
         min_load_factor=env["min_load_factor"],
         upset_bank_rad=rad(env["upset_bank_deg"]),
+        turn_efficiency=env.get("turn_efficiency", 1.0),
     )
     gain_values = Gains(**gains)
     actuator_values = Actuators(

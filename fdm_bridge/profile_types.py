@@ -43,6 +43,7 @@ class Envelope:
     max_load_factor: float
     min_load_factor: float
     upset_bank_rad: float
+    turn_efficiency: float = 1.0  # heading rate / (g tan(bank) / V) in a steady turn
 
 
 @dataclass(frozen=True)

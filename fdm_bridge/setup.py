@@ -153,7 +153,7 @@ class Setup:
             period=1.0 / s.flight.guidance_rate_hz,
             floor_down=self.geo_reference.h_m / mpu,
             wind_units=self.wind_units or (0.0, 0.0, 0.0),
-            g_units=G0_MPS2 / mpu,
+            g_units=self.profile.envelope.turn_efficiency * G0_MPS2 / mpu,
             turn_lag=0.0 if kind == "envelope" else self.safety_turn_lag_s,
             true_per_calibrated=lambda down: tas_per_cas(h_ref - down * mpu),
         )  # fmt: skip
@@ -205,6 +205,7 @@ def limits_of(profile: AircraftProfile) -> GuidanceLimits:
         max_turn_rate_rps=env.max_turn_rate_rps,
         cruise_airspeed_mps=env.cruise_airspeed_mps,
         airspeed_rate_mps2=profile.actuators.airspeed_ref_rate_mps2,
+        turn_efficiency=env.turn_efficiency,
     )
 
 

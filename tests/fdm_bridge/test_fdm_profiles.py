@@ -157,6 +157,11 @@ BASE = (AIRCRAFT_DIR / "c172p.toml").read_text(encoding="utf-8")
         ),
         ("[envelope]", "[envelope\n", r": malformed TOML: "),
         (
+            "turn_efficiency = 1.0",
+            "turn_efficiency = 1.2",
+            r": envelope\.turn_efficiency: must be in \(0, 1\], got 1\.2$",
+        ),
+        (
             "cruise_airspeed_mps = 55.0",
             "cruise_airspeed_mps = 80.0",
             r": envelope\.cruise_airspeed_mps: must lie between",
@@ -199,3 +204,11 @@ def test_unknown_jsbsim_model_is_named(tmp_path):
     path.write_text(BASE.replace('model = "c172p"', 'model = "ghost"', 1), encoding="utf-8")
     with pytest.raises(ProfileError, match=r'ghost\.toml: model: no JSBSim aircraft "ghost"'):
         load_profile(path)  # at load time, before any flight
+
+
+def test_turn_efficiency_is_optional_and_one_without_it(tmp_path):
+    line = next(s for s in BASE.splitlines() if s.startswith("turn_efficiency"))
+    path = tmp_path / "older.toml"
+    path.write_text(BASE.replace(line + "\n", "", 1), encoding="utf-8")
+    assert load_profile(path).envelope.turn_efficiency == 1.0
+    assert load_profile("f16").envelope.turn_efficiency == 0.78  # it slips in its turns

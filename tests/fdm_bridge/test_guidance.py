@@ -115,6 +115,30 @@ def test_bank_in_wind_is_the_air_relative_turn(c172p):
     assert psi_dot == pytest.approx(cap, rel=1e-12)
 
 
+@pytest.mark.parametrize("eta", [1.0, 0.78, 0.5])
+def test_a_slipping_turn_banks_more_for_the_same_rate_and_caps_lower(c172p, eta):
+    """An aircraft whose steady turn at bank phi turns at ``eta g tan(phi) / V`` (the
+    profile's ``turn_efficiency``): the adapter asks the bank of that turn, ``tan(phi) = V
+    chi_dot / (eta g)``, and its cap is ``eta g tan(phi_max) / V``; the law is told the same
+    turn radius (``vehicle_limits``)."""
+    from fdm_bridge.setup import vehicle_limits
+
+    slipping = c172p.with_overrides({"envelope.turn_efficiency": eta})
+    assert slipping.envelope.turn_efficiency == eta
+    r = _guidance(slipping)(_cmd(phi3_d=math.radians(5.0)), _air(tas=70.0))
+    assert not r.rate_capped
+    assert math.tan(r.bank_rad) == pytest.approx(70.0 * r.turn_rate_rps / (eta * G0_MPS2),
+                                                 rel=1e-12)  # fmt: skip
+    r = _guidance(slipping)(_cmd(phi3_d=2.0), _air(tas=70.0))
+    cap = eta * G0_MPS2 * math.tan(c172p.envelope.max_bank_rad) / 70.0
+    assert r.rate_capped and r.turn_rate_rps == pytest.approx(cap, rel=1e-12)
+    assert r.bank_rad == pytest.approx(c172p.envelope.max_bank_rad, rel=1e-12)
+    cruise = c172p.envelope.cruise_airspeed_mps
+    rate = min(eta * G0_MPS2 * math.tan(c172p.envelope.max_bank_rad) / cruise,
+               c172p.envelope.max_turn_rate_rps)  # fmt: skip
+    assert vehicle_limits(slipping, MPU).max_turn_rate == pytest.approx(rate, rel=1e-12)
+
+
 def test_proportional_region_and_feed_forward(c172p):
     region = math.radians(30.0)
     cap = min(G0_MPS2 * math.tan(c172p.envelope.max_bank_rad) / 55.0,
