@@ -10,7 +10,8 @@ squares (scipy), one channel at a time:
 * bank: ``omega_b``, ``zeta_b``, the reference rate's lead, ``p_max`` and the roll
   acceleration's lag ``tau_p`` to the bank steps and the bank sweep;
 * course: the turn efficiency ``eta`` (the lift's tilt, ``tan(mu) = eta tan(phi)``,
-  at most 1: the coordinated turn) to the course in the steady turn;
+  at most 1: the coordinated turn) to the course the steady turn adds, from 10 s after the
+  roll-in to the roll-out (its entry and roll-out are the other channels' business);
 * flight-path angle: ``tau_gamma``, the reference slew ``gamma_dot_max``, the load
   factor's lag ``tau_n`` and the turn entry's sag per bank rate to the gamma steps (large
   and small) and the flight path in the bank manoeuvres;
@@ -52,8 +53,9 @@ from fdm_bridge.profile import AircraftProfile
 from fdm_bridge.step_responses import StepResponse, fly_step_responses
 from fdm_bridge.trim_grid import TrimGrid, trim_grid
 
-VERSION = "5"  # of the manoeuvres, the model and the fit: a change re-identifies every aircraft
+VERSION = "6"  # of the manoeuvres, the model and the fit: a change re-identifies every aircraft
 CACHE_ENV = "DNFSIM_CACHE_DIR"  # overrides the cache folder
+TURN_STEADY_FROM_S, TURN_STEADY_TO_S = 12.0, 32.0  # the turn manoeuvre's steady window, s
 
 
 @dataclass(frozen=True)
@@ -119,9 +121,26 @@ def _start(response: StepResponse) -> tuple[float, float, float]:
     return response.bank[0], response.gamma[0], response.airspeed[0]
 
 
+STEADY_TURN = 4  # the channel of the course the steady turn adds (``turn_window``)
+
+
+def turn_window(t: np.ndarray) -> np.ndarray:
+    """The steady part of the ``turn`` manoeuvre: from 10 s after the roll-in to the
+    roll-out (:mod:`fdm_bridge.step_responses`), past the entry's transients."""
+    return (t >= TURN_STEADY_FROM_S) & (t <= TURN_STEADY_TO_S)
+
+
+def _steady_course(t: np.ndarray, course: np.ndarray) -> np.ndarray:
+    window = turn_window(t)
+    return course[window] - course[window][0]
+
+
 def _channels(response: StepResponse) -> tuple[np.ndarray, ...]:
-    """What the model is fitted to: bank, gamma, airspeed and the course's change."""
-    return response.bank, response.gamma, response.airspeed, response.course - response.course[0]
+    """What the model is fitted to: bank, gamma, airspeed, the course's change and the
+    course the steady turn adds in its window (:func:`turn_window`)."""
+    course = response.course - response.course[0]
+    return (response.bank, response.gamma, response.airspeed, course,
+            _steady_course(response.t, course))  # fmt: skip
 
 
 def _model(params: ReducedParams, limits: ReducedLimits, response: StepResponse) -> np.ndarray:
@@ -133,6 +152,12 @@ def _model(params: ReducedParams, limits: ReducedLimits, response: StepResponse)
         _start(response),
         float(response.altitude[0]),
     )
+
+
+def _fitted(params: ReducedParams, limits: ReducedLimits, response: StepResponse) -> tuple:
+    """The model's :func:`_channels` of ``response``."""
+    model = _model(params, limits, response)
+    return (*model.T, _steady_course(response.t, model[:, 3]))
 
 
 def fit(
@@ -162,7 +187,7 @@ def fit(
             limits = reduced_limits(profile, autopilot, q)
             return np.concatenate(
                 [
-                    (_model(q, limits, response)[:, column] - _channels(response)[column]) / scale
+                    (_fitted(q, limits, response)[column] - _channels(response)[column]) / scale
                     for response, column, scale in channels
                 ]
             )
@@ -181,10 +206,11 @@ def fit(
             (responses["bank_sweep"], 0, math.radians(1)),
         ),
     )
-    # the lift's tilt: the course in the steady turn; at most 1, the coordinated turn (a
-    # loop without rudder slips; the lift tilted beyond the bank would be a skid)
-    p = dataclasses.replace(p, **solve(("turn_efficiency",), (0.9,), (0.3,), (1.0,),
-                                       (responses["turn"], 3, math.radians(1))))  # fmt: skip
+    # the lift's tilt: the course the steady turn adds in its window; at most 1, the
+    # coordinated turn (a loop without rudder slips; the lift tilted beyond the bank would
+    # be a skid)
+    steady = (responses["turn"], STEADY_TURN, math.radians(1))
+    p = dataclasses.replace(p, **solve(("turn_efficiency",), (0.9,), (0.3,), (1.0,), steady))
     # the flight path's response and the load's lag: the gamma step, and the sag of the
     # flight path in the bank step (the turn entry)
     p = dataclasses.replace(

@@ -71,11 +71,15 @@ def _jsbsim_turn(name: str, bank_deg: float) -> tuple[float, float, float]:
 def test_the_f16_slips_in_its_turns_as_one_eta_says():
     """The f16 in a steady 45 deg turn turns at 0.75-0.85 of the coordinated rate (measured
     0.79 at 15, 30 and 45 deg) and pulls n_z 1/cos(mu) of that same eta (1.25 against the
-    coordinated 1.41), within 0.04 g; the c172p turns at 0.97-1.0 of it."""
+    coordinated 1.41), within 0.04 g; the c172p turns at 0.97-1.0 of it. Each profile's
+    ``[envelope] turn_efficiency``, which the guidance adapter banks by, is this measured
+    eta within 0.02."""
     eta, load, bank = _jsbsim_turn("f16", 45.0)
     assert 0.75 < eta < 0.85
+    assert eta == pytest.approx(load_profile("f16").envelope.turn_efficiency, abs=0.02)
     mu = math.atan(eta * math.tan(bank))
     assert load == pytest.approx(1.0 / math.cos(mu), abs=0.04)
     assert load < 1.0 / math.cos(bank) - 0.1
     eta, _, _ = _jsbsim_turn("c172p", 45.0)
     assert 0.97 < eta < 1.01
+    assert eta == pytest.approx(load_profile("c172p").envelope.turn_efficiency, abs=0.02)
