@@ -26,7 +26,7 @@ FROZEN = {  # sha256 of every case's scenario on the c172p, per split: change su
     "train": "13f42883e2d03d89b9ba14b4223d6db3c1079db040a4d1a21af4f492c2029ef1",
 }
 NOT_SIZED = {"f16": {"clutter", "descent", "sensors", "turbulence", "wind"}}
-"""Families an aircraft has no altitude room for (the f16: R 4.4 km, trimmed at 3000 m)."""
+"""Families an aircraft has no altitude room for (the f16: R 5.5 km, trimmed at 3000 m)."""
 
 
 def _cases(family: fam.Family, aircraft: str, tmp: Path, split: str = "test",
