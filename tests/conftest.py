@@ -2,8 +2,10 @@
 pytest-xdist's workers (docs/testing.md, "Two workers")."""
 
 import os
+import shutil
 import signal
 import subprocess
+import tempfile
 import time
 from pathlib import Path
 
@@ -12,6 +14,7 @@ import pytest
 from hypothesis import settings
 
 import nav
+from dnfsim.ladder.identify import CACHE_ENV
 from dnfsim.log.reader import LogError, load_channels
 
 # property tests draw the same examples on every run (CI included): a failure reproduces;
@@ -28,6 +31,29 @@ if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """The session's own cache of identified aircraft (``DNFSIM_CACHE_DIR``), empty at the
+    start: every profile a test flies on the reduced rung is identified afresh, once per
+    session, by the first test (on any worker) that needs it -- the others, the runs they
+    start included, wait for it and read it (:func:`dnfsim.ladder.identify.identify`) --
+    and the user's own cache is neither read nor written. Made by the controller, before
+    the xdist workers start (they inherit the environment)."""
+    if hasattr(config, "workerinput"):
+        return
+    folder = tempfile.mkdtemp(prefix="dnfsim-tests-identified-")
+    config.stash[_SESSION_CACHE] = folder
+    os.environ[CACHE_ENV] = folder
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    folder = config.stash.get(_SESSION_CACHE, None)
+    if folder is not None:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+_SESSION_CACHE = pytest.StashKey[str]()
 
 
 def shared(fixture_name: str, config: pytest.Config) -> str:

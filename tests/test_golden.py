@@ -15,7 +15,8 @@ pytestmark = pytest.mark.jsbsim  # flies JSBSim (`make test-fast` leaves it out)
 @pytest.mark.parametrize("name", list(CASES))
 def test_the_run_matches_its_golden_record(name, tmp_path):
     golden = orjson.loads(path(name).read_bytes())
-    moved = differences(golden, CASES[name].run(tmp_path))
+    # the session's cache: empty at its start (tests/conftest.py), so identified afresh
+    moved = differences(golden, CASES[name].run(tmp_path, fresh_cache=False))
     assert not moved, f"{name} moved (`make golden` if meant):\n" + "\n".join(moved)
 
 

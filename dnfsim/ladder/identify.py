@@ -38,6 +38,7 @@ import jsbsim
 import numpy as np
 import orjson
 import platformdirs
+from filelock import FileLock
 from scipy.optimize import least_squares
 
 from dnfsim.ladder.energy_fit import fit_energy
@@ -266,19 +267,30 @@ def identify(
         autopilot = probe.autopilot
     key = cache_key(profile, autopilot)
     path = cache_dir() / f"{profile.name}-{key}.json"
-    if use_cache and path.exists():
-        try:
-            return Identification.from_dict(orjson.loads(path.read_bytes())), None
-        except (orjson.JSONDecodeError, KeyError, TypeError):
-            pass  # a damaged cache entry: identify again
-    flown = Flown(fly_step_responses(profile, autopilot), trim_grid(profile, autopilot))
-    params, residuals = fit(flown.responses, flown.trims, profile, autopilot)
-    result = Identification(params, residuals, profile.name, autopilot, key)
+    if use_cache and (cached := _cached(path)) is not None:
+        return cached, None
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")  # batch workers may race
-    tmp.write_bytes(orjson.dumps(result.as_dict(), option=orjson.OPT_INDENT_2))
-    tmp.replace(path)
+    # one process identifies a profile, the others (a batch's workers, the tests' workers)
+    # wait for it and read its entry instead of flying and fitting the same 25 s again
+    with FileLock(path.with_name(f"{path.name}.lock")):
+        if use_cache and (cached := _cached(path)) is not None:
+            return cached, None
+        flown = Flown(fly_step_responses(profile, autopilot), trim_grid(profile, autopilot))
+        params, residuals = fit(flown.responses, flown.trims, profile, autopilot)
+        result = Identification(params, residuals, profile.name, autopilot, key)
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")  # readers take no lock
+        tmp.write_bytes(orjson.dumps(result.as_dict(), option=orjson.OPT_INDENT_2))
+        tmp.replace(path)
     return result, flown
+
+
+def _cached(path: Path) -> Identification | None:
+    """The cache entry at ``path``; ``None`` when there is none or it is damaged (then the
+    aircraft is identified again)."""
+    try:
+        return Identification.from_dict(orjson.loads(path.read_bytes()))
+    except (OSError, orjson.JSONDecodeError, KeyError, TypeError):
+        return None
 
 
 def simulate_all(

@@ -16,10 +16,12 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+from unittest import mock
 
 import orjson
 
 import nav
+from dnfsim.ladder.identify import CACHE_ENV
 from dnfsim.runner import run_case
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -37,20 +39,16 @@ class Case:
     overrides: dict[str, dict[str, Any]]
     ladder: bool = False
 
-    def run(self, out: Path) -> dict:
-        """Fly the case into ``out``; its golden record (:func:`record`)."""
+    def run(self, out: Path, *, fresh_cache: bool = True) -> dict:
+        """Fly the case into ``out``; its golden record (:func:`record`). ``fresh_cache``:
+        the aircraft identified afresh into ``out`` (``make golden``); else in the cache
+        ``DNFSIM_CACHE_DIR`` names (the test session's own, empty at its start)."""
         s = nav.load_scenario(ROOT / "scenarios" / f"{self.scenario}.toml")
         if self.overrides:
             s = s.with_overrides(**self.overrides)
-        cache = os.environ.get("DNFSIM_CACHE_DIR")
-        os.environ["DNFSIM_CACHE_DIR"] = str(out / "cache")  # identified afresh, not cached
-        try:
+        fresh = {CACHE_ENV: str(out / "cache")} if fresh_cache else {}
+        with mock.patch.dict(os.environ, fresh):
             summary = run_case(s, f"jsbsim:{self.aircraft}", out, log=False, ladder=self.ladder)
-        finally:
-            if cache is None:
-                del os.environ["DNFSIM_CACHE_DIR"]
-            else:
-                os.environ["DNFSIM_CACHE_DIR"] = cache
         return record(summary, orjson.loads((out / "track.json").read_bytes()))
 
 

@@ -27,6 +27,7 @@ from fdm_bridge import load_profile
 from fdm_bridge.atmosphere import density_ratio
 from fdm_bridge.guidance import G0_MPS2, Reference
 from fdm_bridge.setup import Setup, vehicle_limits
+from fdm_bridge.step_responses import fly_step_responses
 from nav.law import LawOutput, checked_law, make_law
 from tests.conftest import ROOT, SCENARIOS
 from tests.dnfsim.models.test_energy import PARAMS
@@ -40,13 +41,14 @@ def c172p():
 
 
 @pytest.fixture(scope="module")
-def identified(c172p, tmp_path_factory):
-    """The c172p identified afresh, into a cache of this module's own that its ladder runs
-    read (the environment is restored after the module: the tests after it on the same
-    worker use the cache they would have used)."""
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("DNFSIM_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
-        yield identify(c172p, use_cache=False)
+def identified(c172p):
+    """The c172p identified afresh in this test session (its cache is empty at the start:
+    tests/conftest.py; whichever test needs it first identifies it, on any worker) and the
+    manoeuvres it was identified on (flown again when another test identified it: the same
+    flight, JSBSim is deterministic)."""
+    result, flown = identify(c172p)
+    return result, (fly_step_responses(c172p, result.autopilot) if flown is None
+                    else flown.responses)  # fmt: skip
 
 
 def _ref(gamma=0.0, bank=0.0, airspeed=50.0, rate=0.0):
@@ -150,8 +152,7 @@ def test_identification_reproduces_the_jsbsim_step_responses(identified):
     """The c172p's bank and gamma steps: the fitted model within the stated residuals
     (measured on the classic loop: bank 2.5 deg RMS over +-30 deg steps, gamma 0.27 deg
     over +-3 deg steps, airspeed 0.51 m/s over +-5 m/s steps)."""
-    result, flown = identified
-    responses = flown.responses
+    result, responses = identified
     res = result.residuals
     assert res["bank"]["bank_deg"] < 3.5
     assert res["gamma"]["gamma_deg"] < 0.5
