@@ -186,6 +186,7 @@ class JSBSimVehicle:
         i_chi, i_psi, i_n, i_vn = c["course_rad"], c["psi_rad"], c["north_m"], c["v_north_mps"]
         i_tas, i_cas, i_ail = c["airspeed_mps"], c["calibrated_airspeed_mps"], c["aileron"]
         i_thr = c["throttle"]
+        i_time = _FROM_SAMPLE["t"]  # the sample's time (SI as sampled)
         tas_si, cas_si, v_si = float(si[i_tas]), float(si[i_cas]), float(si[i_vn])
         gear_sign = math.copysign(1.0, si[i_gear])  # the SI gear force is positive on the ground
         record, set_refs, run_steps = ac.raw_record, ac.set_references, ac.run
@@ -202,10 +203,14 @@ class JSBSimVehicle:
         def emit() -> None:
             n = len(pending) - len(pending) % width  # a sample cut short by Ctrl-C is dropped
             if n:
-                flat = np.fromiter(pending, dtype=float, count=n)
-                block = store.append(flat.reshape(-1, width) * SAMPLE_TO_SI)
-                if observer is not None:
-                    unobserved.append(block)
+                rows = np.fromiter(pending, dtype=float, count=n).reshape(-1, width)
+                if store.n:  # a Ctrl-C after the store kept the block, before pending was
+                    # cleared: the flight's last emit() must not keep (and log) it twice
+                    rows = rows[rows[:, i_time] > store.column(i_time)[-1]]
+                if len(rows):
+                    block = store.append(rows * SAMPLE_TO_SI)
+                    if observer is not None:
+                        unobserved.append(block)
             del pending[:]
             while unobserved:  # one at a time: a Ctrl-C inside the observer loses no other block
                 observer(unobserved.pop(0))

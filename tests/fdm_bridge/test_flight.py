@@ -159,3 +159,37 @@ def test_a_flight_model_failure_still_hands_every_sample_to_the_observer(c172p):
     assert samples.shape == (68, len(SAMPLE_FIELDS))
     assert [len(b) for b in blocks] == [20, 20, 20, 8]
     np.testing.assert_allclose(np.diff(samples[:, 0]), 0.05)  # t, s
+
+
+@pytest.mark.parametrize("cut", ["after the store kept it", "after it was handed on"])
+def test_a_ctrl_c_inside_a_block_hand_over_keeps_no_sample_twice(c172p, monkeypatch, cut):
+    """A Ctrl-C between the store keeping a block and the flight clearing its pending
+    samples (the flight's last ``emit`` then sees them again), or inside the observer: the
+    store and the observer (the log) get each sample once, in time order. Seen once in CI: a
+    Ctrl-C'd run's log held one second of samples twice and could not be read back."""
+    from fdm_bridge.flight import SampleStore
+
+    kept, stores, seen = SampleStore.append, [], []
+
+    def append(self, block):
+        out = kept(self, block)
+        stores.append(self)
+        if len(stores) == 2 and cut == "after the store kept it":
+            raise KeyboardInterrupt
+        return out
+
+    def observe(block):
+        seen.append(block[:, 0].copy())
+        if len(seen) == 2 and cut == "after it was handed on":
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(SampleStore, "append", append)
+    s = nav.load_scenario(SCENARIOS / "c172p-approach.toml").with_overrides(
+        flight={"duration": 4.0}
+    )
+    with pytest.raises(KeyboardInterrupt):
+        fly(s, c172p, observer=observe)
+    t_store = stores[0].column(0)
+    assert len(t_store) >= 40 and np.all(np.diff(t_store) > 0)
+    t_seen = np.concatenate(seen)
+    assert np.all(np.diff(t_seen) > 0) and set(t_seen) <= set(t_store)
