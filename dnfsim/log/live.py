@@ -299,9 +299,10 @@ def serve_until_interrupted() -> bool:
     if not _lingering:
         return False
     where = ", ".join(w for w, _ in _lingering)
-    print(f"live view: the run has ended; still serving it on {where} (Ctrl-C to stop)",
-          flush=True)  # fmt: skip
-    try:
+    try:  # the line inside: a Ctrl-C right after it is printed (a user, a test that waits
+        # for it) is the stop it asks for, not an interrupted run (exit 130: seen in CI)
+        print(f"live view: the run has ended; still serving it on {where} (Ctrl-C to stop)",
+              flush=True)  # fmt: skip
         while True:  # not signal.pause(): a SIGINT landing between Python's last check of
             # its signals and the pause() call would be lost, and the run hang (seen in CI);
             # a sleep the signal cuts short, or at worst ends, lets Python raise it

@@ -383,3 +383,27 @@ def test_live_options_and_url():
     assert lv.url("::1", 9) == "ws://[::1]:9" and lv.url("localhost", 9) == "ws://localhost:9"
     with pytest.raises(lv.LiveError):
         lv.LiveOptions(speed=math.inf)
+
+
+def test_a_ctrl_c_just_after_still_serving_is_printed_stops_the_server(monkeypatch, capsys):
+    """The Ctrl-C the "still serving" line asks for, landing right after the line is out
+    (a test that waits for the line sends it at once): the server stops and
+    ``serve_until_interrupted`` returns normally (the run exits 0), not with the interrupt
+    (130: seen once in CI, when the line was printed before the ``try``)."""
+    from dnfsim.log import live
+
+    stopped = []
+    live.linger("ws://127.0.0.1:0", lambda: stopped.append(True))
+
+    def printed_then_ctrl_c(*args, **kwargs):
+        print(*args, **kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(live, "print", printed_then_ctrl_c, raising=False)
+    try:
+        served = live.serve_until_interrupted()
+    except KeyboardInterrupt:
+        pytest.fail("the Ctrl-C escaped serve_until_interrupted: the run would exit 130")
+    assert served is True
+    assert stopped == [True] and not live._lingering
+    assert "still serving it on ws://127.0.0.1:0" in capsys.readouterr().out
