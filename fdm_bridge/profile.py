@@ -209,7 +209,7 @@ def profile_from_text(text: str, path: Path) -> AircraftProfile:
         max_load_factor=env["max_load_factor"],
         min_load_factor=env["min_load_factor"],
         upset_bank_rad=rad(env["upset_bank_deg"]),
-        turn_efficiency=env.get("turn_efficiency", 1.0),
+        turn_efficiency=env.get("turn_efficiency", Envelope.turn_efficiency),
     )
     gain_values = Gains(**gains)
     actuator_values = Actuators(

@@ -35,6 +35,7 @@ from fdm_bridge.profile import AircraftProfile
 from fdm_bridge.trim import InitialCondition
 
 GUIDANCE_HZ = 20.0
+TURN_ROLL_IN_S, TURN_HOLD_S = 2.0, 30.0  # the ``turn`` manoeuvre: wings level, then banked
 
 
 @dataclass(frozen=True)
@@ -106,8 +107,8 @@ def _schedule(profile: AircraftProfile, v0: float) -> dict[str, list[tuple[float
             (25.0, (0.0, 0.0, v0 - 5.0)),
         ],
         "turn": [
-            (2.0, (0.0, 0.0, v0)),
-            (30.0, (0.0, profile.envelope.max_bank_rad, v0)),
+            (TURN_ROLL_IN_S, (0.0, 0.0, v0)),
+            (TURN_HOLD_S, (0.0, profile.envelope.max_bank_rad, v0)),
             (20.0, (0.0, 0.0, v0)),
         ],
         "climb": [(2.0, (0.0, 0.0, v0)), (40.0, (beyond, 0.0, v0))],

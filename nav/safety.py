@@ -137,8 +137,10 @@ class BackupFilter:
     radius_factor : the loiter radius over the minimum (> 1: room to correct; 1.2: the
         reduced rung tracks a loiter of 1.1 within 2 units only, docs/safety.md).
     level_gain : the first-order rate (1/s) of the level-off bound (default ``k_phi[1]``).
-    g_units : gravity in units/s^2: the coordinated bank of the backup's ``phi1_d`` and
-        the turn rate of the current bank (``None``: wings level, the kinematic model).
+    g_units : the turn's gravity in units/s^2, ``eta g`` (the aircraft's turn efficiency
+        ``eta`` times gravity: a bank ``phi`` turns at ``g_units tan(phi) / V``): the bank
+        of the backup's ``phi1_d`` and the turn rate of the current bank (``None``: wings
+        level, the kinematic model).
     turn_lag : s, the vehicle's turn-rate lag: ``integral (omega_c - r(t)) dt <= turn_lag
         (omega_c - r0)`` when the turn rate goes from ``r0`` to a demanded ``omega_c``
         without overshoot (a first-order lag's time constant; half a linear roll's time);

@@ -33,6 +33,9 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 
 
+_SESSION_CACHE = pytest.StashKey[str]()  # the folder, kept by the controller
+
+
 def pytest_configure(config: pytest.Config) -> None:
     """The session's own cache of identified aircraft (``DNFSIM_CACHE_DIR``), empty at the
     start: every profile a test flies on the reduced rung is identified afresh, once per
@@ -51,9 +54,6 @@ def pytest_unconfigure(config: pytest.Config) -> None:
     folder = config.stash.get(_SESSION_CACHE, None)
     if folder is not None:
         shutil.rmtree(folder, ignore_errors=True)
-
-
-_SESSION_CACHE = pytest.StashKey[str]()
 
 
 def shared(fixture_name: str, config: pytest.Config) -> str:

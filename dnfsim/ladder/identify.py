@@ -51,12 +51,17 @@ from dnfsim.models.reduced import (
 )
 from fdm_bridge.build import inner_loop_fingerprint
 from fdm_bridge.profile import AircraftProfile
-from fdm_bridge.step_responses import StepResponse, fly_step_responses
+from fdm_bridge.step_responses import (
+    TURN_HOLD_S,
+    TURN_ROLL_IN_S,
+    StepResponse,
+    fly_step_responses,
+)
 from fdm_bridge.trim_grid import TrimGrid, trim_grid
 
 VERSION = "6"  # of the manoeuvres, the model and the fit: a change re-identifies every aircraft
 CACHE_ENV = "DNFSIM_CACHE_DIR"  # overrides the cache folder
-TURN_STEADY_FROM_S, TURN_STEADY_TO_S = 12.0, 32.0  # the turn manoeuvre's steady window, s
+TURN_SETTLE_S = 10.0  # the turn manoeuvre's steady window starts this long after its roll-in
 
 
 @dataclass(frozen=True)
@@ -126,9 +131,10 @@ STEADY_TURN = 4  # the channel of the course the steady turn adds (``turn_window
 
 
 def turn_window(t: np.ndarray) -> np.ndarray:
-    """The steady part of the ``turn`` manoeuvre: from 10 s after the roll-in to the
-    roll-out (:mod:`fdm_bridge.step_responses`), past the entry's transients."""
-    return (t >= TURN_STEADY_FROM_S) & (t <= TURN_STEADY_TO_S)
+    """The steady part of the ``turn`` manoeuvre: from :data:`TURN_SETTLE_S` after the
+    roll-in to the roll-out (:mod:`fdm_bridge.step_responses`), past the entry's
+    transients."""
+    return (t >= TURN_ROLL_IN_S + TURN_SETTLE_S) & (t <= TURN_ROLL_IN_S + TURN_HOLD_S)
 
 
 def _steady_course(t: np.ndarray, course: np.ndarray) -> np.ndarray:
