@@ -14,6 +14,7 @@ from dnfsim.runner import run_case
 from fdm_bridge import load_profile
 from fdm_bridge.errors import ProfileError
 from fdm_bridge.flight_result import FLIGHT_FLAGS
+from fdm_bridge.guidance import G0_MPS2
 from fdm_bridge.setup import Setup
 from nav.safe_law import SafeLaw
 from tests.conftest import SCENARIOS
@@ -98,6 +99,16 @@ def test_the_profiles_safety_table_is_the_default_a_scenario_key_overrides(paper
     assert reduced.filter.turn_lag == 3.0 and envelope.filter.turn_lag == 0.0  # turns at once
     keyed = nav.with_settings(paper, [*BACKUP, "control.safety_margin=1.5"])
     assert Setup.of(keyed, profile).safety_margin == 1.5
+
+
+def test_the_layer_turns_at_the_aircrafts_own_turn(paper):
+    """The layer's turn rate of a bank (its ``g_units``) is the profile's turn efficiency
+    times gravity: the f16 slips in its turns (0.78), the c172p does not (1)."""
+    for name, eta in (("f16", 0.78), ("c172p", 1.0)):
+        setup = Setup.of(nav.with_settings(paper, BACKUP), load_profile(name))
+        layer = setup.make_law("pure-pursuit", "reduced")
+        assert isinstance(layer, SafeLaw)
+        assert layer.filter.g_units == pytest.approx(eta * G0_MPS2 / setup.metres_per_unit)
 
 
 def test_a_bad_profile_safety_key_is_one_line():
