@@ -14,7 +14,11 @@ squares (scipy), one channel at a time:
   roll-in to the roll-out (its entry and roll-out are the other channels' business);
 * flight-path angle: ``tau_gamma``, the reference slew ``gamma_dot_max``, the load
   factor's lag ``tau_n`` and the turn entry's sag per bank rate to the gamma steps (large
-  and small) and the flight path in the bank manoeuvres;
+  and small) and the flight path in the bank manoeuvres; then the excess load of the
+  loop's turn compensation ``c`` and its wash-out ``tau_w`` to the flight path in the bank
+  step and the turn;
+* the sideslip's lag ``tau_beta`` to the course of the turn and the bank step, where the
+  turn slips (``eta`` below ``1 - SLIP``; elsewhere it does not matter and is 0);
 * airspeed: ``tau_V`` to the airspeed steps and the climb beyond the envelope (where the
   throttle saturates and the energy model decides).
 
@@ -59,7 +63,7 @@ from fdm_bridge.step_responses import (
 )
 from fdm_bridge.trim_grid import TrimGrid, trim_grid
 
-VERSION = "6"  # of the manoeuvres, the model and the fit: a change re-identifies every aircraft
+VERSION = "7"  # of the manoeuvres, the model and the fit: a change re-identifies every aircraft
 CACHE_ENV = "DNFSIM_CACHE_DIR"  # overrides the cache folder
 TURN_SETTLE_S = 10.0  # the turn manoeuvre's steady window starts this long after its roll-in
 
@@ -127,6 +131,7 @@ def _start(response: StepResponse) -> tuple[float, float, float]:
     return response.bank[0], response.gamma[0], response.airspeed[0]
 
 
+SLIP = 0.02  # a turn efficiency below 1 - SLIP slips: its sideslip's lag is fitted
 STEADY_TURN = 4  # the channel of the course the steady turn adds (``turn_window``)
 
 
@@ -233,6 +238,23 @@ def fit(
             (responses["bank_sweep"], 1, math.radians(0.1)),
         ),
     )
+    # the load the loop's turn compensation adds beyond the turn's and its wash-out: the
+    # flight path in the bank step and in the turn
+    p = dataclasses.replace(
+        p,
+        **solve(
+            ("turn_excess", "excess_washout_s"), (0.5, 5.0), (0.0, 0.2), (3.0, 60.0),
+            (responses["bank"], 1, math.radians(0.1)), (responses["turn"], 1, math.radians(0.1)),
+        ),
+    )  # fmt: skip
+    if p.turn_efficiency <= 1.0 - SLIP:
+        p = dataclasses.replace(
+            p,
+            **solve(
+                ("slip_lag_s",), (2.0,), (0.0,), (30.0,),
+                (responses["turn"], 3, math.radians(1)), (responses["bank"], 3, math.radians(1)),
+            ),
+        )  # fmt: skip
     p = dataclasses.replace(
         p,
         **solve(

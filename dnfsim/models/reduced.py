@@ -13,11 +13,14 @@ inner loop, integrated at :data:`SUBSTEPS` steps per guidance period:
     \dot\gamma_c = \mathrm{clip}((\mathrm{clip}(\gamma_{ref}) - \gamma_c) / dt,
     \pm \dot\gamma_{max}), \quad
     n_{cmd} = \frac{\cos\gamma + (V_a / g)(\gamma_c - \kappa |\dot\phi| - \gamma)
-    / \tau_\gamma}{\cos\mu},
+    / \tau_\gamma}{\cos\mu} + e - e_w,
     \quad \dot n = (n_{cmd} - n) / \tau_n, \quad n \in [n_{min}, \min(n_{max}, n_{stall})];
 
+    e = c \left(\frac{1}{\cos\phi} - 1\right), \quad \dot e_w = (e - e_w) / \tau_w;
+
     \dot\gamma = \frac{g}{V_a} (n \cos\mu - \cos\gamma), \quad
-    \dot\psi = \frac{g\, n \sin\mu}{V_a \cos\gamma}, \quad \tan\mu = \eta \tan\phi
+    \dot\psi = \frac{g\, n \sin\mu}{V_a \cos\gamma}, \quad
+    \tan\mu = \tan\phi - (1 - \eta) s, \quad \dot s = (\tan\phi - s) / \tau_\beta
     \quad \text{(the lift, tilted by } \mu \text{ at the actual bank)};
 
     \dot V_a = \frac{T - D(n, V_a, h)}{m} - g \sin\gamma, \quad
@@ -40,8 +43,16 @@ tan(phi)``, the turn efficiency ``eta``: an aircraft whose loop does not coordin
 turn slips, and the side force of the sideslip tilts the resultant less than the bank (the
 f16, no rudder in its TECS: a steady turn at 15-45 deg of bank turns at 0.79 of ``g
 tan(phi) / V`` with ``n_z`` 1.25 at 45 deg, ``1 / cos(mu)``; the c172p, J3Cub and t6texan2
-at 0.98-1.01). With ``tau_n, kappa -> 0`` and ``eta = 1`` the equations are gamma first
-order with ``tau_gamma`` and the coordinated turn ``psi_dot = g tan(phi) / V_a``. The load
+at 0.98-1.01). The sideslip takes time to build: ``s`` lags ``tan(phi)`` by
+``tau_beta``, so a slipping aircraft's turn starts at the coordinated rate and tends to
+``eta`` of it (``tau_beta = 0``: at once). A loop whose compensation for the bank asks the
+lift of ``1 / cos(phi)`` where the slipping turn needs ``1 / cos(mu)`` adds the excess
+``e``, ``c`` per ``1 / cos(phi) - 1``, until its integrator has taken it back (the
+wash-out ``tau_w``): the f16's TECS, into a 45 deg step, turned at 1.2 times the
+coordinated rate 1-3 s after the roll-in, its flight path rising to 2.6 deg, then at 0.71
+after 8 s and at 0.78 after 30 s; ``c = 0``: no excess. With ``tau_n, kappa, c -> 0`` and
+``eta = 1`` the equations are gamma first order with ``tau_gamma`` and the coordinated
+turn ``psi_dot = g tan(phi) / V_a``. The load
 is capped by the profile's envelope (``n_min``, ``n_max``) and by the stall, the lift
 curve's C_L at the envelope's ``alpha_max``.
 
@@ -105,6 +116,9 @@ class ReducedParams:
     energy: EnergyModel
     turn_efficiency: float = 1.0  # tan(lift's tilt) / tan(bank); 1: the coordinated turn
     roll_lag_s: float = 0.0  # tau_p: the roll acceleration's lag behind the loop's demand
+    slip_lag_s: float = 0.0  # tau_beta: the sideslip's lag behind the bank; 0: none
+    turn_excess: float = 0.0  # c: the load added beyond the turn's, per (1 / cos(phi) - 1)
+    excess_washout_s: float = 1.0  # tau_w: the wash-out of that excess load
 
 
 @dataclass(frozen=True)
@@ -224,6 +238,9 @@ class ReducedVehicle:
         level = energy.drag(self.load_factor, q) + energy.mass_kg * G0_MPS2 * math.sin(gamma_air)
         self.throttle = energy.throttle(level, airspeed, sigma)
         self.saturated = False
+        # the trimmed start's sideslip has settled, its turn compensation washed out
+        self.slip = math.tan(bank)
+        self.excess_held = params.turn_excess * (1.0 / max(math.cos(bank), MIN_COS_BANK) - 1.0)
 
     def advance(
         self, ref: Reference, h: float, wind: tuple[float, float, float], altitude_m: float
@@ -295,6 +312,9 @@ def step_response(
     lag = min(1.0, dt / p.load_tau_s)
     eta, entry = p.turn_efficiency, p.turn_entry_s
     roll_lag = min(1.0, dt / p.roll_lag_s) if p.roll_lag_s > 0.0 else 1.0
+    slip_lag = min(1.0, dt / p.slip_lag_s) if p.slip_lag_s > 0.0 else 0.0  # 0: no lag
+    excess, washout = p.turn_excess, min(1.0, dt / p.excess_washout_s)
+    slip, held = v.slip, v.excess_held
     bank, bank_rate, gamma, speed, n = v.bank, v.bank_rate, v.gamma_air, v.airspeed, v.load_factor
     roll_accel = v.roll_accel
     heading, (north, east, down_m) = v.heading, v.p_ned_m
@@ -309,13 +329,24 @@ def step_response(
         bank_rate = -p_max if rate < -p_max else rate
         bank += bank_rate * dt
         airspeed = speed if speed >= 1.0 else 1.0
-        # the lift's tilt mu: tan(mu) = eta tan(phi) (a slipping turn tilts it less)
-        mu = atan2(eta * sin(bank), cos(bank))
+        # the lift's tilt mu: tan(mu) = tan(phi) - (1 - eta) s, s lagging tan(phi) by
+        # tau_beta (a slipping turn tilts it less once its sideslip has built up)
+        sin_bank, cos_bank = sin(bank), cos(bank)
+        if slip_lag:
+            slip += (sin_bank / cos_bank - slip) * slip_lag
+            mu = atan2(sin_bank - (1.0 - eta) * slip * cos_bank, cos_bank)
+        else:
+            mu = atan2(eta * sin_bank, cos_bank)
         cos_gamma, cos_mu, sin_mu = cos(gamma), cos(mu), sin(mu)
         sag = entry * abs(bank_rate)
         wanted_load = (cos_gamma + airspeed * (target - sag - gamma) / gain) / (
             cos_mu if cos_mu >= MIN_COS_BANK else MIN_COS_BANK
         )
+        if excess:
+            # the loop's compensation for the bank beyond the turn's load, washed out
+            ff = excess * (1.0 / (cos_bank if cos_bank >= MIN_COS_BANK else MIN_COS_BANK) - 1.0)
+            held += (ff - held) * washout
+            wanted_load += ff - held
         n += (wanted_load - n) * lag
         n = top if n > top else n  # the lift can give no more
         n = n_min if n < n_min else n
@@ -341,6 +372,7 @@ def step_response(
         down_m += (-speed * sin(gamma) + w_d) * dt
     v.bank, v.bank_rate, v.gamma_air, v.airspeed, v.load_factor = bank, bank_rate, gamma, speed, n
     v.roll_accel = roll_accel
+    v.slip, v.excess_held = slip, held
     v.heading, v.p_ned_m = heading, [north, east, down_m]
     v.alpha = energy.alpha(n, q)
     v.throttle = energy.throttle(thrust, airspeed, sigma)
