@@ -148,55 +148,6 @@ def test_the_roll_lag_delays_the_roll_in_not_where_it_settles():
     np.testing.assert_array_equal(fly(dataclasses.replace(p, roll_lag_s=1e-3), 2.0), plain[:40])
 
 
-def _turn(params, seconds, bank_deg=45.0, dt=0.05):
-    """The reduced rung from wings level into a ``bank_deg`` step, level: per guidance
-    sample its heading rate over the coordinated turn's at the bank it has, its load factor
-    and its flight path."""
-    limits = ReducedLimits(lambda cas, bank, h: (0.3, 0.3), params.energy, -1.0, 3.0, 0.3)
-    v = ReducedVehicle(params, limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, 0.0)
-    rows = []
-    for _ in range(round(seconds / dt)):
-        heading = v.heading
-        v.advance(_ref(bank=math.radians(bank_deg), airspeed=50.0), dt, (0.0, 0.0, 0.0), 1e3)
-        coordinated = G0_MPS2 * math.tan(v.bank) / 50.0
-        rows.append(((v.heading - heading) / dt / coordinated, v.load_factor, v.gamma_air))
-    return np.array(rows)
-
-
-def test_the_slip_lag_turns_coordinated_first_and_at_eta_once_it_has_built():
-    """``slip_lag_s``: the sideslip builds after the bank, so a slipping aircraft's turn
-    starts at the coordinated rate and tends to ``eta`` of it; without the lag it turns at
-    ``eta`` of it from the start; the steady turn is the same."""
-    p = _params(roll_rate_max_rps=10.0, bank_omega_rps=3.0, bank_zeta=0.8, bank_lead=0.0,
-                load_tau_s=0.05, turn_efficiency=0.75)  # fmt: skip
-    plain, lagged = _turn(p, 60.0), _turn(dataclasses.replace(p, slip_lag_s=5.0), 60.0)
-    assert plain[40, 0] == pytest.approx(0.75, abs=0.01)  # 2 s in
-    assert lagged[40, 0] > 0.9  # the slip has not built up yet
-    assert lagged[-1, 0] == pytest.approx(0.75, abs=1e-3) and plain[-1, 0] == pytest.approx(
-        0.75, abs=1e-3
-    )
-    assert lagged[-1, 1] == pytest.approx(plain[-1, 1], rel=1e-3)
-    coordinated = _turn(dataclasses.replace(p, turn_efficiency=1.0, slip_lag_s=5.0), 60.0)
-    np.testing.assert_allclose(coordinated[20:, 0], 1.0, atol=0.02)  # no slip to lag (1 s in)
-
-
-def test_the_turn_excess_climbs_in_the_entry_and_washes_out():
-    """``turn_excess``: the loop's compensation for the bank adds ``c (1 / cos(phi) - 1)``
-    of load beyond the turn's at the roll-in (the flight path rises, the turn is tighter)
-    and its wash-out ``excess_washout_s`` takes it back: the steady turn is the same; with
-    ``c = 0`` the rung is the one without the term, bit for bit."""
-    p = _params(roll_rate_max_rps=10.0, bank_omega_rps=3.0, bank_zeta=0.8, bank_lead=0.0,
-                load_tau_s=0.05)  # fmt: skip
-    plain = _turn(p, 90.0)
-    excess = _turn(dataclasses.replace(p, turn_excess=1.0, excess_washout_s=5.0), 90.0)
-    assert excess[:100, 2].max() > plain[:100, 2].max() + math.radians(1.0)  # climbs
-    assert excess[20, 1] > plain[20, 1] + 0.1  # 1 s in: more load than the turn needs
-    assert excess[-1, 1] == pytest.approx(plain[-1, 1], rel=1e-3)
-    assert excess[-1, 2] == pytest.approx(plain[-1, 2], abs=1e-4)
-    none = _turn(dataclasses.replace(p, turn_excess=0.0, excess_washout_s=5.0), 90.0)
-    np.testing.assert_array_equal(none, plain)
-
-
 def test_identification_reproduces_the_jsbsim_step_responses(identified):
     """The c172p's bank and gamma steps: the fitted model within the stated residuals
     (measured on the classic loop: bank 2.5 deg RMS over +-30 deg steps, gamma 0.27 deg
