@@ -21,6 +21,7 @@ inner loop, integrated at :data:`SUBSTEPS` steps per guidance period:
     \dot\gamma = \frac{g}{V_a} (n \cos\mu - \cos\gamma), \quad
     \dot\psi = \frac{g\, n \sin\mu}{V_a \cos\gamma}, \quad
     \tan\mu = \tan\phi - (1 - \eta) s, \quad \dot s = (\tan\phi - s) / \tau_\beta
+    \ \text{but} \ s = \tan\phi \ \text{where} \ |\tan\phi| < |s|
     \quad \text{(the lift, tilted by } \mu \text{ at the actual bank)};
 
     \dot V_a = \frac{T - D(n, V_a, h)}{m} - g \sin\gamma, \quad
@@ -45,7 +46,9 @@ f16, no rudder in its TECS: a steady turn at 15-45 deg of bank turns at 0.79 of 
 tan(phi) / V`` with ``n_z`` 1.25 at 45 deg, ``1 / cos(mu)``; the c172p, J3Cub and t6texan2
 at 0.98-1.01). The sideslip takes time to build: ``s`` lags ``tan(phi)`` by
 ``tau_beta``, so a slipping aircraft's turn starts at the coordinated rate and tends to
-``eta`` of it (``tau_beta = 0``: at once). A loop whose compensation for the bank asks the
+``eta`` of it (``tau_beta = 0``: at once); a bank that falls takes its sideslip with it
+(the f16's course, after the roll-out of a 45 deg turn, fell back under 1 deg where one
+lag for both ways fell back 3 deg). A loop whose compensation for the bank asks the
 lift of ``1 / cos(phi)`` where the slipping turn needs ``1 / cos(mu)`` adds the excess
 ``e``, ``c`` per ``1 / cos(phi) - 1``, until its integrator has taken it back (the
 wash-out ``tau_w``): the f16's TECS, into a 45 deg step, turned at 1.2 times the
@@ -116,7 +119,7 @@ class ReducedParams:
     energy: EnergyModel
     turn_efficiency: float = 1.0  # tan(lift's tilt) / tan(bank); 1: the coordinated turn
     roll_lag_s: float = 0.0  # tau_p: the roll acceleration's lag behind the loop's demand
-    slip_lag_s: float = 0.0  # tau_beta: the sideslip's lag behind the bank; 0: none
+    slip_lag_s: float = 0.0  # tau_beta: how the sideslip builds after the bank; 0: at once
     turn_excess: float = 0.0  # c: the load added beyond the turn's, per (1 / cos(phi) - 1)
     excess_washout_s: float = 1.0  # tau_w: the wash-out of that excess load
 
@@ -329,11 +332,15 @@ def step_response(
         bank_rate = -p_max if rate < -p_max else rate
         bank += bank_rate * dt
         airspeed = speed if speed >= 1.0 else 1.0
-        # the lift's tilt mu: tan(mu) = tan(phi) - (1 - eta) s, s lagging tan(phi) by
-        # tau_beta (a slipping turn tilts it less once its sideslip has built up)
+        # the lift's tilt mu: tan(mu) = tan(phi) - (1 - eta) s, s building towards tan(phi)
+        # over tau_beta (a slipping turn tilts it less once its sideslip has built up)
         sin_bank, cos_bank = sin(bank), cos(bank)
         if slip_lag:
-            slip += (sin_bank / cos_bank - slip) * slip_lag
+            tan_bank = sin_bank / cos_bank
+            if abs(tan_bank) < abs(slip):
+                slip = tan_bank  # a falling bank takes its sideslip with it
+            else:
+                slip += (tan_bank - slip) * slip_lag
             mu = atan2(sin_bank - (1.0 - eta) * slip * cos_bank, cos_bank)
         else:
             mu = atan2(eta * sin_bank, cos_bank)

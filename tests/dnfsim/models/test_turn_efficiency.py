@@ -92,6 +92,34 @@ def test_the_slip_lag_turns_coordinated_first_and_at_eta_once_it_has_built():
     np.testing.assert_allclose(coordinated[20:, 0], 1.0, atol=0.02)  # no slip to lag (1 s in)
 
 
+def test_a_falling_bank_takes_its_sideslip_with_it():
+    """Rolled out of a steady slipping turn, the rung flies straight once wings are level:
+    the sideslip goes with the bank (a lag both ways would leave ``(1 - eta) s`` of lift
+    tilted the other way, a turn back at a quarter of the coordinated rate here); rolled
+    into the other side, it builds over ``tau_beta`` again."""
+    p = _entry(turn_efficiency=0.75, slip_lag_s=5.0)
+    limits = ReducedLimits(lambda cas, bank, h: (0.3, 0.3), p.energy, -1.0, 3.0, 0.3)
+    bank = math.radians(45.0)
+    mu = math.atan(0.75 * math.tan(bank))
+    v = ReducedVehicle(p, limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, bank)
+    v.load_factor = 1.0 / math.cos(mu)
+    for _ in range(60):  # 3 s: rolled out
+        v.advance(_ref(bank=0.0, airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
+    assert abs(v.bank) < math.radians(0.5) and v.slip == pytest.approx(math.tan(v.bank))
+    heading = v.heading
+    v.advance(_ref(bank=0.0, airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
+    assert abs(v.heading - heading) / 0.05 < 1e-3 * G0_MPS2 / 50.0
+    # reversed into the other side: its sideslip builds there afresh (coordinated first)
+    reversal = ReducedVehicle(p, limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, bank)
+    reversal.load_factor = 1.0 / math.cos(mu)
+    for _ in range(40):  # 2 s: through wings level and banked the other way
+        reversal.advance(_ref(bank=-bank, airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
+    heading = reversal.heading
+    reversal.advance(_ref(bank=-bank, airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
+    rate = (reversal.heading - heading) / 0.05
+    assert rate / (G0_MPS2 * math.tan(reversal.bank) / 50.0) > 0.9
+
+
 def test_the_turn_excess_climbs_in_the_entry_and_washes_out():
     """``turn_excess``: the loop's compensation for the bank adds ``c (1 / cos(phi) - 1)``
     of load beyond the turn's at the roll-in (the flight path rises, the turn is tighter)
@@ -174,15 +202,15 @@ def test_the_f16_slips_in_its_turns_as_one_eta_says():
 
 @pytest.mark.jsbsim
 def test_the_f16s_identification_finds_its_turn_entry():
-    """The f16 identified: its sideslip builds over seconds (``slip_lag_s`` measured 5.3 s)
+    """The f16 identified: its sideslip builds over seconds (``slip_lag_s`` measured 4.4 s)
     and its TECS turn compensation adds load beyond the slipping turn's (``turn_excess``
     2.9, washed out over 19 s), so that the model follows the turn manoeuvre's flight path
-    within 0.5 deg RMS (1.35 without them) and its course within 2 deg (3.2); the c172p,
-    which does not slip, has neither."""
+    within 0.5 deg RMS (measured 0.29; 1.35 without them) and its course within 1 deg
+    (0.32; 3.2); the c172p, which does not slip, has neither."""
     result, _ = identify(load_profile("f16"))
     p, res = result.params, result.residuals
     assert 2.0 < p.slip_lag_s < 10.0 and 1.5 < p.turn_excess < 4.5
     assert 5.0 < p.excess_washout_s < 40.0
-    assert res["turn"]["gamma_deg"] < 0.5 and res["turn"]["course_deg"] < 2.0
+    assert res["turn"]["gamma_deg"] < 0.5 and res["turn"]["course_deg"] < 1.0
     c172p, _ = identify(load_profile("c172p"))
     assert c172p.params.slip_lag_s == 0.0 and c172p.params.turn_excess < 0.05
