@@ -14,11 +14,11 @@ squares (scipy), one channel at a time:
   roll-in to the roll-out (its entry and roll-out are the other channels' business);
 * flight-path angle: ``tau_gamma``, the reference slew ``gamma_dot_max``, the load
   factor's lag ``tau_n`` and the turn entry's sag per bank rate to the gamma steps (large
-  and small) and the flight path in the bank manoeuvres; then the excess load of the
-  loop's turn compensation ``c`` and its wash-out ``tau_w`` to the flight path in the bank
-  step and the turn;
-* the sideslip's lag ``tau_beta`` to the course of the turn and the bank step, where the
-  turn slips (``eta`` below ``1 - SLIP``; elsewhere it does not matter and is 0);
+  and small) and the flight path in the bank manoeuvres;
+* the turn entry, where the turn slips (``eta`` below ``1 - SLIP``; elsewhere ``c`` and
+  ``tau_beta`` are 0): the excess load of the loop's turn compensation ``c`` and its
+  wash-out ``tau_w`` to the flight path in the bank step and the turn, then the sideslip's
+  lag ``tau_beta`` to the course of both;
 * airspeed: ``tau_V`` to the airspeed steps and the climb beyond the envelope (where the
   throttle saturates and the energy model decides).
 
@@ -131,7 +131,7 @@ def _start(response: StepResponse) -> tuple[float, float, float]:
     return response.bank[0], response.gamma[0], response.airspeed[0]
 
 
-SLIP = 0.02  # a turn efficiency below 1 - SLIP slips: its sideslip's lag is fitted
+SLIP = 0.02  # a turn efficiency below 1 - SLIP slips: its turn entry is fitted
 STEADY_TURN = 4  # the channel of the course the steady turn adds (``turn_window``)
 
 
@@ -238,16 +238,18 @@ def fit(
             (responses["bank_sweep"], 1, math.radians(0.1)),
         ),
     )
-    # the load the loop's turn compensation adds beyond the turn's and its wash-out: the
-    # flight path in the bank step and in the turn
-    p = dataclasses.replace(
-        p,
-        **solve(
-            ("turn_excess", "excess_washout_s"), (0.5, 5.0), (0.0, 0.2), (3.0, 60.0),
-            (responses["bank"], 1, math.radians(0.1)), (responses["turn"], 1, math.radians(0.1)),
-        ),
-    )  # fmt: skip
+    # where the turn slips: the load the loop's turn compensation adds beyond the slipping
+    # turn's and its wash-out (the flight path in the bank step and in the turn), then the
+    # sideslip's lag (their course)
     if p.turn_efficiency <= 1.0 - SLIP:
+        p = dataclasses.replace(
+            p,
+            **solve(
+                ("turn_excess", "excess_washout_s"), (0.5, 5.0), (0.0, 0.2), (3.0, 60.0),
+                (responses["bank"], 1, math.radians(0.1)),
+                (responses["turn"], 1, math.radians(0.1)),
+            ),
+        )  # fmt: skip
         p = dataclasses.replace(
             p,
             **solve(

@@ -213,4 +213,4 @@ def test_the_f16s_identification_finds_its_turn_entry():
     assert 5.0 < p.excess_washout_s < 40.0
     assert res["turn"]["gamma_deg"] < 0.5 and res["turn"]["course_deg"] < 1.0
     c172p, _ = identify(load_profile("c172p"))
-    assert c172p.params.slip_lag_s == 0.0 and c172p.params.turn_excess < 0.05
+    assert c172p.params.slip_lag_s == 0.0 and c172p.params.turn_excess == 0.0
