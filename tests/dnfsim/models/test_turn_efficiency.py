@@ -83,7 +83,12 @@ def test_the_slip_lag_turns_coordinated_first_and_at_eta_once_it_has_built():
     p = _entry(turn_efficiency=0.75)
     plain, lagged = _turn(p, 60.0), _turn(dataclasses.replace(p, slip_lag_s=5.0), 60.0)
     assert plain[40, 0] == pytest.approx(0.75, abs=0.01)  # 2 s in
-    assert lagged[40, 0] > 0.9  # the slip has not built up yet
+    assert 0.9 < lagged[40, 0] < 0.97  # the slip is building, not built
+    short = _turn(dataclasses.replace(p, slip_lag_s=0.5), 2.0)
+    assert short[10, 0] > plain[10, 0] + 0.1  # half a second's lag is a lag too
+    # a lag shorter than a substep is no lag
+    np.testing.assert_allclose(_turn(dataclasses.replace(p, slip_lag_s=1e-3), 10.0),
+                               plain[:200], atol=1e-12)  # fmt: skip
     assert lagged[-1, 0] == pytest.approx(0.75, abs=1e-3) and plain[-1, 0] == pytest.approx(
         0.75, abs=1e-3
     )
@@ -143,6 +148,9 @@ def test_the_turn_excess_climbs_in_the_entry_and_washes_out():
     assert excess[-1, 2] == pytest.approx(plain[-1, 2], abs=1e-4)
     none = _turn(dataclasses.replace(p, turn_excess=0.0, excess_washout_s=5.0), 90.0)
     np.testing.assert_array_equal(none, plain)
+    # washed out within a substep: no excess
+    at_once = _turn(dataclasses.replace(p, turn_excess=1.0, excess_washout_s=1e-3), 10.0)
+    np.testing.assert_allclose(at_once, plain[:200], atol=1e-12)
 
 
 def test_a_trimmed_banked_start_has_its_slip_built_and_its_excess_washed_out():
@@ -159,6 +167,18 @@ def test_a_trimmed_banked_start_has_its_slip_built_and_its_excess_washed_out():
         v.advance(_ref(bank=bank, airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
         assert v.heading / 0.05 == pytest.approx(G0_MPS2 * math.tan(mu) / 50.0, rel=1e-6)
         assert v.load_factor == pytest.approx(1.0 / math.cos(mu), rel=1e-6)
+    # beyond 78 deg of bank the compensation is capped where the load is (MIN_COS_BANK):
+    # a start there holds it too, as the rung without the excess does
+    steep, unbounded = (
+        math.radians(80.0),
+        dataclasses.replace(limits, load_max=10.0, alpha_max_rad=1.0),
+    )
+    flown = []
+    for q in (p, dataclasses.replace(p, turn_excess=2.0, excess_washout_s=10.0)):
+        v = ReducedVehicle(q, unbounded, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, steep)
+        v.advance(_ref(bank=steep, airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
+        flown.append((v.load_factor, v.gamma_air, v.heading))
+    assert flown[1] == pytest.approx(flown[0], rel=1e-12, abs=1e-15)
 
 
 def _jsbsim_turn(name: str, bank_deg: float) -> tuple[float, float, float]:
