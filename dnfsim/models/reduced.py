@@ -315,7 +315,7 @@ def step_response(
     lag = min(1.0, dt / p.load_tau_s)
     eta, entry = p.turn_efficiency, p.turn_entry_s
     roll_lag = min(1.0, dt / p.roll_lag_s) if p.roll_lag_s > 0.0 else 1.0
-    slip_lag = min(1.0, dt / p.slip_lag_s) if p.slip_lag_s > 0.0 else 0.0  # 0: no lag
+    slip_lag = min(1.0, dt / p.slip_lag_s) if p.slip_lag_s > 0.0 else 0.0  # 0: unlagged tilt
     excess, washout = p.turn_excess, min(1.0, dt / p.excess_washout_s)
     slip, held = v.slip, v.excess_held
     bank, bank_rate, gamma, speed, n = v.bank, v.bank_rate, v.gamma_air, v.airspeed, v.load_factor

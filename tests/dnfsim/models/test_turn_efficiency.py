@@ -13,13 +13,14 @@ import numpy as np
 import pytest
 
 from dnfsim.ladder.identify import identify
-from dnfsim.models.reduced import ReducedLimits, ReducedParams, ReducedVehicle, step_response
+from dnfsim.models.reduced import ReducedParams, ReducedVehicle, step_response
 from fdm_bridge import load_profile
 from fdm_bridge.aircraft import Aircraft
 from fdm_bridge.frames import GeoReference
-from fdm_bridge.guidance import G0_MPS2, Reference
+from fdm_bridge.guidance import G0_MPS2
 from fdm_bridge.trim import InitialCondition
-from tests.dnfsim.models.test_energy import PARAMS, H, _limits
+from tests.dnfsim.models.test_energy import PARAMS, H, _limits, _vehicle
+from tests.dnfsim.models.test_ladder import _ref
 
 
 def _steady_turn(eta: float, bank: float, v0: float = 50.0, seconds: float = 30.0):
@@ -50,10 +51,6 @@ def test_the_lift_is_tilted_by_mu(eta, bank_deg):
     assert gamma == pytest.approx(0.0, abs=1e-4)
 
 
-def _ref(bank=0.0, airspeed=50.0):
-    return Reference(0.0, 0.0, bank, airspeed, 0.0, False, False, False, False, False)
-
-
 def _entry(**changes) -> ReducedParams:
     """A fast, well-damped bank loop and a quick load (the entry's terms stand out)."""
     return dataclasses.replace(PARAMS, roll_rate_max_rps=10.0, bank_omega_rps=3.0,
@@ -65,8 +62,7 @@ def _turn(params, seconds, bank_deg=45.0, dt=0.05):
     """The reduced rung from wings level into a ``bank_deg`` step, level: per guidance
     sample its heading rate over the coordinated turn's at the bank it has, its load factor
     and its flight path."""
-    limits = ReducedLimits(lambda cas, bank, h: (0.3, 0.3), params.energy, -1.0, 3.0, 0.3)
-    v = ReducedVehicle(params, limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, 0.0)
+    v = _vehicle(params=params)
     rows = []
     for _ in range(round(seconds / dt)):
         heading = v.heading
@@ -103,10 +99,9 @@ def test_a_falling_bank_takes_its_sideslip_with_it():
     tilted the other way, a turn back at a quarter of the coordinated rate here); rolled
     into the other side, it builds over ``tau_beta`` again."""
     p = _entry(turn_efficiency=0.75, slip_lag_s=5.0)
-    limits = ReducedLimits(lambda cas, bank, h: (0.3, 0.3), p.energy, -1.0, 3.0, 0.3)
     bank = math.radians(45.0)
     mu = math.atan(0.75 * math.tan(bank))
-    v = ReducedVehicle(p, limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, bank)
+    v = _vehicle(bank=bank, params=p)
     v.load_factor = 1.0 / math.cos(mu)
     for _ in range(60):  # 3 s: rolled out
         v.advance(_ref(bank=0.0, airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
@@ -115,7 +110,7 @@ def test_a_falling_bank_takes_its_sideslip_with_it():
     v.advance(_ref(bank=0.0, airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
     assert abs(v.heading - heading) / 0.05 < 1e-3 * G0_MPS2 / 50.0
     # reversed into the other side: its sideslip builds there afresh (coordinated first)
-    reversal = ReducedVehicle(p, limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, bank)
+    reversal = _vehicle(bank=bank, params=p)
     reversal.load_factor = 1.0 / math.cos(mu)
     for _ in range(40):  # 2 s: through wings level and banked the other way
         reversal.advance(_ref(bank=-bank, airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
@@ -137,9 +132,8 @@ def test_the_turn_excess_climbs_in_the_entry_and_washes_out():
     assert excess[20, 1] > plain[20, 1] + 0.1  # 1 s in: more load than the turn needs
     assert excess[-1, 1] == pytest.approx(plain[-1, 1], rel=1e-3)
     # once the bank has settled the excess decays as exp(-t / tau_w)
-    limits = ReducedLimits(lambda cas, bank, h: (0.3, 0.3), p.energy, -1.0, 3.0, 0.3)
     q = dataclasses.replace(p, turn_excess=1.0, excess_washout_s=5.0)
-    v = ReducedVehicle(q, limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, 0.0)
+    v = _vehicle(params=q)
     left = []
     for _ in range(200):
         v.advance(_ref(bank=math.radians(45.0), airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
@@ -160,22 +154,18 @@ def test_a_trimmed_banked_start_has_its_slip_built_and_its_excess_washed_out():
     p = _entry(turn_efficiency=0.75)
     bank = math.radians(40.0)
     mu = math.atan(0.75 * math.tan(bank))
-    limits = ReducedLimits(lambda cas, bank, h: (0.3, 0.3), p.energy, -1.0, 3.0, 0.3)
     for q in (p, dataclasses.replace(p, slip_lag_s=5.0, turn_excess=2.0, excess_washout_s=10.0)):
-        v = ReducedVehicle(q, limits, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, bank)
+        v = _vehicle(bank=bank, params=q)
         v.load_factor = 1.0 / math.cos(mu)
         v.advance(_ref(bank=bank, airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
         assert v.heading / 0.05 == pytest.approx(G0_MPS2 * math.tan(mu) / 50.0, rel=1e-6)
         assert v.load_factor == pytest.approx(1.0 / math.cos(mu), rel=1e-6)
     # beyond 78 deg of bank the compensation is capped where the load is (MIN_COS_BANK):
     # a start there holds it too, as the rung without the excess does
-    steep, unbounded = (
-        math.radians(80.0),
-        dataclasses.replace(limits, load_max=10.0, alpha_max_rad=1.0),
-    )
+    steep, unbounded = math.radians(80.0), _limits(load_max=10.0, alpha_max=1.0)
     flown = []
     for q in (p, dataclasses.replace(p, turn_excess=2.0, excess_washout_s=10.0)):
-        v = ReducedVehicle(q, unbounded, [0.0, 0.0, 0.0], 0.0, 0.0, 50.0, steep)
+        v = _vehicle(bank=steep, limits=unbounded, params=q)
         v.advance(_ref(bank=steep, airspeed=50.0), 0.05, (0.0, 0.0, 0.0), 1e3)
         flown.append((v.load_factor, v.gamma_air, v.heading))
     assert flown[1] == pytest.approx(flown[0], rel=1e-12, abs=1e-15)
