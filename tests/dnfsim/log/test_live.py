@@ -32,6 +32,7 @@ from dnfsim.log.reader import LogError, load_channels, load_run
 from dnfsim.log.writer import RunLog, log_channels
 from tests.conftest import ROOT, SCENARIOS
 
+CLOSE_S = 1.0  # the client's closing handshake (Client.__enter__)
 WAIT_S = 120.0  # upper bound of every wait below (a loaded machine); the runs take seconds
 # the c172p flying the paper's scenario for a long time: still going when the test is done
 LONG_FLIGHT = (
@@ -129,9 +130,12 @@ class Client:
     def __enter__(self) -> Client:
         # no keepalive pings: a client behind a 20x-paced stream on a loaded machine queues
         # the server's pong behind its backlog and closed itself after 20 s (1011) in a CI
-        # run; the test's own WAIT_S bounds every wait instead
+        # run; the test's own WAIT_S bounds every wait instead. The closing handshake waits
+        # at most CLOSE_S: websockets' 10 s default was a third of a test whose client never
+        # reads (its close frame queues behind what it left unread; the run is gone by then)
         self._connection = connect(self.url, subprotocols=["foxglove.sdk.v1"],
-                                   open_timeout=WAIT_S, ping_interval=None)  # fmt: skip
+                                   open_timeout=WAIT_S, ping_interval=None,
+                                   close_timeout=CLOSE_S)  # fmt: skip
         self.ws = self._connection.__enter__()
         return self
 
