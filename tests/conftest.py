@@ -90,6 +90,18 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
 
 
+@pytest.fixture(scope="session")
+def dask_cluster():
+    """One Dask cluster of two worker processes for the session's Dask tests (the batch's
+    and the suite's, all ``serial``: one process runs them): a start and a stop cost
+    seconds; each test's runs are its own on it."""
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                      dashboard_address=None) as cluster:  # fmt: skip
+        yield cluster
+
+
 @pytest.fixture(scope=shared)
 def paper() -> nav.Scenario:
     return nav.load_scenario(SCENARIOS / "paper.toml")

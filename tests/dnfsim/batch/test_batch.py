@@ -193,17 +193,6 @@ def test_generated_scenario_depends_only_on_seed_and_index(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def cluster():
-    """One Dask cluster of two worker processes for the module's Dask tests (started once:
-    a start costs seconds; each test's batch is its own on it)."""
-    from dask.distributed import LocalCluster
-
-    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                      dashboard_address=None) as cluster:  # fmt: skip
-        yield cluster
-
-
-@pytest.fixture(scope="module")
 def family_run(tmp_path_factory) -> Path:
     """The FAMILY batch run once on one local worker (its results.csv, .parquet, report),
     for the tests that only read its output folder."""
@@ -213,11 +202,11 @@ def family_run(tmp_path_factory) -> Path:
 
 
 @pytest.mark.serial  # a Dask cluster of two worker processes and two local workers
-def test_same_results_for_1_and_2_workers_and_dask(tmp_path, cluster):
+def test_same_results_for_1_and_2_workers_and_dask(tmp_path, dask_cluster):
     path = write(tmp_path, "b.toml", FAMILY)
     one = run_batch(path, tmp_path / "w1", workers=1, progress=False)
     run_batch(path, tmp_path / "w2", workers=2, progress=False)
-    run_batch(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False,
+    run_batch(path, tmp_path / "dask", scheduler=dask_cluster.scheduler_address, progress=False,
               report=False)  # fmt: skip
     batch_rows.write_results(tmp_path / "dask")
     reference = (tmp_path / "w1" / "results.csv").read_bytes()
@@ -237,7 +226,9 @@ def test_same_results_for_1_and_2_workers_and_dask(tmp_path, cluster):
 
 
 @pytest.mark.serial  # a Dask cluster of two worker processes and two local workers
-def test_turbulent_batch_with_sensor_errors_same_on_1_and_2_workers_and_dask(tmp_path, cluster):
+def test_turbulent_batch_with_sensor_errors_same_on_1_and_2_workers_and_dask(
+    tmp_path, dask_cluster
+):
     """TURBULENT's two fields, each flown three times (1 and 2 local workers, Dask): the
     same bytes. 15 s of flight (TURBULENT's 30 s halved): the claim is the equality, which
     a shorter flight tests as well; the air and the sensors are still far above the
@@ -246,7 +237,7 @@ def test_turbulent_batch_with_sensor_errors_same_on_1_and_2_workers_and_dask(tmp
     path = write(tmp_path, "t.toml", TURBULENT.replace("= [30.0]", "= [15.0]"))
     one = run_batch(path, tmp_path / "w1", workers=1, progress=False, logs=False)
     run_batch(path, tmp_path / "w2", workers=2, progress=False, logs=False, report=False)
-    run_batch(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False,
+    run_batch(path, tmp_path / "dask", scheduler=dask_cluster.scheduler_address, progress=False,
               logs=False, report=False)  # fmt: skip
     for folder in ("w2", "dask"):
         batch_rows.write_results(tmp_path / folder)

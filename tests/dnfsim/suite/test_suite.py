@@ -21,17 +21,14 @@ def _rows(out: Path) -> list:
     return [load_rows(out / b["dir"])[1] for b in suite["batches"]]
 
 
-def test_small_suite_same_locally_and_on_dask_and_resumes(families, tmp_path):
-    from dask.distributed import LocalCluster
-
+def test_small_suite_same_locally_and_on_dask_and_resumes(families, tmp_path, dask_cluster):
     local = run_suite(LAWS, tmp_path / "local", rungs=["envelope"], quick=True, workers=2,
                       progress=False, folder=families)  # fmt: skip
     assert len(local.batches) == 2 * 4 and local.errors == 0
     assert sum(p.summary.total for p in local.plans) == 8
-    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                      dashboard_address=None) as cluster:  # fmt: skip
-        run_suite(LAWS, tmp_path / "dask", rungs=["envelope"], quick=True,
-                  scheduler=cluster.scheduler_address, progress=False, folder=families)  # fmt: skip
+    run_suite(LAWS, tmp_path / "dask", rungs=["envelope"], quick=True,
+              scheduler=dask_cluster.scheduler_address, progress=False,
+              folder=families)  # fmt: skip
     board = (tmp_path / "local" / "scoreboard.json").read_text()
     assert (tmp_path / "dask" / "scoreboard.json").read_text() == board
     assert _rows(tmp_path / "dask") == _rows(tmp_path / "local")
