@@ -38,7 +38,12 @@ docs: $(STAMP)
 # workers (a module's tests that share a flight stay on one worker: tests/conftest.py), then
 # the `serial` ones alone, which must not share a core (live streaming, Ctrl-C, Dask)
 JOBS ?= 2
-PYTEST := $(BIN)/python -m pytest -q
+# the bytecode of the tests' processes (pytest's assertion-rewritten test modules included)
+# cached in the venv, also where PYTHONDONTWRITEBYTECODE is set (container images set it):
+# there every pytest process compiled and rewrote all the test modules again, 8 s of each
+# collection against 4 s from the cache; the source tree stays free of __pycache__
+PYTEST := env -u PYTHONDONTWRITEBYTECODE PYTHONPYCACHEPREFIX="$(CURDIR)/$(VENV)/pycache" \
+	$(BIN)/python -m pytest -q
 test: lint docs
 	$(PYTEST) -n $(JOBS) --dist loadgroup -m "not serial"
 	$(PYTEST) -m serial
