@@ -227,7 +227,9 @@ def checked_law(
     target_azimuth: float,
 ) -> Law:
     """Wrap a user's law: check each command and complete it into a :class:`Command`
-    (the rates of eq. (4b) with the scenario's gains, ``x_along`` for the logs)."""
+    (the rates of eq. (4b) with the scenario's gains, ``x_along`` for the logs). A
+    :class:`Command` itself (what the built-in laws return: a law made of them keeps their
+    rates and diagnostics) is taken as it is once its numbers are checked."""
     k1, k2, k3 = k_phi
     tx, ty, _ = target_ned
     jx, jy = math.cos(target_azimuth), math.sin(target_azimuth)
@@ -239,6 +241,10 @@ def checked_law(
             raise LawError(
                 f"law {name}: raised at n = {[round(v, 6) for v in n]}: {type(err).__name__}: {err}"
             ) from None
+        if isinstance(out, Command):
+            if not all(isinstance(v, float | int) and math.isfinite(v) for v in out[:4]):
+                raise LawError(f"law {name}: returned a non-finite command {tuple(out[:4])}")
+            return out
         try:
             values = LawOutput(*out)
         except TypeError:

@@ -1,5 +1,8 @@
-"""The examples run as they are shipped: the notebook-style batch study as a plain script."""
+"""The examples run as they are shipped: the notebook-style batch study as a plain script,
+the sharper-field laws through ``--law FILE.py:OBJECT``'s loader."""
 
+import dataclasses
+import math
 import os
 import subprocess
 import sys
@@ -7,9 +10,14 @@ import sys
 import pytest
 
 from dnfsim.log.reader import load_channels
+from fdm_bridge import load_profile
+from fdm_bridge.setup import vehicle_limits
+from nav.fixedwing import fixedwing_law
+from nav.law import make_law
 from tests.conftest import ROOT
 
 STUDY = ROOT / "examples" / "batch_study.py"
+SHARPER = ROOT / "examples" / "sharper_field.py"
 
 
 @pytest.mark.slow
@@ -40,3 +48,29 @@ def test_the_study_is_a_percent_format_notebook():
     assert "format_name: percent" in text
     cells = [line for line in text.splitlines() if line.startswith("# %%")]
     assert len(cells) >= 6 and sum("[markdown]" in c for c in cells) >= 3
+
+
+def test_the_sharper_field_flies_its_own_obstacles_field_inside_an_inflation(paper):
+    """``k12`` is dnf-fixedwing on V with k = 12; ``k12_inflated`` flies the field of the
+    obstacles inflated by half a turn radius, and inside an inflation (where that field has
+    no direction) the field of the scenario's own obstacles."""
+    profile = load_profile("c172p")
+    vehicle = vehicle_limits(profile, profile.metres_per_unit)
+    sharp = dataclasses.replace(paper, navigation=dataclasses.replace(paper.navigation, k=12.0))
+    ob, ws = paper.workspace.obstacles[0], paper.workspace
+    extra = 0.5 * vehicle.min_turn_radius
+    inflated = dataclasses.replace(
+        sharp, workspace=dataclasses.replace(ws, vehicle_radius=ws.vehicle_radius + extra)
+    )
+    # beside obstacle 0, a quarter of a turn radius outside its clearance: inside the inflation
+    d = ob.radius + ws.vehicle_radius + 0.5 * extra
+    near = (ob.center_ned[0], ob.center_ned[1] + d, ob.center_ned[2], 0.0, 0.0, 0.0)
+    assert math.dist(near[:3], ob.center_ned) - ob.radius - ws.vehicle_radius > 0.0
+    free = (*paper.start_ned, *paper.start_attitude)
+    k12 = make_law(f"{SHARPER}:k12", paper, vehicle)
+    assert k12(free) == fixedwing_law(sharp, vehicle)(free)
+    law = make_law(f"{SHARPER}:k12_inflated", paper, vehicle)
+    assert law(near) == fixedwing_law(sharp, vehicle)(near)
+    assert law(near) != fixedwing_law(inflated, vehicle)(near)
+    law = make_law(f"{SHARPER}:k12_inflated", paper, vehicle)
+    assert law(free) == fixedwing_law(inflated, vehicle)(free)
