@@ -241,9 +241,9 @@ def checked_law(
             raise LawError(
                 f"law {name}: raised at n = {[round(v, 6) for v in n]}: {type(err).__name__}: {err}"
             ) from None
-        if isinstance(out, Command):
-            if not all(isinstance(v, float | int) and math.isfinite(v) for v in out[:4]):
-                raise LawError(f"law {name}: returned a non-finite command {tuple(out[:4])}")
+        if isinstance(out, Command):  # what the models take: the speed, rates and attitude
+            if not all(isinstance(v, float | int) and math.isfinite(v) for v in out[:7]):
+                raise LawError(f"law {name}: returned a non-finite command {tuple(out[:7])}")
             return out
         try:
             values = LawOutput(*out)

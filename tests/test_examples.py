@@ -74,3 +74,19 @@ def test_the_sharper_field_flies_its_own_obstacles_field_inside_an_inflation(pap
     assert law(near) != fixedwing_law(inflated, vehicle)(near)
     law = make_law(f"{SHARPER}:k12_inflated", paper, vehicle)
     assert law(free) == fixedwing_law(inflated, vehicle)(free)
+
+
+def test_a_command_is_taken_as_it_is_its_diagnostics_may_be_nan():
+    """A file law's :class:`nav.control.Command` passes unchanged, NaN diagnostics (V, its
+    gradient) included; a non-finite speed, rate or attitude is the law's error."""
+    from nav.control import Command
+    from nav.law import LawError, checked_law
+
+    good = Command(1.0, 0.1, 0.0, -0.1, 0.0, 0.05, 1.2, *[math.nan] * 4, 3.0, 1.0, 0.0)
+    law = checked_law(lambda n: good, "mine.py:make", (1.0, 1.0, 1.0), (0.0, 0.0, 0.0), 0.0)
+    assert law((0.0,) * 6) is good
+    for i in range(7):
+        bad = good._replace(**{good._fields[i]: math.inf})
+        law = checked_law(lambda n, c=bad: c, "mine.py:make", (1.0,) * 3, (0.0,) * 3, 0.0)
+        with pytest.raises(LawError, match="non-finite command"):
+            law((0.0,) * 6)

@@ -354,10 +354,11 @@ BAD_LAWS = {
         "def make(s, v):\n    return lambda n: (1.0, 2.0)\n",
         "returned (1.0, 2.0): expected (u, phi1_d, phi2_d, phi3_d)",
     ),
-    "command": (  # a nav.control.Command is taken as it is, once its numbers are checked
+    "command": (  # a nav.control.Command is taken as it is, once its numbers are checked:
+        # the speed, the rates and the attitude the models take (here the course: the last)
         "from nav.control import Command\n"
-        "def make(s, v):\n    return lambda n: Command(float('nan'), *[0.0] * 13)\n",
-        "returned a non-finite command (nan, 0.0, 0.0, 0.0)",
+        "def make(s, v):\n    return lambda n: Command(*[0.0] * 6, float('nan'), *[0.0] * 7)\n",
+        "returned a non-finite command (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, nan)",
     ),
     "strings": ("def make(s, v):\n    return lambda n: ('fast', 0.0, 0.0, 0.0)\n", "not numbers"),
     "factory": (
