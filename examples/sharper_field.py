@@ -44,12 +44,12 @@ def k12_inflated(scenario, vehicle):
     inside an inflation, the law of the scenario's own obstacles (k = 12). Both laws see
     every state (their helix, turn side and guard stay current)."""
     turn_radius = vehicle.min_turn_radius if vehicle else KINEMATIC_SPEED / KINEMATIC_TURN_RATE
-    extra = INFLATION * turn_radius
-    inflated = fixedwing_law(_sharper(scenario, extra_radius=extra), vehicle)
+    inflated_scenario = _sharper(scenario, extra_radius=INFLATION * turn_radius)
+    inflated = fixedwing_law(inflated_scenario, vehicle)
     own = fixedwing_law(_sharper(scenario), vehicle)
-    ws = scenario.workspace
-    zones = [(o.center_ned, o.radius + ws.vehicle_radius + extra) for o in ws.obstacles]
-    world = ws.radius - ws.vehicle_radius - extra  # the inflation shrinks the world too
+    # the inflated free space (the inflation shrinks the world too), as the loop checks it
+    centers, radii_sum, world = inflated_scenario.workspace.chord_geometry()
+    zones = list(zip(centers, radii_sum, strict=True))
 
     def law(n):
         cmd_inflated, cmd_own = inflated(n), own(n)
