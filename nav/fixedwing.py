@@ -250,7 +250,10 @@ class FixedWingLaw:
         ws = nf.workspace
         guard = Obstacle(tuple(float(c) for c in nf.target_ned), capture_radius)
         self.open_gate_nf = replace(nf, target_ned=tuple(float(c) for c in gate))
-        self.gate_nf = replace(self.open_gate_nf,
+        # the obstacles keep the field's reach (nav.navfun: None, the paper's, by default);
+        # the guard's term is the paper's whatever the field's reach
+        reach = nf.reach if isinstance(nf.reach, tuple) else (nf.reach,) * len(ws.obstacles)
+        self.gate_nf = replace(self.open_gate_nf, reach=(*reach, None),
                                workspace=replace(ws, obstacles=(*ws.obstacles, guard)))  # fmt: skip
         self._field = nf.scalar_hessian()
         self._gate_field = self.gate_nf.scalar_hessian()

@@ -43,6 +43,23 @@ grad a)`` (``grad a = 2 k (n_1 - n_{1d}) / gamma_d``):
 with ``d = n_1 - n_{1d}`` and ``e_i = n_1 - n_{oi}``. Outside free space V is defined as 1
 and the gradient and Hessian as 0; at the target itself (``gamma_d = 0``) they are 0 too.
 
+**Obstacles of bounded reach** (``reach = D``, not in the paper: ``dnf-fixedwing``'s field,
+:mod:`nav.fixedwing`). With many obstacles and a small ``k`` the product ``G`` makes V flat
+far from the target: every obstacle, however far, repels with ``2 e_i / (k g_i)``, and the
+repulsions of a few distant obstacles cancel the target's attraction ``2 d / gamma_d``.
+With a reach, each ``g_i`` is replaced by
+
+.. math::
+
+    \hat g_i = \frac{g_i\, g_{0i}}{g_i + g_{0i}}, \quad g_{0i} = D\,(2 (r + r_i) + D),
+
+which is ``g_i`` near the obstacle's surface (``g_i \ll g_{0i}``, within about ``D`` of it)
+and tends to the constant ``g_{0i}`` far from it: its repulsion decays as ``|e_i|^{-3}``
+instead of ``|e_i|^{-1}``. In ``b`` the term ``log g_i`` becomes ``log g_i + log g_{0i} -
+log(g_i + g_{0i})``: the gradient and Hessian terms of ``g_i`` above, minus the same terms
+with ``g_i + g_{0i}`` in place of ``g_i``. The zero set (the obstacle's clearance surface)
+and the free space are unchanged. ``reach = None``: the paper's V.
+
 The methods on (N, 3) arrays serve figures and metrics; a law evaluated at one state per
 call uses the plain-float closures built once from the same constants:
 :meth:`~DipolarNavigationFunction.scalar_gradient` (V, grad V: the paper's law) and
@@ -76,6 +93,9 @@ class DipolarNavigationFunction:
     target_azimuth : azimuth psi_d of the target orientation, rad.
     k : the tuning exponent of eq. (3), > 0.
     eps_nh : the small positive constant of H_nh.
+    reach : ``D``, units: each obstacle term acts within about ``D`` of its clearance
+        surface (the module docstring); one per obstacle of ``workspace`` or one for all;
+        ``None`` (for all or for one obstacle): the paper's term.
     """
 
     workspace: Workspace
@@ -83,6 +103,7 @@ class DipolarNavigationFunction:
     target_azimuth: float
     k: float
     eps_nh: float
+    reach: float | tuple[float | None, ...] | None = None
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> DipolarNavigationFunction:
@@ -94,6 +115,15 @@ class DipolarNavigationFunction:
             k=scenario.navigation.k,
             eps_nh=scenario.navigation.eps_nh,
         )
+
+    def _reach_g0(self, i: int) -> float | None:
+        """``g_0i`` of obstacle ``i`` (``D (2 (r + r_i) + D)``), or ``None`` (the paper's
+        unbounded reach)."""
+        reach = self.reach[i] if isinstance(self.reach, tuple) else self.reach
+        if reach is None:
+            return None
+        return reach * (2.0 * (self.workspace.vehicle_radius + self.workspace.obstacles[i].radius)
+                        + reach)  # fmt: skip
 
     @property
     def target_axis(self) -> np.ndarray:
@@ -121,13 +151,17 @@ class DipolarNavigationFunction:
         log_b = np.log(h)
         grad_b = (2.0 * x / h)[:, None] * jid[None, :]
         r = self.workspace.vehicle_radius
-        for ob in self.workspace.obstacles:
+        for i, ob in enumerate(self.workspace.obstacles):
             dc = p - np.asarray(ob.center_ned)
             g = np.einsum("ij,ij->i", dc, dc) - (r + ob.radius) ** 2
             free &= g > 0
             g_safe = np.where(g > 0, g, 1.0)
             log_b += np.log(g_safe)
             grad_b += 2.0 * dc / g_safe[:, None]
+            g0 = self._reach_g0(i)
+            if g0 is not None:  # log g_hat = log g + log g0 - log(g + g0)
+                log_b += math.log(g0) - np.log(g_safe + g0)
+                grad_b -= 2.0 * dc / (g_safe + g0)[:, None]
         beta_safe = np.where(beta > 0, beta, 1.0)
         log_b += np.log(beta_safe)
         grad_b -= 2.0 * p / beta_safe[:, None]
@@ -169,13 +203,16 @@ class DipolarNavigationFunction:
         h = self.eps_nh + x * x
         hess_b = (2.0 * (self.eps_nh - x * x) / h**2)[:, None, None] * np.outer(jid, jid)
         r = self.workspace.vehicle_radius
-        for ob in self.workspace.obstacles:
+        for i, ob in enumerate(self.workspace.obstacles):
             e = p - np.asarray(ob.center_ned)
             g = np.einsum("ij,ij->i", e, e) - (r + ob.radius) ** 2
             g = np.where(g > 0, g, 1.0)
-            hess_b += (2.0 / g)[:, None, None] * eye - (4.0 / g**2)[:, None, None] * (
-                e[:, :, None] * e[:, None, :]
-            )
+            ee = e[:, :, None] * e[:, None, :]
+            hess_b += (2.0 / g)[:, None, None] * eye - (4.0 / g**2)[:, None, None] * ee
+            g0 = self._reach_g0(i)
+            if g0 is not None:  # minus the same terms in g + g0
+                gg = g + g0
+                hess_b -= (2.0 / gg)[:, None, None] * eye - (4.0 / gg**2)[:, None, None] * ee
         beta = self.workspace.radius**2 - np.einsum("ij,ij->i", p, p) - r**2
         beta = np.where(beta > 0, beta, 1.0)
         hess_b -= (2.0 / beta)[:, None, None] * eye + (4.0 / beta**2)[:, None, None] * (
@@ -210,8 +247,8 @@ class DipolarNavigationFunction:
         r = self.workspace.vehicle_radius
         obs = tuple(
             (float(o.center_ned[0]), float(o.center_ned[1]), float(o.center_ned[2]),
-             (r + o.radius) ** 2)
-            for o in self.workspace.obstacles
+             (r + o.radius) ** 2, self._reach_g0(i))
+            for i, o in enumerate(self.workspace.obstacles)
         )  # fmt: skip
         log, exp = math.log, math.exp
 
@@ -226,13 +263,16 @@ class DipolarNavigationFunction:
             log_b = log(h) + log(beta)
             c = 2.0 * x / h
             bx, by, bz = c * jx - 2.0 * px / beta, c * jy - 2.0 * py / beta, -2.0 * pz / beta
-            for ox, oy, oz, rr in obs:
+            for ox, oy, oz, rr, g0 in obs:
                 ex, ey, ez = px - ox, py - oy, pz - oz
                 g = ex * ex + ey * ey + ez * ez - rr
                 if g <= 0.0:
                     return 1.0, 0.0, 0.0, 0.0
                 log_b += log(g)
                 c = 2.0 / g
+                if g0 is not None:  # the bounded reach: log g + log g0 - log(g + g0)
+                    log_b += log(g0) - log(g + g0)
+                    c -= 2.0 / (g + g0)
                 bx += c * ex
                 by += c * ey
                 bz += c * ez
@@ -283,8 +323,8 @@ class DipolarNavigationFunction:
         rw2, r2 = self.workspace.radius**2, r**2
         obs = tuple(
             (float(o.center_ned[0]), float(o.center_ned[1]), float(o.center_ned[2]),
-             (r + o.radius) ** 2)
-            for o in self.workspace.obstacles
+             (r + o.radius) ** 2, self._reach_g0(i))
+            for i, o in enumerate(self.workspace.obstacles)
         )  # fmt: skip
         jxx, jxy, jyy = jx * jx, jx * jy, jy * jy  # J_Id J_Id^T (its z row and column are 0)
         minus_inv_k = -(1.0 / k)
@@ -308,7 +348,7 @@ class DipolarNavigationFunction:
             q = 2.0 * (eps - x * x) / (h * h)
             hxx, hxy, hyy = q * jxx, q * jxy, q * jyy
             hxz = hyz = hzz = 0.0
-            for ox, oy, oz, rr in obs:
+            for ox, oy, oz, rr, g0 in obs:
                 ex, ey, ez = px - ox, py - oy, pz - oz
                 g = ex * ex + ez * ez + ey * ey - rr
                 if g <= 0.0:
@@ -324,6 +364,19 @@ class DipolarNavigationFunction:
                 hxy -= four * (ex * ey)
                 hxz -= four * (ex * ez)
                 hyz -= four * (ey * ez)
+                if g0 is not None:  # the bounded reach: minus the same terms in g + g0
+                    gg = g + g0
+                    log_b += math.log(g0) - math.log(gg)
+                    bx -= 2.0 * ex / gg
+                    by -= 2.0 * ey / gg
+                    bz -= 2.0 * ez / gg
+                    two, four = 2.0 / gg, 4.0 / (gg * gg)
+                    hxx -= two - four * (ex * ex)
+                    hyy -= two - four * (ey * ey)
+                    hzz -= two - four * (ez * ez)
+                    hxy += four * (ex * ey)
+                    hxz += four * (ex * ez)
+                    hyz += four * (ey * ez)
             log_b += math.log(beta)
             bx -= 2.0 * px / beta
             by -= 2.0 * py / beta

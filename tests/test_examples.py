@@ -1,9 +1,10 @@
 """The examples run as they are shipped: the notebook-style batch study as a plain script,
-the sharper-field laws through ``--law FILE.py:OBJECT``'s loader."""
+the sharper-field and bounded-reach laws through ``--law FILE.py:OBJECT``'s loader."""
 
 import dataclasses
 import math
 import os
+import runpy
 import subprocess
 import sys
 
@@ -18,6 +19,7 @@ from tests.conftest import ROOT
 
 STUDY = ROOT / "examples" / "batch_study.py"
 SHARPER = ROOT / "examples" / "sharper_field.py"
+REACH = ROOT / "examples" / "bounded_reach.py"
 
 
 @pytest.mark.slow
@@ -74,6 +76,35 @@ def test_the_sharper_field_flies_its_own_obstacles_field_inside_an_inflation(pap
     assert law(near) != fixedwing_law(inflated, vehicle)(near)
     law = make_law(f"{SHARPER}:k12_inflated", paper, vehicle)
     assert law(free) == fixedwing_law(inflated, vehicle)(free)
+
+
+def test_the_bounded_reach_laws_bound_the_obstacles_but_not_the_guard(paper):
+    """``reach1`` / ``reach2`` fly dnf-fixedwing on V with every obstacle's reach one / two
+    turn radii; the capture sphere's guard (the gate field's last obstacle) keeps the
+    paper's unbounded term. ``reach1_ahead`` sees the state half a turn radius ahead along
+    its velocity, but within four turn radii of the target."""
+    profile = load_profile("c172p")
+    vehicle = vehicle_limits(profile, profile.metres_per_unit)
+    turn = vehicle.min_turn_radius
+    module = runpy.run_path(str(REACH))
+    for name, reach in (("reach1", turn), ("reach2", 2.0 * turn)):
+        law = module[name](paper, vehicle)
+        assert law.nf.reach == reach
+        assert law.gate_nf.reach == (reach,) * len(paper.workspace.obstacles) + (None,)
+    start = (*paper.start_ned, *paper.start_attitude)
+    bounded = make_law(f"{REACH}:reach1", paper, vehicle)
+    assert bounded(start) != fixedwing_law(paper, vehicle)(start)  # another field
+    x, y, z, bank, gamma, course = -60.0, 20.0, -5.0, 0.1, 0.05, 0.3
+    shifted = (x + 0.5 * turn * math.cos(gamma) * math.cos(course),
+               y + 0.5 * turn * math.cos(gamma) * math.sin(course),
+               z - 0.5 * turn * math.sin(gamma), bank, gamma, course)  # fmt: skip
+    target = paper.target_ned
+    assert math.dist((x, y, z), target) > 4.0 * turn
+    ahead = make_law(f"{REACH}:reach1_ahead", paper, vehicle)
+    assert ahead((x, y, z, bank, gamma, course)) == bounded(shifted)
+    near = (target[0] - 2.0 * turn, target[1], target[2], 0.0, 0.0, paper.target_azimuth)
+    fresh = make_law(f"{REACH}:reach1", paper, vehicle)
+    assert make_law(f"{REACH}:reach1_ahead", paper, vehicle)(near) == fresh(near)
 
 
 def test_a_command_is_taken_as_it_is_its_diagnostics_may_be_nan():

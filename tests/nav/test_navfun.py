@@ -11,9 +11,10 @@ from hypothesis import strategies as st
 import nav
 
 
-def _nf(obstacles=(), k=4.0, eps=1e-3, target=(0.0, 0.0, 0.0), azimuth=0.0, radius=150.0):
+def _nf(obstacles=(), k=4.0, eps=1e-3, target=(0.0, 0.0, 0.0), azimuth=0.0, radius=150.0,
+        reach=None):  # fmt: skip
     ws = nav.Workspace(radius, 2.0, tuple(nav.Obstacle(c, r) for c, r in obstacles))
-    return nav.DipolarNavigationFunction(ws, target, azimuth, k, eps)
+    return nav.DipolarNavigationFunction(ws, target, azimuth, k, eps, reach)
 
 
 def test_closed_form_without_obstacles():
@@ -51,7 +52,9 @@ def test_zero_at_target_and_one_on_surfaces():
 def printed_log_v(nf: nav.DipolarNavigationFunction, point, digits: int = 60) -> float:
     """log V of eq. (3) *as printed*, ``log(gamma_d / (gamma_d^k + H G beta_0)^(1/k))``,
     evaluated in ``digits``-digit decimal arithmetic: no log-space rewriting, no overflow
-    (decimal exponents are unbounded here), an independent reference for the float code."""
+    (decimal exponents are unbounded here), an independent reference for the float code.
+    With a ``reach`` D, each g_i is ``g_i g_0i / (g_i + g_0i)``, ``g_0i = D (2 (r + r_i) +
+    D)``."""
     with localcontext() as ctx:
         ctx.prec = digits
         ctx.Emax, ctx.Emin = 10**9, -(10**9)
@@ -68,7 +71,12 @@ def printed_log_v(nf: nav.DipolarNavigationFunction, point, digits: int = 60) ->
         g = Decimal(1)
         for ob in nf.workspace.obstacles:
             e = [a - Decimal(float(c)) for a, c in zip(p, ob.center_ned, strict=True)]
-            g *= sum(c * c for c in e) - (r + Decimal(ob.radius)) ** 2
+            g_i = sum(c * c for c in e) - (r + Decimal(ob.radius)) ** 2
+            if nf.reach is not None:
+                reach = Decimal(nf.reach)
+                g0 = reach * (2 * (r + Decimal(ob.radius)) + reach)
+                g_i = g_i * g0 / (g_i + g0)
+            g *= g_i
         k = Decimal(nf.k)
         v = gamma / (gamma**k + h * g * beta) ** (1 / k)
         return float(v.ln())
@@ -82,15 +90,16 @@ def _random_free_points(nf: nav.DipolarNavigationFunction, rng, n: int) -> np.nd
 
 
 workspaces = st.builds(
-    lambda seed, m, k, eps: (seed, m, k, eps),
+    lambda seed, m, k, eps, reach: (seed, m, k, eps, reach),
     st.integers(0, 2**31),
     st.integers(0, 8),
     st.floats(1.0, 12.0),
     st.sampled_from([1e-6, 1e-3, 1e-1]),
+    st.none() | st.floats(1.0, 60.0),  # the bounded reach of dnf-fixedwing's field
 )
 
 
-def _random_nf(seed, m, k, eps):
+def _random_nf(seed, m, k, eps, reach):
     rng = np.random.default_rng(seed)
     obstacles = []
     while len(obstacles) < m:
@@ -103,7 +112,7 @@ def _random_nf(seed, m, k, eps):
         ):
             obstacles.append((tuple(c), r))
     azimuth = rng.uniform(-math.pi, math.pi)
-    return _nf(obstacles, k=k, eps=eps, azimuth=azimuth), rng
+    return _nf(obstacles, k=k, eps=eps, azimuth=azimuth, reach=reach), rng
 
 
 @settings(max_examples=40)
@@ -191,3 +200,28 @@ def test_vectorised_over_a_million_points():
     np.testing.assert_allclose(grad[rows], expected[:, 1:], rtol=1e-9, atol=1e-300)
     inside = nf.workspace.clearances(p)[0][:, 0] <= 0.0
     assert inside.sum() > 1000 and np.all(v[inside] == 1.0) and np.all(grad[inside] == 0.0)
+
+
+def test_bounded_reach_keeps_the_surface_and_drops_a_distant_obstacle():
+    """An obstacle of bounded reach (dnf-fixedwing's field, ``reach`` D): near its surface
+    the field is the paper's (V -> 1, the same outward direction); 45 units beyond its
+    surface, with D = 5, it bends the field by 0.32 deg where the paper's term bends it by
+    15.8 deg (target at the origin, obstacle r = 10 at (-60, 40, 0), point (-120, 0, 0))."""
+    obstacle = (((-60.0, 40.0, 0.0), 10.0),)
+    paper, bounded, free = _nf(obstacle), _nf(obstacle, reach=5.0), _nf()
+    near = [[-60.0, 40.0 - 12.0 - 0.01, 0.0]]  # 0.01 outside the clearance surface
+    assert bounded.value(near)[0] == pytest.approx(paper.value(near)[0], abs=1e-10)
+    assert bounded.value(near)[0] > 1 - 1e-6
+    cosine = np.dot(*(f.gradient(near)[0] / np.linalg.norm(f.gradient(near)[0])
+                      for f in (paper, bounded)))  # fmt: skip
+    assert cosine > 1 - 1e-9
+    assert bounded.value([[-60.0, 40.0, 0.0]])[0] == 1.0  # inside: the same free space
+
+    def bend_deg(nf) -> float:
+        p = [[-120.0, 0.0, 0.0]]
+        g, g_free = nf.gradient(p)[0], free.gradient(p)[0]
+        cos = np.dot(g, g_free) / (np.linalg.norm(g) * np.linalg.norm(g_free))
+        return math.degrees(math.acos(cos))
+
+    assert bend_deg(paper) == pytest.approx(15.80, abs=0.01)
+    assert bend_deg(bounded) == pytest.approx(0.320, abs=0.001)

@@ -18,6 +18,7 @@ def _random_field(rng: np.random.Generator) -> DipolarNavigationFunction:
         float(rng.uniform(-np.pi, np.pi)),
         k=float(rng.uniform(2.0, 6.0)),
         eps_nh=float(10.0 ** rng.uniform(-6.0, -2.0)),
+        reach=float(rng.uniform(2.0, 40.0)) if rng.random() < 0.5 else None,
     )
 
 
