@@ -1,5 +1,6 @@
 """The dipolar navigation function, eq. (3): closed forms, invariants, numerics."""
 
+import dataclasses
 import math
 from decimal import Decimal, localcontext
 
@@ -53,8 +54,8 @@ def printed_log_v(nf: nav.DipolarNavigationFunction, point, digits: int = 60) ->
     """log V of eq. (3) *as printed*, ``log(gamma_d / (gamma_d^k + H G beta_0)^(1/k))``,
     evaluated in ``digits``-digit decimal arithmetic: no log-space rewriting, no overflow
     (decimal exponents are unbounded here), an independent reference for the float code.
-    With a ``reach`` D, each g_i is ``g_i g_0i / (g_i + g_0i)``, ``g_0i = D (2 (r + r_i) +
-    D)``."""
+    With a ``reach`` D (one for all obstacles or one per obstacle, ``None`` for the paper's
+    term), each g_i is ``g_i g_0i / (g_i + g_0i)``, ``g_0i = D (2 (r + r_i) + D)``."""
     with localcontext() as ctx:
         ctx.prec = digits
         ctx.Emax, ctx.Emin = 10**9, -(10**9)
@@ -69,11 +70,12 @@ def printed_log_v(nf: nav.DipolarNavigationFunction, point, digits: int = 60) ->
         r = Decimal(nf.workspace.vehicle_radius)
         beta = Decimal(nf.workspace.radius) ** 2 - sum(c * c for c in p) - r * r
         g = Decimal(1)
-        for ob in nf.workspace.obstacles:
+        for i, ob in enumerate(nf.workspace.obstacles):
             e = [a - Decimal(float(c)) for a, c in zip(p, ob.center_ned, strict=True)]
             g_i = sum(c * c for c in e) - (r + Decimal(ob.radius)) ** 2
-            if nf.reach is not None:
-                reach = Decimal(nf.reach)
+            reach = nf.reach[i] if isinstance(nf.reach, tuple) else nf.reach
+            if reach is not None:
+                reach = Decimal(reach)
                 g0 = reach * (2 * (r + Decimal(ob.radius)) + reach)
                 g_i = g_i * g0 / (g_i + g0)
             g *= g_i
@@ -225,3 +227,22 @@ def test_bounded_reach_keeps_the_surface_and_drops_a_distant_obstacle():
 
     assert bend_deg(paper) == pytest.approx(15.80, abs=0.01)
     assert bend_deg(bounded) == pytest.approx(0.320, abs=0.001)
+
+
+def test_a_reach_per_obstacle_bounds_only_the_obstacles_given_one():
+    """``reach = (5, None)``: the first obstacle's term bounded, the second's the paper's
+    (as the gate field of dnf-fixedwing keeps its guard's), against the 60-digit form; the
+    scalar paths agree."""
+    nf = _nf((((-60.0, 40.0, 0.0), 10.0), ((40.0, -30.0, 5.0), 8.0)), reach=(5.0, None))
+    points = _random_free_points(nf, np.random.default_rng(7), 40)
+    reference = np.array([printed_log_v(nf, q) for q in points])
+    np.testing.assert_allclose(nf.log_value(points), reference, rtol=1e-9)
+    mixed = np.array([printed_log_v(nf, q) for q in points[:5]])
+    for other in ((5.0, 5.0), (None, None), (None, 5.0)):
+        changed = dataclasses.replace(nf, reach=other)
+        assert not np.allclose([printed_log_v(changed, q) for q in points[:5]], mixed)
+    f, h = nf.scalar_gradient(), nf.scalar_hessian()
+    grad = nf.gradient(points)
+    for p, g in zip(points, grad, strict=True):
+        np.testing.assert_allclose(f(*p)[1:], g, rtol=1e-10)
+        np.testing.assert_allclose(h(*p)[1:4], g, rtol=1e-10)
