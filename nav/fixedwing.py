@@ -252,8 +252,7 @@ class FixedWingLaw:
         self.open_gate_nf = replace(nf, target_ned=tuple(float(c) for c in gate))
         # the obstacles keep the field's reach (nav.navfun: None, the paper's, by default);
         # the guard's term is the paper's whatever the field's reach
-        reach = nf.reach if isinstance(nf.reach, tuple) else (nf.reach,) * len(ws.obstacles)
-        self.gate_nf = replace(self.open_gate_nf, reach=(*reach, None),
+        self.gate_nf = replace(self.open_gate_nf, reach=(*nf.obstacle_reach, None),
                                workspace=replace(ws, obstacles=(*ws.obstacles, guard)))  # fmt: skip
         self._field = nf.scalar_hessian()
         self._gate_field = self.gate_nf.scalar_hessian()

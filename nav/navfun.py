@@ -43,8 +43,9 @@ grad a)`` (``grad a = 2 k (n_1 - n_{1d}) / gamma_d``):
 with ``d = n_1 - n_{1d}`` and ``e_i = n_1 - n_{oi}``. Outside free space V is defined as 1
 and the gradient and Hessian as 0; at the target itself (``gamma_d = 0``) they are 0 too.
 
-**Obstacles of bounded reach** (``reach = D``, not in the paper: ``dnf-fixedwing``'s field,
-:mod:`nav.fixedwing`). With many obstacles and a small ``k`` the product ``G`` makes V flat
+**Obstacles of bounded reach** (``reach = D``, not in the paper and off by default: the
+shipped laws fly the paper's V; ``examples/bounded_reach.py`` flies ``dnf-fixedwing`` on
+this one). With many obstacles and a small ``k`` the product ``G`` makes V flat
 far from the target: every obstacle, however far, repels with ``2 e_i / (k g_i)``, and the
 repulsions of a few distant obstacles cancel the target's attraction ``2 d / gamma_d``.
 With a reach, each ``g_i`` is replaced by
@@ -116,10 +117,17 @@ class DipolarNavigationFunction:
             eps_nh=scenario.navigation.eps_nh,
         )
 
+    @property
+    def obstacle_reach(self) -> tuple[float | None, ...]:
+        """The reach of each obstacle of the workspace (``None``: the paper's term)."""
+        if isinstance(self.reach, tuple):
+            return self.reach
+        return (self.reach,) * len(self.workspace.obstacles)
+
     def _reach_g0(self, i: int) -> float | None:
         """``g_0i`` of obstacle ``i`` (``D (2 (r + r_i) + D)``), or ``None`` (the paper's
         unbounded reach)."""
-        reach = self.reach[i] if isinstance(self.reach, tuple) else self.reach
+        reach = self.obstacle_reach[i]
         if reach is None:
             return None
         return reach * (2.0 * (self.workspace.vehicle_radius + self.workspace.obstacles[i].radius)
