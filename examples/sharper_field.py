@@ -17,7 +17,7 @@ docs). Score them, alone and under the safety layer, on the train seeds:
 import dataclasses
 import math
 
-from nav.fixedwing import KINEMATIC_SPEED, KINEMATIC_TURN_RATE, fixedwing_law
+from nav.fixedwing import fixedwing_law
 
 K = 12.0  # the sharper field's exponent (the suite's scenarios have 4)
 INFLATION = 0.5  # of a minimum turn radius, added to the vehicle's radius
@@ -43,10 +43,9 @@ def k12_inflated(scenario, vehicle):
     """dnf-fixedwing on V with k = 12 and the obstacles inflated by half a turn radius;
     inside an inflation, the law of the scenario's own obstacles (k = 12). Both laws see
     every state (their helix, turn side and guard stay current)."""
-    turn_radius = vehicle.min_turn_radius if vehicle else KINEMATIC_SPEED / KINEMATIC_TURN_RATE
-    inflated_scenario = _sharper(scenario, extra_radius=INFLATION * turn_radius)
-    inflated = fixedwing_law(inflated_scenario, vehicle)
     own = fixedwing_law(_sharper(scenario), vehicle)
+    inflated_scenario = _sharper(scenario, extra_radius=INFLATION * own.params.turn_radius)
+    inflated = fixedwing_law(inflated_scenario, vehicle)
     # the inflated free space (the inflation shrinks the world too), as the loop checks it
     centers, radii_sum, world = inflated_scenario.workspace.chord_geometry()
     zones = list(zip(centers, radii_sum, strict=True))

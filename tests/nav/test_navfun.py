@@ -97,7 +97,7 @@ workspaces = st.builds(
     st.integers(0, 8),
     st.floats(1.0, 12.0),
     st.sampled_from([1e-6, 1e-3, 1e-1]),
-    st.none() | st.floats(1.0, 60.0),  # the bounded reach of dnf-fixedwing's field
+    st.none() | st.floats(1.0, 60.0),  # a bounded reach (examples/bounded_reach.py's field)
 )
 
 
@@ -205,7 +205,7 @@ def test_vectorised_over_a_million_points():
 
 
 def test_bounded_reach_keeps_the_surface_and_drops_a_distant_obstacle():
-    """An obstacle of bounded reach (dnf-fixedwing's field, ``reach`` D): near its surface
+    """An obstacle of bounded reach (``reach`` D, examples/bounded_reach.py): near its surface
     the field is the paper's (V -> 1, the same outward direction); 45 units beyond its
     surface, with D = 5, it bends the field by 0.32 deg where the paper's term bends it by
     15.8 deg (target at the origin, obstacle r = 10 at (-60, 40, 0), point (-120, 0, 0))."""
@@ -237,10 +237,9 @@ def test_a_reach_per_obstacle_bounds_only_the_obstacles_given_one():
     points = _random_free_points(nf, np.random.default_rng(7), 40)
     reference = np.array([printed_log_v(nf, q) for q in points])
     np.testing.assert_allclose(nf.log_value(points), reference, rtol=1e-9)
-    mixed = np.array([printed_log_v(nf, q) for q in points[:5]])
     for other in ((5.0, 5.0), (None, None), (None, 5.0)):
         changed = dataclasses.replace(nf, reach=other)
-        assert not np.allclose([printed_log_v(changed, q) for q in points[:5]], mixed)
+        assert not np.allclose([printed_log_v(changed, q) for q in points[:5]], reference[:5])
     f, h = nf.scalar_gradient(), nf.scalar_hessian()
     grad = nf.gradient(points)
     for p, g in zip(points, grad, strict=True):
