@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from nav.control import Command, clamp, wrap_angle
 from nav.law import Law, law_name
-from nav.safety import MAX_LEVEL_GAMMA, BackupFilter, Loiter
+from nav.safety import MAX_LEVEL_GAMMA, BackupFilter, Loiter, _to_segment
 
 if TYPE_CHECKING:
     from nav.law import VehicleLimits
@@ -23,12 +23,14 @@ a law the suite flies under the layer."""
 
 
 def one_step_loss(backup: BackupFilter, n: Sequence[float], cmd: Command,
-                  n_next: Sequence[float]) -> float:  # fmt: skip
+                  n_next: Sequence[float], lead: float = 0.0) -> float:  # fmt: skip
     """How much the flown state ``n_next`` may have lost of the predicted one's clearance
-    (units): a bound from the loiter's geometry, ``|dp| + R |d chi| + V_g,max |d tan(gamma)|
-    / level_gain + |d drift|`` (a loiter's centre moves with the position and ``R`` times
-    the course, its band with the level-off, its drift with the bank). Its largest value
-    over a flight is the one-step part of the tracking bound delta (docs/safety.md)."""
+    of a backup after a lead-in of ``lead`` loiter radii (units): a bound from its geometry,
+    ``|dp| + rho |d chi| + V_g,max |d tan(gamma)| / level_gain + |d drift|`` (a backup
+    moves with the position, turns with the course about it with the lever arm ``rho = R
+    hypot(lead, 1)`` of its circle's centre, its band moves with the level-off, its drift
+    with the bank). Its largest value over a flight is the one-step part of the tracking
+    bound delta (docs/safety.md)."""
     x, y, z, bank, gamma, chi = backup.predict(n, cmd)
     g = MAX_LEVEL_GAMMA
     r, v_max = backup.speeds_at(z)
@@ -37,20 +39,23 @@ def one_step_loss(backup: BackupFilter, n: Sequence[float], cmd: Command,
                   for side in (1.0, -1.0))  # fmt: skip
     return (
         math.dist((x, y, z), n_next[:3])
-        + r * abs(wrap_angle(n_next[5] - chi))
+        + r * math.hypot(lead, 1.0) * abs(wrap_angle(n_next[5] - chi))
         + v_max * abs(d_tan) / backup.level_gain
         + d_drift
     )
 
 
 def loiter_offset(loiter: Loiter, n: Sequence[float]) -> float:
-    """The distance (units) of the vehicle at ``n`` from the loiter's circle (thickened by
-    its ``drift``) and altitude band: while the backup flies, its largest value is the
-    loiter part of delta."""
+    """The distance (units) of the vehicle at ``n`` from the backup -- its lead-in and its
+    loiter's circle, thickened by its ``drift`` -- and its altitude band: while the backup
+    flies, its largest value is the loiter part of delta."""
     x, y, z = n[0], n[1], n[2]
-    cx, cy, r, _, z_lo, z_hi, _, drift = loiter
+    cx, cy, r, _, z_lo, z_hi, _, drift, lead, _ = loiter
     dz = z_lo - z if z < z_lo else (z - z_hi if z > z_hi else 0.0)
-    return math.hypot(max(abs(math.hypot(x - cx, y - cy) - r) - drift, 0.0), dz)
+    off = abs(math.hypot(x - cx, y - cy) - r)
+    if lead:
+        off = min(off, _to_segment(x, y, *loiter.lead_in()))
+    return math.hypot(max(off - drift, 0.0), dz)
 
 
 class SafeLaw:
@@ -87,9 +92,12 @@ class SafeLaw:
         last = self._last
         if last is not None:
             if last[2] is None:
-                loss = one_step_loss(self.filter, *last[:2], n)
+                f = self.filter
+                loss = one_step_loss(f, *last[:2], n)
                 self.delta_step = max(self.delta_step, loss)
-                excess = loss - self.filter.step_bound(n[2])
+                # each backup's loss against its own step bound (the lead-ins' lever arms)
+                excess = max(one_step_loss(f, *last[:2], n, lead) - f.step_bound(n[2], lead)
+                             for lead in f.leads)  # fmt: skip
                 self.delta_step_excess = max(self.delta_step_excess, excess)
             else:
                 self.delta_loiter = max(self.delta_loiter, loiter_offset(last[2], n))

@@ -67,6 +67,11 @@ RADIAL_GAIN = 2.0  # course correction atan(RADIAL_GAIN (rho - R) / R) towards t
 MAX_LEVEL_GAMMA = 1.2  # rad: tan(gamma) is evaluated at most here (a steeper state is bad)
 _new = tuple.__new__  # a Command without NamedTuple's keyword handling (the hot path)
 SAFETY_MODES = ("none", "backup")
+LEADS = (0.0, 1.0, 2.0, 3.0)
+"""The backups' straight lead-ins, in loiter radii: from each state the filter knows the two
+loiters tangent to its course there and the two at the end of each lead-in along it (a
+larger backup set than the loiters alone: in clutter a loiter from the state itself rarely
+fits, one a few radii on often does; docs/safety.md)."""
 
 
 @dataclass(frozen=True)
@@ -88,8 +93,10 @@ class Loiter(NamedTuple):
     """A loiter circle over ground: centre ``(cx, cy)`` (units), ``radius`` (units),
     ``side`` (+1 right / course increasing, -1 left), the altitude band ``[z_lo, z_hi]``
     (NED down, units: ``z_hi`` is its lowest altitude) it occupies, ``z_hold``, the
-    altitude it levels off at, and ``drift``, how far (units) the circle's centre may move
-    while the vehicle rolls into it (the turn lag)."""
+    altitude it levels off at, ``drift``, how far (units) the circle's centre may move
+    while the vehicle rolls into it (the turn lag), and the straight lead-in flown first:
+    ``lead`` units along ``course`` (rad) from the state's position to the circle's tangent
+    point (0: the circle starts at the state, tangent to its course)."""
 
     cx: float
     cy: float
@@ -99,6 +106,16 @@ class Loiter(NamedTuple):
     z_hi: float
     z_hold: float
     drift: float = 0.0
+    lead: float = 0.0
+    course: float = 0.0
+
+    def lead_in(self) -> tuple[float, float, float, float]:
+        """The straight lead-in flown before the circle, ``(x0, y0, x1, y1)`` (units): from
+        the state's position along ``course`` for ``lead``, to the circle's tangent point
+        (a point where ``lead`` is 0)."""
+        c, s = math.cos(self.course), math.sin(self.course)
+        x1, y1 = self.cx + self.side * self.radius * s, self.cy - self.side * self.radius * c
+        return x1 - self.lead * c, y1 - self.lead * s, x1, y1
 
 
 def loiter_radius(min_turn_radius: float, speed: float, wind_speed: float, factor: float) -> float:
@@ -149,6 +166,8 @@ class BackupFilter:
         the cruise is a calibrated airspeed, a higher true airspeed aloft, so a loiter's
         radius and the ground speeds are taken at the true cruise at the top of its band
         (:meth:`speeds_at`; :func:`loiter_radius` grows with the speed). ``None``: 1.
+    leads : the backups' straight lead-ins, loiter radii (:data:`LEADS`; ``(0.0,)``: the
+        loiters from the state alone).
     """
 
     def __init__(
@@ -170,6 +189,7 @@ class BackupFilter:
         g_units: float | None = None,
         turn_lag: float = 0.0,
         true_per_calibrated: Callable[[float], float] | None = None,
+        leads: Sequence[float] = LEADS,
     ):
         if turn_lag > 0.0 and g_units is None:
             raise ValueError("turn_lag > 0 needs g_units (the turn rate of the bank)")
@@ -177,6 +197,8 @@ class BackupFilter:
             raise ValueError(f"margin: must be >= 0, got {margin}")
         if not (period > 0.0 and radius_factor >= 1.0):
             raise ValueError("period must be > 0 and radius_factor >= 1")
+        if not (leads and all(lead >= 0.0 for lead in leads)):
+            raise ValueError(f"leads: must be lead-ins >= 0 (loiter radii), got {leads}")
         wx, wy, wz = (float(w) for w in wind_units)
         speed = vehicle.cruise_speed
         self.wind_speed = math.hypot(wx, wy)
@@ -202,7 +224,8 @@ class BackupFilter:
         self.hysteresis = margin if hysteresis is None else hysteresis
         self.dwell = max(1, round(dwell / period))  # samples
         self._flown = 0  # samples of the current backup
-        self.loiter: Loiter | None = None  # the loiter being flown (None: the law flies)
+        self.leads = tuple(sorted(float(lead) for lead in leads))
+        self.loiter: Loiter | None = None  # the backup being flown (None: the law flies)
 
     def ground_speed(self, course: float, gamma: float = 0.0) -> tuple[float, float]:
         """(horizontal ground speed, course rate per heading rate) at ``course``: the wind
@@ -215,19 +238,25 @@ class BackupFilter:
         v_g = along_air + wx * c + wy * s
         return v_g, along_air / v_g  # chi_dot / psi_dot = V cos(crab) / V_g
 
-    def loiters(self, n: Sequence[float]) -> tuple[Loiter, Loiter]:
-        """The right and left loiters from state ``n``."""
+    def loiters(self, n: Sequence[float], lead: float = 0.0) -> tuple[Loiter, Loiter]:
+        """The right and left loiters from state ``n`` after a straight lead-in of ``lead``
+        loiter radii along its course (0: tangent to the course at the state)."""
         x, y, z, _, gamma, chi = n
         g = clamp(gamma, -MAX_LEVEL_GAMMA, MAX_LEVEL_GAMMA)
         dz = -self.speeds_at(z)[1] * math.tan(g) / self.level_gain  # a climb levels off higher
         z_lo, z_hi = (z, z + dz) if dz >= 0.0 else (z + dz, z)
         r, v_max = self.speeds_at(z_lo)
-        ox, oy = -r * math.sin(chi), r * math.cos(chi)  # the centre of the right turn
+        c, s = math.cos(chi), math.sin(chi)
+        x, y = x + lead * r * c, y + lead * r * s  # the circle's tangent point
         d_right, d_left = (self.drift(n[3], side, r, v_max) for side in (1.0, -1.0))
         return (
-            Loiter(x + ox, y + oy, r, 1.0, z_lo, z_hi, z + dz, d_right),
-            Loiter(x - ox, y - oy, r, -1.0, z_lo, z_hi, z + dz, d_left),
+            Loiter(x - r * s, y + r * c, r, 1.0, z_lo, z_hi, z + dz, d_right, lead * r, chi),
+            Loiter(x + r * s, y - r * c, r, -1.0, z_lo, z_hi, z + dz, d_left, lead * r, chi),
         )
+
+    def backups(self, n: Sequence[float]) -> list[Loiter]:
+        """Every backup from state ``n``: both loiters after each of :attr:`leads`."""
+        return [loiter for lead in self.leads for loiter in self.loiters(n, lead)]
 
     def speeds_at(self, down: float) -> tuple[float, float]:
         """(loiter radius, largest ground speed) at NED ``down`` (units): at the true cruise
@@ -242,25 +271,41 @@ class BackupFilter:
         return self.radius_factor * self.vehicle.min_turn_radius * (ratio + w / v) ** 2, (
             ratio * v + w)  # fmt: skip
 
-    def step_bound(self, down: float) -> float:
-        """:func:`step_bound` at NED ``down`` (units)."""
+    def step_bound(self, down: float, lead: float = 0.0) -> float:
+        """:func:`step_bound` at NED ``down`` (units) of a backup after a lead-in of
+        ``lead`` loiter radii: its lever arm is the distance ``R hypot(lead, 1)`` of its
+        circle's centre from the state (a change of course turns the whole backup about
+        the state's position)."""
         r, v_max = self.speeds_at(down)
-        return step_bound(self.vehicle, r, v_max - self.wind_speed, self.wind_speed,
-                          self.period, self.level_gain)  # fmt: skip
+        return step_bound(self.vehicle, r * math.hypot(lead, 1.0), v_max - self.wind_speed,
+                          self.wind_speed, self.period, self.level_gain)  # fmt: skip
+
+    def step_bounds(self, down: float) -> tuple[float, ...]:
+        """:meth:`step_bound` of each of :attr:`leads` at NED ``down``."""
+        return tuple(self.step_bound(down, lead) for lead in self.leads)
 
     def clearance(self, loiter: Loiter) -> float:
-        """The smallest clearance (units, after the margins) of a loiter to the obstacles,
-        the boundary and the floor: ``>= 0`` iff it is clear for all time."""
-        cx, cy, r, _, z_lo, z_hi, _, drift = loiter
+        """The smallest clearance (units, after the margins) of a backup -- its lead-in and
+        its loiter -- to the obstacles, the boundary and the floor: ``>= 0`` iff it is clear
+        for all time."""
+        cx, cy, r, _, z_lo, z_hi, _, drift, lead, _ = loiter
         out = self.floor - z_hi
         zz = z_lo * z_lo if z_lo * z_lo > z_hi * z_hi else z_hi * z_hi
         far = math.hypot(cx, cy) + r + drift
         bound = self.boundary - math.sqrt(far * far + zz)
         out = bound if bound < out else out
+        x0, y0, x1, y1 = loiter.lead_in()
+        if lead:  # the lead-in's start is the farthest point of it the circle may not hold
+            far = math.hypot(x0, y0) + drift
+            bound = self.boundary - math.sqrt(far * far + zz)
+            out = bound if bound < out else out
         for ox, oy, oz, rr in self.obstacles:
             dz = z_lo - oz if oz < z_lo else (oz - z_hi if oz > z_hi else 0.0)
             c = math.hypot(math.hypot(ox - cx, oy - cy) - r, dz) - rr - drift
             out = c if c < out else out
+            if lead:
+                c = math.hypot(_to_segment(ox, oy, x0, y0, x1, y1), dz) - rr - drift
+                out = c if c < out else out
         return out
 
     def drift(self, bank: float, side: float, radius: float, v_max: float) -> float:
@@ -275,34 +320,17 @@ class BackupFilter:
         return v_max * self.turn_lag * abs(1.0 - side * r0 * radius / v)
 
     def set_clearance(self, n: Sequence[float]) -> float:
-        """``max`` over both sides of :meth:`clearance` of :meth:`loiters`: ``>= 0`` iff
-        ``n`` is in ``S`` (both sides in one pass over the obstacles: the hot path)."""
-        x, y, z, bank, gamma, chi = n
-        g = clamp(gamma, -MAX_LEVEL_GAMMA, MAX_LEVEL_GAMMA)
-        dz = -self.speeds_at(z)[1] * math.tan(g) / self.level_gain
-        z_lo, z_hi = (z, z + dz) if dz >= 0.0 else (z + dz, z)
-        r, v_max = self.speeds_at(z_lo)
-        d_right, d_left = ((self.drift(bank, 1.0, r, v_max), self.drift(bank, -1.0, r, v_max))
-                           if self.turn_lag else (0.0, 0.0))  # fmt: skip
-        ox, oy = -r * math.sin(chi), r * math.cos(chi)
-        ax, ay, bx, by = x + ox, y + oy, x - ox, y - oy  # the right and left centres
-        zz = z_lo * z_lo if z_lo * z_lo > z_hi * z_hi else z_hi * z_hi
-        boundary = self.boundary
-        floor = self.floor - z_hi
-        far = math.hypot(ax, ay) + r + d_right
-        right = boundary - math.sqrt(far * far + zz)
-        right = floor if floor < right else right
-        far = math.hypot(bx, by) + r + d_left
-        left = boundary - math.sqrt(far * far + zz)
-        left = floor if floor < left else left
-        hypot = math.hypot
-        for px, py, pz, rr in self.obstacles:
-            d = z_lo - pz if pz < z_lo else (pz - z_hi if pz > z_hi else 0.0)
-            c = hypot(hypot(px - ax, py - ay) - r, d) - rr - d_right
-            right = c if c < right else right
-            c = hypot(hypot(px - bx, py - by) - r, d) - rr - d_left
-            left = c if c < left else left
-        return right if right > left else left
+        """``max`` of :meth:`clearance` over :meth:`backups`: ``>= 0`` iff ``n`` is in
+        ``S``."""
+        return max(self.clearance(loiter) for loiter in self.backups(n))
+
+    def set_margin(self, n: Sequence[float], down: float) -> float:
+        """``max`` over :meth:`backups` of the clearance less the backup's step bound at NED
+        ``down`` (:meth:`step_bounds`): ``>= 0`` iff at least one backup from ``n`` is clear
+        by what one period of any motion within the envelope can take from it."""
+        bounds = self.step_bounds(down)
+        return max(self.clearance(loiter) - bounds[i // 2]
+                   for i, loiter in enumerate(self.backups(n)))  # fmt: skip
 
     def predict(self, n: Sequence[float], cmd: Command) -> tuple[float, ...]:
         """The state one period ahead under ``cmd`` on the envelope model: the command's
@@ -338,12 +366,12 @@ class BackupFilter:
     def __call__(self, n: Sequence[float], cmd: Command) -> tuple[Command, bool]:
         """The command to fly at state ``n`` for the law's ``cmd``, and whether the backup
         overrode it."""
-        ahead = self.set_clearance(self.predict(n, cmd)) - self.step_bound(n[2])
+        ahead = self.set_margin(self.predict(n, cmd), n[2])
         if self.loiter is None:
             if ahead >= 0.0:
                 return cmd, False
-            right, left = self.loiters(n)
-            self.loiter = right if self.clearance(right) >= self.clearance(left) else left
+            # the clearest backup from the state, the shorter lead-in where two are as clear
+            self.loiter = max(self.backups(n), key=lambda lo: (self.clearance(lo), -lo.lead))
             self._flown = 0
         elif self._flown >= self.dwell and ahead >= self.hysteresis:
             self.loiter = None
@@ -352,27 +380,47 @@ class BackupFilter:
         return self.backup(n, cmd), True
 
     def backup(self, n: Sequence[float], cmd: Command) -> Command:
-        """The command that tracks the stored loiter (course along its tangent, corrected
-        towards the circle, the course rate's feed-forward, altitude held at its
-        ``z_hold``); the law's diagnostics are kept."""
+        """The command that tracks the stored backup: along its lead-in (its course,
+        corrected towards the line), then its loiter (course along its tangent, corrected
+        towards the circle, the course rate's feed-forward); altitude held at its
+        ``z_hold``. The law's diagnostics are kept."""
         loiter = self.loiter
         assert loiter is not None
         x, y, z, bank, gamma, chi = n
-        cx, cy, r, side, _, _, z_hold, _ = loiter
+        cx, cy, r, side, _, _, z_hold, _, lead, course = loiter
         lim = self.vehicle
         k1, k2, k3 = self.k_phi
-        dx, dy = x - cx, y - cy
-        radial = math.atan(RADIAL_GAIN * (math.hypot(dx, dy) - r) / r)
-        chi_d = wrap_angle(math.atan2(side * dx, -side * dy) + side * radial)
+        turn = side
+        if lead:
+            x0, y0, _, _ = loiter.lead_in()
+            c, s = math.cos(course), math.sin(course)
+            if (x - x0) * c + (y - y0) * s < lead:  # on the lead-in: the line
+                cross = (y - y0) * c - (x - x0) * s  # to its left (+) or right
+                chi_d = wrap_angle(course - math.atan(RADIAL_GAIN * cross / r))
+                turn = 0.0
+            else:  # past it: the loiter from here on
+                self.loiter = loiter = loiter._replace(lead=0.0)
+        if turn:
+            dx, dy = x - cx, y - cy
+            radial = math.atan(RADIAL_GAIN * (math.hypot(dx, dy) - r) / r)
+            chi_d = wrap_angle(math.atan2(side * dx, -side * dy) + side * radial)
         v_g, air_to_ground = self.ground_speed(chi)
         cap = lim.max_turn_rate * air_to_ground  # the course rate of the heading-rate cap
-        omega3 = clamp(side * v_g / r + k3 * wrap_angle(chi_d - chi), -cap, cap)
+        omega3 = clamp(turn * v_g / r + k3 * wrap_angle(chi_d - chi), -cap, cap)
         v = lim.cruise_speed
         gamma_d = clamp(0.25 * k2 * (z - z_hold) / v, -lim.max_descent, lim.max_climb)
         g = self.g_units
         phi1_d = 0.0 if g is None else math.atan(v * omega3 / air_to_ground / g)
         return _new(Command, (v, k1 * wrap_angle(phi1_d - bank), k2 * (gamma_d - gamma), omega3,
                               phi1_d, gamma_d, chi_d, *cmd[7:12], v, 0.0))  # fmt: skip
+
+
+def _to_segment(px: float, py: float, x0: float, y0: float, x1: float, y1: float) -> float:
+    """The distance of the point ``(px, py)`` from the segment ``(x0, y0)-(x1, y1)``."""
+    sx, sy = x1 - x0, y1 - y0
+    l2 = sx * sx + sy * sy
+    t = 0.0 if l2 == 0.0 else clamp(((px - x0) * sx + (py - y0) * sy) / l2, 0.0, 1.0)
+    return math.hypot(px - x0 - t * sx, py - y0 - t * sy)
 
 
 def step_bound(vehicle: VehicleLimits, radius: float, airspeed_max: float, wind: float,

@@ -357,18 +357,79 @@ def test_one_step_loss_is_zero_on_the_model_and_grows_with_the_error():
     assert one_step_loss(filt, n, cmd, off) == pytest.approx(0.3 + filt.radius * 0.01)
 
 
-def test_the_one_pass_set_clearance_is_the_best_loiter_clearance():
+def test_the_set_clearance_is_the_best_backup_and_the_loiters_alone_without_lead_ins():
     rng = random.Random(7)
     obstacles = [((rng.uniform(-60, 60), rng.uniform(-60, 60), rng.uniform(-20, 20)),
                   rng.uniform(3, 15)) for _ in range(4)]  # fmt: skip
     for kw in ({}, {"wind_units": (0.3, -0.1, 0.0), "g_units": G_UNITS, "turn_lag": 1.5}):
-        filt = BackupFilter([c for c, _ in obstacles], [r for _, r in obstacles], 90.0, C172P,
-                            1.0, PERIOD, K_PHI, floor_down=25.0, **kw)  # fmt: skip
+        args = ([c for c, _ in obstacles], [r for _, r in obstacles], 90.0, C172P, 1.0, PERIOD,
+                K_PHI)  # fmt: skip
+        filt = BackupFilter(*args, floor_down=25.0, **kw)
+        alone = BackupFilter(*args, floor_down=25.0, leads=(0.0,), **kw)
+        longer = 0
         for _ in range(300):
             n = (rng.uniform(-80, 80), rng.uniform(-80, 80), rng.uniform(-30, 30),
                  rng.uniform(-0.8, 0.8), rng.uniform(-0.2, 0.2), rng.uniform(-4, 4))  # fmt: skip
-            best = max(filt.clearance(lo) for lo in filt.loiters(n))
-            assert filt.set_clearance(n) == pytest.approx(best, abs=1e-12)
+            backups = filt.backups(n)
+            assert [b.lead / b.radius for b in backups] == [0, 0, 1, 1, 2, 2, 3, 3]
+            assert filt.set_clearance(n) == max(filt.clearance(b) for b in backups)
+            loiters = max(filt.clearance(lo) for lo in filt.loiters(n))
+            assert alone.set_clearance(n) == loiters <= filt.set_clearance(n)
+            longer += filt.set_clearance(n) > loiters
+            bounds = filt.step_bounds(n[2])
+            assert filt.set_margin(n, n[2]) == max(
+                filt.clearance(b) - bounds[i // 2] for i, b in enumerate(backups))
+        assert longer > 30  # the lead-ins enlarge the set
+
+
+def test_a_lead_in_is_a_segment_then_the_circle_tangent_at_its_end():
+    filt = straight_filter([((30.0, -15.0, 0.0), 4.0)])  # beside the lead-in, right of it
+    n = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # north along x, course 0
+    r = filt.radius
+    right, left = filt.loiters(n, 2.0)
+    assert right.lead_in() == pytest.approx((0.0, 0.0, 2.0 * r, 0.0))
+    assert (right.cx, right.cy, left.cx, left.cy) == pytest.approx((2 * r, r, 2 * r, -r))
+    # the left loiter's circle passes beside the obstacle too; the segment is 15 - 5 clear
+    ring = math.hypot(math.hypot(30.0 - 2 * r, -15.0 + r) - r, 0.0) - 5.0
+    assert filt.clearance(left) == pytest.approx(min(15.0 - 5.0, ring))
+    # the lever arm of the backup's course: R hypot(lead, 1)
+    cmd = command(0.0, 0.0, n)
+    ahead = filt.predict(n, cmd)
+    off = (*ahead[:5], ahead[5] + 0.01)
+    assert one_step_loss(filt, n, cmd, off, 2.0) == pytest.approx(r * math.sqrt(5.0) * 0.01)
+    assert filt.step_bound(0.0, 2.0) - filt.step_bound(0.0) == pytest.approx(
+        (math.sqrt(5.0) - 1.0) * r * PERIOD * 2.0 * C172P.max_turn_rate
+        * C172P.cruise_speed / C172P.floor_speed / 1.0, rel=0.5)  # fmt: skip
+    # the distance from a backup: the segment's or the circle's, whichever is nearer
+    assert loiter_offset(left, (r, 0.4, 0.0)) == pytest.approx(0.4)
+    assert loiter_offset(left, (2 * r, -2 * r, 0.0)) == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("mirror", [1.0, -1.0])
+def test_where_no_loiter_fits_the_backup_flies_its_lead_in_then_its_circle(mirror):
+    # a corridor of obstacles on both sides, 1.5 loiter radii wide: no loiter from inside
+    # it is clear, one past its end is; a blind law turns into a wall
+    filt = straight_filter([])
+    r = filt.radius
+    walls = [((x, mirror * side * 1.6 * r, 0.0), 0.5 * r) for x in (5.0, 12.0)
+             for side in (1.0, -1.0)]  # fmt: skip
+    filt = straight_filter(walls)
+    n = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    assert max(filt.clearance(lo) for lo in filt.loiters(n)) < 0.0 <= filt.set_clearance(n)
+    vehicle, flags, least, leads = PointMass(n, C172P), [], math.inf, set()
+    centers = [c for c, _ in walls]
+    for _ in range(round(60.0 / PERIOD)):
+        m = vehicle.state()
+        cmd, over = filt(m, command(mirror * 1.2, 0.0, m))  # into the left (right) wall
+        flags.append(over)
+        if over:
+            leads.add(round(filt.loiter.lead / r, 6))
+            assert loiter_offset(filt.loiter, m) < 0.3
+        vehicle.step(cmd, PERIOD)
+        least = min(least, *(math.dist(vehicle.p, c) - rr for c, (_, rr) in
+                             zip(centers, walls, strict=True)))  # fmt: skip
+    assert least > 1.0 and sum(flags) > 0
+    assert 0.0 in leads and max(leads) > 0.0  # a lead-in, then its circle (the lead flown)
 
 
 def test_a_backwards_command_is_predicted_as_the_motion_it_asks_for():
