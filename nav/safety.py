@@ -280,10 +280,6 @@ class BackupFilter:
         return step_bound(self.vehicle, r * math.hypot(lead, 1.0), v_max - self.wind_speed,
                           self.wind_speed, self.period, self.level_gain)  # fmt: skip
 
-    def step_bounds(self, down: float) -> tuple[float, ...]:
-        """:meth:`step_bound` of each of :attr:`leads` at NED ``down``."""
-        return tuple(self.step_bound(down, lead) for lead in self.leads)
-
     def clearance(self, loiter: Loiter) -> float:
         """The smallest clearance (units, after the margins) of a backup -- its lead-in and
         its loiter -- to the obstacles, the boundary and the floor: ``>= 0`` iff it is clear
@@ -322,15 +318,68 @@ class BackupFilter:
     def set_clearance(self, n: Sequence[float]) -> float:
         """``max`` of :meth:`clearance` over :meth:`backups`: ``>= 0`` iff ``n`` is in
         ``S``."""
-        return max(self.clearance(loiter) for loiter in self.backups(n))
+        return self._best(n, None, math.inf)
 
-    def set_margin(self, n: Sequence[float], down: float) -> float:
+    def set_margin(self, n: Sequence[float], down: float, enough: float = math.inf) -> float:
         """``max`` over :meth:`backups` of the clearance less the backup's step bound at NED
-        ``down`` (:meth:`step_bounds`): ``>= 0`` iff at least one backup from ``n`` is clear
-        by what one period of any motion within the envelope can take from it."""
-        bounds = self.step_bounds(down)
-        return max(self.clearance(loiter) - bounds[i // 2]
-                   for i, loiter in enumerate(self.backups(n)))  # fmt: skip
+        ``down`` (:meth:`step_bound`): ``>= 0`` iff at least one backup from ``n`` is clear
+        by what one period of any motion within the envelope can take from it. The backups
+        are tried in the order of :attr:`leads`, and the first value ``>= enough`` is
+        returned (what the filter compares with a threshold needs no more)."""
+        return self._best(n, down, enough)
+
+    def _best(self, n: Sequence[float], down: float | None, enough: float) -> float:
+        """``max`` over :meth:`backups` of :meth:`clearance` less its :meth:`step_bound` at
+        NED ``down`` (``None``: none), or the first value ``>= enough``: :meth:`clearance`'s
+        arithmetic on plain floats, both sides of a lead-in in one pass over the obstacles,
+        a lead-in's bound only once it is reached (the hot path: per guidance sample)."""
+        x, y, z, bank, gamma, chi = n
+        g = clamp(gamma, -MAX_LEVEL_GAMMA, MAX_LEVEL_GAMMA)
+        dz = -self.speeds_at(z)[1] * math.tan(g) / self.level_gain
+        z_lo, z_hi = (z, z + dz) if dz >= 0.0 else (z + dz, z)
+        r, v_max = self.speeds_at(z_lo)
+        d_right, d_left = ((self.drift(bank, 1.0, r, v_max), self.drift(bank, -1.0, r, v_max))
+                           if self.turn_lag else (0.0, 0.0))  # fmt: skip
+        c, s = math.cos(chi), math.sin(chi)
+        zz = z_lo * z_lo if z_lo * z_lo > z_hi * z_hi else z_hi * z_hi
+        floor = self.floor - z_hi
+        boundary = self.boundary
+        hypot, sqrt = math.hypot, math.sqrt
+        start_far = hypot(x, y)
+        best = -math.inf
+        for lead in self.leads:
+            length = lead * r
+            ex, ey = x + length * c, y + length * s  # the lead-in's end, the circles' tangent
+            ax, ay, bx, by = ex - r * s, ey + r * c, ex + r * s, ey - r * c  # right, left
+            far = hypot(ax, ay) + r + d_right
+            right = boundary - sqrt(far * far + zz)
+            far = hypot(bx, by) + r + d_left
+            left = boundary - sqrt(far * far + zz)
+            if length:  # the lead-in's start, the farthest point of it its circle may not hold
+                far = start_far + d_right
+                right = min(right, boundary - sqrt(far * far + zz))
+                far = start_far + d_left
+                left = min(left, boundary - sqrt(far * far + zz))
+            right = floor if floor < right else right
+            left = floor if floor < left else left
+            for px, py, pz, rr in self.obstacles:
+                d = z_lo - pz if pz < z_lo else (pz - z_hi if pz > z_hi else 0.0)
+                cr = hypot(hypot(px - ax, py - ay) - r, d) - rr - d_right
+                cl = hypot(hypot(px - bx, py - by) - r, d) - rr - d_left
+                if length:
+                    t = clamp((px - x) * c + (py - y) * s, 0.0, length)
+                    seg = hypot(hypot(px - x - t * c, py - y - t * s), d) - rr
+                    cr = seg - d_right if seg - d_right < cr else cr
+                    cl = seg - d_left if seg - d_left < cl else cl
+                right = cr if cr < right else right
+                left = cl if cl < left else left
+            value = right if right > left else left
+            if down is not None:
+                value -= self.step_bound(down, lead)
+            if value >= enough:
+                return value
+            best = value if value > best else best
+        return best
 
     def predict(self, n: Sequence[float], cmd: Command) -> tuple[float, ...]:
         """The state one period ahead under ``cmd`` on the envelope model: the command's
@@ -366,7 +415,9 @@ class BackupFilter:
     def __call__(self, n: Sequence[float], cmd: Command) -> tuple[Command, bool]:
         """The command to fly at state ``n`` for the law's ``cmd``, and whether the backup
         overrode it."""
-        ahead = self.set_margin(self.predict(n, cmd), n[2])
+        held = self.loiter is not None and self._flown < self.dwell
+        enough = 0.0 if self.loiter is None else (math.inf if held else self.hysteresis)
+        ahead = self.set_margin(self.predict(n, cmd), n[2], enough)
         if self.loiter is None:
             if ahead >= 0.0:
                 return cmd, False

@@ -372,13 +372,21 @@ def test_the_set_clearance_is_the_best_backup_and_the_loiters_alone_without_lead
                  rng.uniform(-0.8, 0.8), rng.uniform(-0.2, 0.2), rng.uniform(-4, 4))  # fmt: skip
             backups = filt.backups(n)
             assert [b.lead / b.radius for b in backups] == [0, 0, 1, 1, 2, 2, 3, 3]
-            assert filt.set_clearance(n) == max(filt.clearance(b) for b in backups)
+            # the one pass over the obstacles is the backups' clearances, one by one
+            best = max(filt.clearance(b) for b in backups)
+            assert filt.set_clearance(n) == pytest.approx(best, abs=1e-12)
             loiters = max(filt.clearance(lo) for lo in filt.loiters(n))
-            assert alone.set_clearance(n) == loiters <= filt.set_clearance(n)
-            longer += filt.set_clearance(n) > loiters
-            bounds = filt.step_bounds(n[2])
-            assert filt.set_margin(n, n[2]) == max(
-                filt.clearance(b) - bounds[i // 2] for i, b in enumerate(backups))
+            assert alone.set_clearance(n) == pytest.approx(loiters, abs=1e-12)
+            assert loiters <= best
+            longer += best > loiters + 1e-9
+            bounds = [filt.step_bound(n[2], lead) for lead in filt.leads]
+            assert filt.set_margin(n, n[2]) == pytest.approx(
+                max(filt.clearance(b) - bounds[i // 2] for i, b in enumerate(backups)), abs=1e-12
+            )
+            # tried lead-in by lead-in, stopping at the first enough: the same decision
+            for enough in (0.0, 1.0):
+                first = filt.set_margin(n, n[2], enough)
+                assert (first >= enough) == (filt.set_margin(n, n[2]) >= enough)
         assert longer > 30  # the lead-ins enlarge the set
 
 
