@@ -280,6 +280,11 @@ class BackupFilter:
         return step_bound(self.vehicle, r * math.hypot(lead, 1.0), v_max - self.wind_speed,
                           self.wind_speed, self.period, self.level_gain)  # fmt: skip
 
+    def best_backup(self, n: Sequence[float]) -> Loiter:
+        """The clearest of :meth:`backups` from ``n``, the shorter lead-in where two are as
+        clear (the one the filter flies when it overrides at ``n``)."""
+        return max(self.backups(n), key=lambda lo: (self.clearance(lo), -lo.lead))
+
     def clearance(self, loiter: Loiter) -> float:
         """The smallest clearance (units, after the margins) of a backup -- its lead-in and
         its loiter -- to the obstacles, the boundary and the floor: ``>= 0`` iff it is clear
@@ -421,8 +426,7 @@ class BackupFilter:
         if self.loiter is None:
             if ahead >= 0.0:
                 return cmd, False
-            # the clearest backup from the state, the shorter lead-in where two are as clear
-            self.loiter = max(self.backups(n), key=lambda lo: (self.clearance(lo), -lo.lead))
+            self.loiter = self.best_backup(n)
             self._flown = 0
         elif self._flown >= self.dwell and ahead >= self.hysteresis:
             self.loiter = None
@@ -446,7 +450,7 @@ class BackupFilter:
             x0, y0, _, _ = loiter.lead_in()
             c, s = math.cos(course), math.sin(course)
             if (x - x0) * c + (y - y0) * s < lead:  # on the lead-in: the line
-                cross = (y - y0) * c - (x - x0) * s  # to its left (+) or right
+                cross = (y - y0) * c - (x - x0) * s  # to its right (+) or left
                 chi_d = wrap_angle(course - math.atan(RADIAL_GAIN * cross / r))
                 turn = 0.0
             else:  # past it: the loiter from here on

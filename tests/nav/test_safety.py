@@ -13,7 +13,7 @@ import pytest
 import nav
 from nav.control import Command
 from nav.law import VehicleLimits, make_law
-from nav.safe_law import loiter_offset, one_step_loss, safe_law
+from nav.safe_law import SafeLaw, loiter_offset, one_step_loss, safe_law
 from nav.safety import BackupFilter, Loiter, loiter_radius
 from nav.simulate import segment_clearances
 
@@ -411,6 +411,73 @@ def test_a_lead_in_is_a_segment_then_the_circle_tangent_at_its_end():
     # the distance from a backup: the segment's or the circle's, whichever is nearer
     assert loiter_offset(left, (r, 0.4, 0.0)) == pytest.approx(0.4)
     assert loiter_offset(left, (2 * r, -2 * r, 0.0)) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_backup_flown_is_the_clearest_and_the_shortest_of_equals():
+    # open air over a floor 5 units down: every backup is as clear (the floor binds)
+    filt = straight_filter([], floor_down=5.0)
+    n = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    assert len({filt.clearance(b) for b in filt.backups(n)}) == 1
+    assert filt.best_backup(n).lead == 0.0
+    # an obstacle on each loiter from the state, 1.35 units from the loiters one radius on:
+    # two and three radii on the floor binds, and the shorter of the two is flown
+    r = filt.radius
+    walled = straight_filter([((0.0, 2.0 * r, 0.0), 2.0), ((0.0, -2.0 * r, 0.0), 2.0)],
+                             floor_down=5.0)  # fmt: skip
+    assert max(walled.clearance(lo) for lo in walled.loiters(n)) < 0.0
+    assert walled.best_backup(n).lead == pytest.approx(2.0 * r)
+
+
+def test_the_backup_hands_back_when_any_backup_clears_the_hysteresis():
+    # after its dwell the filter hands back iff the best backup of the law's prediction is
+    # clear by the step bound plus the hysteresis, a lead-in's included
+    rng = random.Random(11)
+    obstacles = [((rng.uniform(-40, 40), rng.uniform(-40, 40), 0.0), rng.uniform(3, 9))
+                 for _ in range(6)]  # fmt: skip
+    filt = straight_filter(obstacles)
+    alone = straight_filter(obstacles, leads=(0.0,))
+    by_lead_in = 0
+    for _ in range(400):
+        n = (rng.uniform(-50, 50), rng.uniform(-50, 50), 0.0, 0.0, 0.0, rng.uniform(-4, 4))
+        cmd = command(n[5] + rng.uniform(-0.5, 0.5), 0.0, n)
+        ahead = filt.predict(n, cmd)
+        release = filt.set_margin(ahead, n[2]) >= filt.hysteresis
+        by_lead_in += release and alone.set_margin(ahead, n[2]) < filt.hysteresis
+        filt.loiter, filt._flown = filt.loiters(n)[0], filt.dwell
+        _, over = filt(n, cmd)
+        assert over is not release
+    assert by_lead_in > 5
+
+
+def test_the_measured_excess_is_each_backups_loss_against_its_own_bound():
+    # a flown course 0.2 rad beyond the predicted one (beyond the envelope's one-period
+    # turn): each backup's loss grows with its lever arm R hypot(lead, 1), its bound less
+    law = SafeLaw(fixed_course(0.3, 0.0), straight_filter([]), "fixed+backup")
+    f = law.filter
+    n0 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.3)
+    cmd = law(n0)
+    ahead = f.predict(n0, cmd)
+    n1 = (*ahead[:5], ahead[5] + 0.2)
+    law(n1)
+    per_lead = [one_step_loss(f, n0, cmd, n1, lead) - f.step_bound(n1[2], lead)
+                for lead in f.leads]  # fmt: skip
+    assert law.delta_step_excess == pytest.approx(max(per_lead), rel=1e-12)
+    assert max(per_lead) == per_lead[-1] > per_lead[0] > 0.0
+    assert law.delta_step == pytest.approx(one_step_loss(f, n0, cmd, n1), rel=1e-12)
+
+
+@pytest.mark.parametrize("offset", [2.0, -2.0])
+def test_off_its_lead_in_the_backup_steers_back_to_the_line(offset):
+    filt = straight_filter([])
+    r = filt.radius
+    filt.loiter = filt.loiters((0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 2.0)[0]  # north, +x
+    n = (5.0, offset, 0.0, 0.0, 0.0, 0.0)  # east of it (right) or west, heading north
+    cmd = filt.backup(n, command(0.0))
+    assert cmd.phi3_d == pytest.approx(-math.atan(2.0 * offset / r))  # back towards it
+    assert math.copysign(1.0, cmd.omega3) == -math.copysign(1.0, offset)
+    assert filt.loiter.lead == 2.0 * r  # still on the lead-in
+    filt.backup((2.0 * r + 0.1, 0.0, 0.0, 0.0, 0.0, 0.0), command(0.0))
+    assert filt.loiter.lead == 0.0  # past its end: the circle from here on
 
 
 @pytest.mark.parametrize("mirror", [1.0, -1.0])
