@@ -10,11 +10,14 @@ that field, the capture sphere's guard keeping its unbounded term: :func:`reach1
 minimum turn radius R), :func:`reach2` (D = 2 R) and :func:`reach1_ahead` (D = R, the field
 evaluated half a turn radius ahead of the aircraft along its velocity while it is more than
 4 R from the target). None is shipped as a law: on the suite's ``train`` seeds they reach the
-target far more often and collide more (the table in the docs). Score them on the train
+target far more often and collide more (the table in the docs). Under the safety layer
+(``reach1+backup``: its backups' lead-ins let it follow the law between obstacles) reach1
+collides only where the layer's premise fails (sensor errors). Score them on the train
 seeds:
 
     dnfsim suite dnf-fixedwing examples/bounded_reach.py:reach1 \
-        examples/bounded_reach.py:reach1_ahead --split train --rungs envelope
+        examples/bounded_reach.py:reach1_ahead examples/bounded_reach.py:reach1+backup \
+        --split train --rungs envelope
 """
 
 import dataclasses

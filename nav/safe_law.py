@@ -95,9 +95,14 @@ class SafeLaw:
                 f = self.filter
                 loss = one_step_loss(f, *last[:2], n)
                 self.delta_step = max(self.delta_step, loss)
-                # each backup's loss against its own step bound (the lead-ins' lever arms)
-                excess = max(one_step_loss(f, *last[:2], n, lead) - f.step_bound(n[2], lead)
-                             for lead in f.leads)  # fmt: skip
+                # each backup's loss against its own step bound: both grow linearly with the
+                # lever arm, so the largest excess is the shortest lead-in's or the longest's
+                short, long = f.leads[0], f.leads[-1]
+                excess = max(
+                    (loss if short == 0.0 else one_step_loss(f, *last[:2], n, short))
+                    - f.step_bound(n[2], short),
+                    one_step_loss(f, *last[:2], n, long) - f.step_bound(n[2], long),
+                )
                 self.delta_step_excess = max(self.delta_step_excess, excess)
             else:
                 self.delta_loiter = max(self.delta_loiter, loiter_offset(last[2], n))

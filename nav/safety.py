@@ -2,11 +2,12 @@ r"""A runtime safety layer for a fixed-wing vehicle: a backup-set filter between
 the vehicle (docs/safety.md states what it guarantees and under which assumptions).
 
 The **backup set** ``S`` is the set of states ``n = (x, y, z, bank, gamma, course)`` from
-which at least one *loiter* stays clear, for all time, of every obstacle, the workspace's
-boundary and the floor, each inflated by ``margin``. A loiter is a circle over ground,
-tangent to the current course at the current position, turned to the right (``side = +1``,
-course increasing) or to the left (``-1``) at the vehicle's cruise speed, levelled off from
-the current flight-path angle and held level:
+which at least one *backup* stays clear, for all time, of every obstacle, the workspace's
+boundary and the floor, each inflated by ``margin``. A backup is a straight *lead-in* along
+the current course, ``lead`` loiter radii long (:data:`LEADS`: 0, 1, 2 or 3), then a
+*loiter*: a circle over ground, tangent to the course at the lead-in's end, turned to the
+right (``side = +1``, course increasing) or to the left (``-1``) at the vehicle's cruise
+speed, levelled off from the current flight-path angle and held level:
 
 * **radius**: in calm air ``R = radius_factor * R_min`` (``R_min = V / omega_max``). In a
   steady horizontal wind ``w`` an air-relative turn drifts (a trochoid, ``w T`` further
@@ -33,19 +34,20 @@ the current flight-path angle and held level:
 A loiter's clearance is closed-form: to a sphere of centre ``c``, ``hypot(rho - R, dz) -
 r_inflated`` (``rho``: horizontal distance from the loiter's centre, ``dz``: distance of
 ``c_z`` to the band); to the boundary, ``R_world - |farthest point|``; to the floor,
-``floor_down - z_hi`` (NED down: ``z_hi`` is the band's lowest altitude). A clearance
-``>= 0`` on one side is ``n in S``.
+``floor_down - z_hi`` (NED down: ``z_hi`` is the band's lowest altitude); a lead-in's to a
+sphere, ``hypot(d_seg, dz) - r_inflated`` (``d_seg``: the centre's horizontal distance from
+the segment). A clearance ``>= 0`` of one backup is ``n in S``.
 
 The **filter** (:class:`BackupFilter`), at every guidance sample: predict the state one
 guidance period ahead under the law's command on the envelope model (cruise speed, the
 command's course rate capped at ``omega_max``, its flight-path rate, the flight-path angle
 within the climb limits: :meth:`BackupFilter.predict`).
-If the prediction's set clearance is at least the step bound (:func:`step_bound`: what any
-motion within the envelope's clips can lose against the prediction in one period), pass
-the command; otherwise store the clear loiter from the *current* state (in ``S``: the
-previous sample passed) and fly it (the side with the larger clearance), for ``dwell``
-seconds at least and until the law's prediction is clear by the step bound plus
-``hysteresis`` units again.
+If one of the prediction's backups is clear by its step bound (:func:`step_bound`: what any
+motion within the envelope's clips can lose against the prediction in one period, with the
+backup's lever arm ``R hypot(lead, 1)``), pass the command; otherwise store the clearest
+backup from the *current* state (in ``S``: the previous sample passed) and fly it (its
+lead-in, then its loiter), for ``dwell`` seconds at least and until one of the law's
+prediction's backups is clear by its step bound plus ``hysteresis`` units again.
 
 References (docs/safety.md): the backup-set method of Gurriet, Mote, Singletary, Feron &
 Ames (IEEE Access 2020); the safe loiter circle as a terminal set of Schouwenaars, How &
@@ -276,9 +278,13 @@ class BackupFilter:
         ``lead`` loiter radii: its lever arm is the distance ``R hypot(lead, 1)`` of its
         circle's centre from the state (a change of course turns the whole backup about
         the state's position)."""
-        r, v_max = self.speeds_at(down)
-        return step_bound(self.vehicle, r * math.hypot(lead, 1.0), v_max - self.wind_speed,
-                          self.wind_speed, self.period, self.level_gain)  # fmt: skip
+        return self._step_bound_at(down, self.speeds_at(down)[0] * math.hypot(lead, 1.0))
+
+    def _step_bound_at(self, down: float, lever: float) -> float:
+        """:func:`step_bound` at NED ``down`` with the lever arm ``lever`` (units)."""
+        v_max = self.speeds_at(down)[1]
+        return step_bound(self.vehicle, lever, v_max - self.wind_speed, self.wind_speed,
+                          self.period, self.level_gain)  # fmt: skip
 
     def best_backup(self, n: Sequence[float]) -> Loiter:
         """The clearest of :meth:`backups` from ``n``, the shorter lead-in where two are as
@@ -352,6 +358,7 @@ class BackupFilter:
         hypot, sqrt = math.hypot, math.sqrt
         start_far = hypot(x, y)
         best = -math.inf
+        bound_r = bound_0 = None
         for lead in self.leads:
             length = lead * r
             ex, ey = x + length * c, y + length * s  # the lead-in's end, the circles' tangent
@@ -379,8 +386,10 @@ class BackupFilter:
                 right = cr if cr < right else right
                 left = cl if cl < left else left
             value = right if right > left else left
-            if down is not None:
-                value -= self.step_bound(down, lead)
+            if down is not None:  # step_bound is linear in the lever arm: its two terms
+                if bound_r is None:
+                    bound_r, bound_0 = self.step_bound(down), self._step_bound_at(down, 0.0)
+                value -= bound_0 + (bound_r - bound_0) * math.hypot(lead, 1.0)
             if value >= enough:
                 return value
             best = value if value > best else best
