@@ -9,9 +9,10 @@ import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
+from nav.backup import MAX_LEVEL_GAMMA, Loiter, segment_distance
 from nav.control import Command, clamp, wrap_angle
 from nav.law import Law, law_name
-from nav.safety import MAX_LEVEL_GAMMA, BackupFilter, Loiter, _to_segment
+from nav.safety import BackupFilter
 
 if TYPE_CHECKING:
     from nav.law import VehicleLimits
@@ -54,7 +55,7 @@ def loiter_offset(loiter: Loiter, n: Sequence[float]) -> float:
     dz = z_lo - z if z < z_lo else (z - z_hi if z > z_hi else 0.0)
     off = abs(math.hypot(x - cx, y - cy) - r)
     if lead:
-        off = min(off, _to_segment(x, y, *loiter.lead_in()))
+        off = min(off, segment_distance(x, y, *loiter.lead_in()))
     return math.hypot(max(off - drift, 0.0), dz)
 
 

@@ -11,10 +11,11 @@ from pathlib import Path
 import pytest
 
 import nav
+from nav.backup import Loiter, loiter_radius
 from nav.control import Command
 from nav.law import VehicleLimits, make_law
 from nav.safe_law import SafeLaw, loiter_offset, one_step_loss, safe_law
-from nav.safety import BackupFilter, Loiter, loiter_radius
+from nav.safety import BackupFilter
 from nav.simulate import segment_clearances
 
 ROOT = Path(__file__).resolve().parents[2]
