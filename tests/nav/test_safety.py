@@ -429,6 +429,15 @@ def test_the_backup_flown_is_the_clearest_and_the_shortest_of_equals():
     assert walled.best_backup(n).lead == pytest.approx(2.0 * r)
 
 
+def test_a_backup_is_held_for_its_dwell_then_handed_back():
+    # in open air every prediction is clear: a stored backup is flown for exactly the dwell
+    filt = straight_filter([])
+    n = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    filt.loiter, filt._flown = filt.loiters(n)[0], 0
+    flags = [filt(n, command(0.0, 0.0, n))[1] for _ in range(filt.dwell + 3)]
+    assert flags == [True] * filt.dwell + [False] * 3 and filt.loiter is None
+
+
 def test_the_backup_hands_back_when_any_backup_clears_the_hysteresis():
     # after its dwell the filter hands back iff the best backup of the law's prediction is
     # clear by the step bound plus the hysteresis, a lead-in's included
