@@ -217,9 +217,10 @@ class FlightResult:
     def safety_summary(self, override_time_s: float) -> dict[str, Any] | None:
         """The safety layer's section (``None`` when ``control.safety`` is ``"none"``):
         its mode and margin (units), the share of guidance samples it overrode and their
-        time (s), and the premise of its proposition as measured on the flight
-        (:meth:`nav.safe_law.SafeLaw.measured`: ``delta_step``, ``delta_step_excess``,
-        ``delta_loiter``, ``sample_gap`` in units, ``premise_held``)."""
+        time (s), how many times it took over (``overrides``), and the premise of its
+        proposition as measured on the flight (:meth:`nav.safe_law.SafeLaw.measured`:
+        ``delta_step``, ``delta_step_excess``, ``delta_loiter``, ``sample_gap`` in units,
+        ``premise_held``)."""
         safety = None if self.setup is None else self.setup.scenario.safety
         if safety is None or safety.mode == "none":
             return None
@@ -229,6 +230,7 @@ class FlightResult:
             "margin": self.setup.safety_margin,
             "override_share": float(flag.mean()) if flag.size else 0.0,
             "override_time_s": override_time_s,
+            "overrides": takeovers(flag),
             **(self.safety_measured or {}),
         }
 
@@ -406,3 +408,8 @@ def _lag_tracking(state: np.ndarray, wanted: np.ndarray, dt: float) -> dict[str,
     rms = [_rms(state[k:] - wanted[: state.size - k]) for k in range(max_lag + 1)]
     best = int(np.argmin(rms))
     return {"rms_one_step": rms[1], "lag_s": best * dt, "rms_at_lag": rms[best]}
+
+
+def takeovers(flag: np.ndarray) -> int:
+    """How many times a per-sample flag was raised: its runs of ``True``."""
+    return int(flag[:1].sum() + np.count_nonzero(flag[1:] & ~flag[:-1]))

@@ -9,7 +9,7 @@ import nav
 from dnfsim.compare import compare, distance_to_path
 from fdm_bridge import Aircraft, ProfileError, load_profile
 from fdm_bridge.flight import fly
-from fdm_bridge.flight_result import FLIGHT_STATUSES
+from fdm_bridge.flight_result import FLIGHT_STATUSES, takeovers
 from fdm_bridge.setup import Setup
 from tests.conftest import SCENARIOS
 
@@ -193,3 +193,11 @@ def test_a_ctrl_c_inside_a_block_hand_over_keeps_no_sample_twice(c172p, monkeypa
     assert len(t_store) >= 40 and np.all(np.diff(t_store) > 0)
     t_seen = np.concatenate(seen)
     assert np.all(np.diff(t_seen) > 0) and set(t_seen) <= set(t_store)
+
+
+@pytest.mark.parametrize(
+    ("flag", "runs"),
+    [([], 0), ([0, 0], 0), ([1], 1), ([1, 1, 0, 1], 2), ([0, 1, 1, 0, 0, 1, 0, 1, 1], 3)],
+)
+def test_the_safety_layers_take_overs_are_the_runs_of_its_flag(flag, runs):
+    assert takeovers(np.array(flag, dtype=bool)) == runs
