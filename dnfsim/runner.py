@@ -191,12 +191,12 @@ def run_case(
     written.append(write_json(out / TRACK, results.tracks(), indent=False))
     if figures:
         with interrupt.held():  # matplotlib's code cannot take a Ctrl-C at any bytecode
-            from dnfsim.plots.data import release_memory
+            from dnfsim.plots.data import frozen_heap
 
             drawing = _Drawing.of(results, summary)
             del results  # the full runs: the figures draw decimated copies
-            release_memory()
-            written += drawing.draw(out)
+            with frozen_heap():
+                written += drawing.draw(out)
     outputs.record(out, written)
     return summary
 

@@ -7,6 +7,7 @@ import contextlib
 import ctypes
 import dataclasses
 import gc
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -88,6 +89,22 @@ def release_memory() -> None:
     gc.collect()
     with contextlib.suppress(AttributeError, OSError):
         ctypes.CDLL(None).malloc_trim(0)
+
+
+@contextlib.contextmanager
+def frozen_heap() -> Iterator[None]:
+    """The objects alive on entry (the libraries, the run's data) left out of the garbage
+        collections inside (``gc.freeze``), collected again on exit: the collection after each
+        figure (:func:`release_memory`) then walks only what was made since; the automatic
+    collections take them back on exit. A full collection
+        walks about 80 000 objects after a run, 26-55 ms here, 0.4-0.5 s of the nine a run's
+        figures made (``benchmarks/bench_figures.py``)."""
+    release_memory()
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()  # the automatic collections take them again
 
 
 @dataclass(frozen=True)

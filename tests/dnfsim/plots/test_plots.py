@@ -6,6 +6,8 @@ are not cut (measured on the drawn figure), log axes for paired values that span
 from __future__ import annotations
 
 import dataclasses
+import gc
+import weakref
 
 import numpy as np
 import pytest
@@ -18,7 +20,15 @@ from dnfsim.batch import figures as bf
 from dnfsim.models.envelope import fly_envelope
 from dnfsim.plots import common, flight, kinematic, ladder
 from dnfsim.plots.common import MODEL_COLORS, Track, model_color, model_kind
-from dnfsim.plots.data import Ending, FlightFigureData, Style, ending, prepared
+from dnfsim.plots.data import (
+    Ending,
+    FlightFigureData,
+    Style,
+    ending,
+    frozen_heap,
+    prepared,
+    release_memory,
+)
 from fdm_bridge import load_profile
 from fdm_bridge.setup import Setup
 from nav.law import make_law
@@ -251,3 +261,24 @@ def test_distribution_labels_fit_the_figure():
                 assert _inside(tick.get_window_extent(renderer), fig.bbox), tick.get_text()
     patch = fig.axes[0].patches[0]  # the only model is the JSBSim one: its own colour
     assert same(patch.get_facecolor()[:3], to_rgba(MODEL_COLORS["jsbsim"])[:3])
+
+
+class _Cycle:
+    def __init__(self):
+        self.me = self
+
+
+def test_the_frozen_heap_leaves_the_live_objects_out_and_collects_what_dies_inside():
+    assert gc.get_freeze_count() == 0
+    before = _Cycle()
+    died_before = weakref.ref(before)
+    del before  # cyclic garbage made before: collected on entry
+    with frozen_heap():
+        assert died_before() is None
+        assert gc.get_freeze_count() > 1000  # the libraries, the test session
+        inside = _Cycle()
+        died_inside = weakref.ref(inside)
+        del inside
+        release_memory()  # as after each figure
+        assert died_inside() is None
+    assert gc.get_freeze_count() == 0
