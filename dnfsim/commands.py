@@ -205,7 +205,7 @@ def identify(args: argparse.Namespace) -> int:
 def plot(args: argparse.Namespace) -> int:
     from dnfsim.log.reader import load_run
     from dnfsim.models import FLIGHT_KINDS
-    from dnfsim.plots.data import Style
+    from dnfsim.plots.data import Style, frozen_heap
     from dnfsim.plots.flight import flight_figures
     from dnfsim.plots.kinematic import kinematic_figures
     from dnfsim.plots.ladder import ladder_figures
@@ -217,13 +217,14 @@ def plot(args: argparse.Namespace) -> int:
     if kin is None:
         raise nav.InputError(f"{args.log}: no kinematic samples to plot")
     style = Style(fmt=args.format, dpi=args.dpi, t0=args.t0, t1=args.t1)
-    if not flights:
-        written = kinematic_figures(kin, out, style)
-    else:
-        written = flight_figures(kin, flights[-1], out, style)  # the run's own: the top rung
-        ladder = (run.summary or {}).get("ladder")
-        if len(flights) > 1 and ladder:
-            written += ladder_figures([kin, *flights], ladder, out, style)
+    with frozen_heap():  # as a run draws its own (dnfsim.runner)
+        if not flights:
+            written = kinematic_figures(kin, out, style)
+        else:
+            written = flight_figures(kin, flights[-1], out, style)  # the run's own: the top rung
+            ladder = (run.summary or {}).get("ladder")
+            if len(flights) > 1 and ladder:
+                written += ladder_figures([kin, *flights], ladder, out, style)
     for path in written:
         print(path)
     if not run.complete:
