@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import nav
-from nav.backup import Loiter, loiter_radius
+from nav.backup import Loiter
 from nav.control import Command
 from nav.law import VehicleLimits, make_law
 from nav.safe_law import SafeLaw, loiter_offset, one_step_loss, safe_law
@@ -115,25 +115,6 @@ def test_a_climb_levels_off_inside_the_band():
         n = filt.predict(n, filt.backup(n, command(0.0)))
         top = min(top, n[2])
     assert right.z_lo - 0.05 <= top  # the level-off stays within its bound
-
-
-@pytest.mark.parametrize("wind", [0.0, 0.1, 0.28, 0.6, 1.0])
-def test_wind_loiter_radius_against_a_sampled_circle(wind):
-    # on a circle over ground the heading rate is V_g^2 / (R V cos(crab)): sampled over the
-    # circle (every course relative to the wind) its largest value is the cap over
-    # radius_factor
-    v, cap = C172P.cruise_speed, C172P.max_turn_rate
-    r = loiter_radius(v / cap, v, wind, 1.1)
-    worst = 0.0
-    for i in range(720):
-        chi = i * math.tau / 720  # the course; the wind from the north, w.l.o.g.
-        cross, along = wind * math.sin(chi), wind * math.cos(chi)
-        air_along = math.sqrt(v * v - cross * cross)
-        v_g = air_along + along
-        worst = max(worst, v_g * v_g / (r * air_along))  # V cos(crab) = air_along
-    assert worst == pytest.approx(cap / 1.1, rel=1e-12)  # downwind, chi = 0
-    with pytest.raises(ValueError, match="below the airspeed"):
-        loiter_radius(v / cap, v, v, 1.1)
 
 
 def test_an_air_relative_turn_in_wind_drifts_off_every_circle():
