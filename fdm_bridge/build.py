@@ -5,6 +5,11 @@ into a fresh temporary folder (one per :class:`~fdm_bridge.aircraft.Aircraft`, h
 process: two processes writing the same patched file corrupt it), the aircraft XML gets a
 ``<system file="dnf_inner_loop"/>`` line and the generated system XML is written beside it
 (and the profile's ``[dispersion]``, :mod:`fdm_bridge.dispersion`).
+
+The folder is removed when its Aircraft closes (or is collected). A process killed with
+SIGKILL cannot remove it, so its name carries the process's PID (``dnfsim-MODEL-PID-*``)
+and every new build first removes the folders of processes that no longer exist
+(:func:`remove_orphans`).
 """
 
 import hashlib
@@ -20,6 +25,8 @@ from fdm_bridge import dispersion
 from fdm_bridge.autopilot import SYSTEM_NAME, system_xml
 from fdm_bridge.errors import FlightModelError
 from fdm_bridge.profile import AircraftProfile
+
+PREFIX = "dnfsim-"  # of a build folder's name: dnfsim-MODEL-PID-RANDOM
 
 
 @dataclass(frozen=True)
@@ -63,7 +70,8 @@ def make_build(profile: AircraftProfile, dt_s: float, autopilot: str = "classic"
             f"{profile.source}: model: no JSBSim aircraft {profile.model!r} in {source.parent}"
         )
     system = system_xml(profile, dt_s, autopilot)  # before any file: it validates
-    root = Path(tempfile.mkdtemp(prefix=f"dnfsim-{profile.model}-"))
+    remove_orphans()
+    root = Path(tempfile.mkdtemp(prefix=f"{PREFIX}{profile.model}-{os.getpid()}-"))
     target = root / "aircraft" / profile.model
     shutil.copytree(source, target)
     text = (target / xml_name).read_text(encoding="utf-8")
@@ -107,3 +115,27 @@ def load_fdm(profile: AircraftProfile, build: Build, dt_s: float) -> jsbsim.FGFD
 def remove_build(build: Build) -> None:
     """Delete the build folder."""
     shutil.rmtree(build.root, ignore_errors=True)
+
+
+def remove_orphans(folder: Path | None = None) -> list[Path]:
+    """Delete the build folders in ``folder`` (the temporary folder by default) whose
+    process no longer exists (``dnfsim-MODEL-PID-*``, PID the last number but one before
+    the random tail; a process of another user counts as alive); the folders deleted."""
+    removed = []
+    for path in Path(folder or tempfile.gettempdir()).glob(f"{PREFIX}*-*-*"):
+        pid = path.name.rsplit("-", 2)[-2]
+        if not (pid.isdigit() and path.is_dir()) or _alive(int(pid)):
+            continue
+        shutil.rmtree(path, ignore_errors=True)
+        removed.append(path)
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)  # no signal: only whether it exists
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # another user's
+    return True

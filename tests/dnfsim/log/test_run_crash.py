@@ -5,11 +5,14 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import pytest
 
 from dnfsim.log.reader import load_run
+from fdm_bridge import build
 from tests.conftest import ROOT, SCENARIOS, wait_for_logged_time
 
 pytestmark = pytest.mark.jsbsim  # flies JSBSim (`make test-fast` leaves it out)
@@ -36,6 +39,9 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
         os.kill(proc.pid, signal.SIGKILL)  # the run only: its log writer must cope
         proc.wait(timeout=60)
     time.sleep(0.5)  # the writer drains what it was sent
+    # its aircraft's build folder outlives it, until the next build removes it
+    orphans = list(Path(tempfile.gettempdir()).glob(f"{build.PREFIX}c172p-{proc.pid}-*"))
+    assert orphans and set(orphans) <= set(build.remove_orphans())
     run = load_run(tmp_path / "run.mcap")
     assert not run.complete
     flight = run.results["jsbsim"]
