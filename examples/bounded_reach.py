@@ -20,35 +20,22 @@ seeds:
         --split train --rungs envelope
 """
 
-import dataclasses
 import math
 
-from nav.finish import finish_line
-from nav.fixedwing import FixedWingLaw, params_of
-from nav.navfun import DipolarNavigationFunction
+from nav.fixedwing import fixedwing_law
 
 AHEAD = 0.5  # reach1_ahead's look-ahead, in minimum turn radii
 NEAR = 4.0  # ... and the distance to the target (turn radii) within which it looks nowhere
 
 
-def _law(reach_turn_radii: float, scenario, vehicle) -> FixedWingLaw:
-    """dnf-fixedwing on the scenario's V with every obstacle's reach ``reach_turn_radii``
-    minimum turn radii."""
-    nf = DipolarNavigationFunction.from_scenario(scenario)
-    params = params_of(nf, vehicle)
-    nf = dataclasses.replace(nf, reach=reach_turn_radii * params.turn_radius)
-    radius = finish_line(scenario).capture_radius
-    return FixedWingLaw(nf, params, scenario.control.k_phi[0], radius)
-
-
 def reach1(scenario, vehicle):
     """dnf-fixedwing, every obstacle's reach one minimum turn radius."""
-    return _law(1.0, scenario, vehicle)
+    return fixedwing_law(scenario, vehicle, reach_turn_radii=1.0)
 
 
 def reach2(scenario, vehicle):
     """dnf-fixedwing, every obstacle's reach two minimum turn radii."""
-    return _law(2.0, scenario, vehicle)
+    return fixedwing_law(scenario, vehicle, reach_turn_radii=2.0)
 
 
 def reach1_ahead(scenario, vehicle):

@@ -442,10 +442,15 @@ class FixedWingLaw:
         )  # fmt: skip
 
 
-def fixedwing_law(scenario: Scenario, vehicle: VehicleLimits | None = None) -> FixedWingLaw:
+def fixedwing_law(scenario: Scenario, vehicle: VehicleLimits | None = None, *,
+                  reach_turn_radii: float | None = None) -> FixedWingLaw:  # fmt: skip
     """``dnf-fixedwing`` for ``scenario`` and ``vehicle`` (the kinematic defaults when
-    ``None``)."""
+    ``None``); ``reach_turn_radii``: every obstacle's reach (:mod:`nav.navfun`) in minimum
+    turn radii, ``None`` the paper's V (the shipped law; examples/bounded_reach.py flies
+    the others)."""
     nf = DipolarNavigationFunction.from_scenario(scenario)
     params = params_of(nf, vehicle)
+    if reach_turn_radii is not None:
+        nf = replace(nf, reach=reach_turn_radii * params.turn_radius)
     radius = finish_line(scenario).capture_radius
     return FixedWingLaw(nf, params, scenario.control.k_phi[0], radius)
