@@ -56,10 +56,12 @@ def flight_rows(flight: dict, comparison: dict) -> list[tuple[str, object]]:
     tt = flight["translation_time"]
     tr = flight["tracking"]
     vm = flight["v_metrics"]
+    safety = flight.get("safety")
     return [
         ("status", f"{flight['status']} ({flight['detail']})"),
         ("t_end [s]", flight["t_end"]),
         ("metres per unit", flight["metres_per_unit"]),
+        *([] if safety is None else [("safety layer", _safety(safety))]),
         ("capture", _event(flight["capture"])),
         ("gate (x = 0 plane)", _gate(flight["gate"])),
         ("closest approach [units]", f"{ca['distance']:.3g} at t = {ca['t']:.1f} s"),
@@ -84,6 +86,17 @@ def flight_rows(flight: dict, comparison: dict) -> list[tuple[str, object]]:
         ("capture time ratio (flown / kinematic)", comparison["capture_time_ratio"]),
         ("max altitude below kinematic path [m]", comparison["max_altitude_below_kinematic_m"]),
     ]  # fmt: skip
+
+
+def _safety(safety: dict) -> str:
+    """The layer's share of the samples, its take-overs and whether its premise held."""
+    held = {True: "held", False: "not held", None: "not measured"}[safety.get("premise_held")]
+    return (
+        f"{safety['mode']}, margin {safety['margin']:.3g} units: overrode "
+        f"{100.0 * safety['override_share']:.1f} % of the samples "
+        f"({safety['override_time_s']:.1f} s) in {safety['overrides']} take-overs; "
+        f"premise {held}"
+    )
 
 
 def _event(event: dict | None) -> str:
