@@ -13,6 +13,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.layout_engine import PlaceHolderLayoutEngine
 from matplotlib.patches import Circle
 
 import nav
@@ -215,6 +216,11 @@ def save(fig: Figure, path: Path, style: Style = DEFAULT_STYLE) -> Path:
     wait for the garbage collector otherwise: a long run's figures would pile up)."""
     path = path.with_suffix(f".{style.fmt}")
     time_window(fig, style)
+    if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
+        # what tight_layout() leaves behind: savefig would lay the figure out again, an
+        # extra pass over every artist with nothing to place (0.2-0.35 s of a run's eight
+        # figures, benchmarks/bench_figures.py; the pixels are the same)
+        fig.set_layout_engine(None)
     fig.savefig(path, dpi=style.dpi)
     fig.clear()
     release_memory()

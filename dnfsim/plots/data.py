@@ -94,11 +94,11 @@ def release_memory() -> None:
 @contextlib.contextmanager
 def frozen_heap() -> Iterator[None]:
     """The objects alive on entry (the libraries, the run's data) left out of the garbage
-        collections inside (``gc.freeze``), collected again on exit: the collection after each
-        figure (:func:`release_memory`) then walks only what was made since; the automatic
-    collections take them back on exit. A full collection
-        walks about 80 000 objects after a run, 26-55 ms here, 0.4-0.5 s of the nine a run's
-        figures made (``benchmarks/bench_figures.py``)."""
+    collections inside (``gc.freeze``): the collection after each figure
+    (:func:`release_memory`) then walks only what was made since; the automatic
+    collections take them back on exit. A full collection walks about 80 000 objects after
+    a run, 26-55 ms here: 0.3-0.4 s of a run's eight figures, 0.08 s frozen
+    (``benchmarks/bench_figures.py``)."""
     release_memory()
     gc.freeze()
     try:

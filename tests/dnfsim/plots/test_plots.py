@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import gc
 import weakref
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -282,3 +283,28 @@ def test_the_frozen_heap_leaves_the_live_objects_out_and_collects_what_dies_insi
         release_memory()  # as after each figure
         assert died_inside() is None
     assert gc.get_freeze_count() == 0
+
+
+def _laid_out() -> Figure:
+    fig, ax = common.subplots(1, 2, figsize=(5, 3))
+    ax[0].plot([0.0, 1.0, 2.0], [0.0, 1.0, 0.5], label="a")
+    ax[1].set_title("a title")
+    ax[0].legend()
+    fig.tight_layout()
+    return fig
+
+
+def test_save_skips_the_layout_pass_tight_layout_leaves_and_draws_the_same_pixels(tmp_path):
+    draws = []
+    draw = Figure.draw
+
+    def counted(fig, renderer):
+        draws.append(fig)
+        return draw(fig, renderer)
+
+    with mock.patch.object(Figure, "draw", counted):
+        _laid_out().savefig(tmp_path / "kept.png", dpi=60)  # the placeholder engine kept
+        kept = len(draws)
+        saved = common.save(_laid_out(), tmp_path / "saved.png", Style(dpi=60))
+    assert (kept, len(draws) - kept) == (2, 1)
+    assert saved.read_bytes() == (tmp_path / "kept.png").read_bytes()
