@@ -7,14 +7,16 @@ process: two processes writing the same patched file corrupt it), the aircraft X
 (and the profile's ``[dispersion]``, :mod:`fdm_bridge.dispersion`).
 
 The folder is removed when its Aircraft closes (or is collected). A process killed with
-SIGKILL cannot remove it, so its name carries the process's PID (``dnfsim-MODEL-PID-*``)
-and every new build first removes the folders of processes that no longer exist
-(:func:`remove_orphans`).
+SIGKILL cannot remove it, so its name carries the host's name and the process's PID
+(``dnfsim-MODEL@HOST-PID-*``) and every new build first removes the folders of this host's
+processes that no longer exist (:func:`remove_orphans`; a folder of another host, e.g. a
+container sharing the temporary folder, whose PIDs are not ours to judge, is left alone).
 """
 
 import hashlib
 import os
 import shutil
+import socket
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +28,7 @@ from fdm_bridge.autopilot import SYSTEM_NAME, system_xml
 from fdm_bridge.errors import FlightModelError
 from fdm_bridge.profile import AircraftProfile
 
-PREFIX = "dnfsim-"  # of a build folder's name: dnfsim-MODEL-PID-RANDOM
+PREFIX = "dnfsim-"  # of a build folder's name: dnfsim-MODEL@HOST-PID-RANDOM
 
 
 @dataclass(frozen=True)
@@ -71,7 +73,7 @@ def make_build(profile: AircraftProfile, dt_s: float, autopilot: str = "classic"
         )
     system = system_xml(profile, dt_s, autopilot)  # before any file: it validates
     remove_orphans()
-    root = Path(tempfile.mkdtemp(prefix=f"{PREFIX}{profile.model}-{os.getpid()}-"))
+    root = Path(tempfile.mkdtemp(prefix=f"{PREFIX}{profile.model}@{host_name()}-{os.getpid()}-"))
     target = root / "aircraft" / profile.model
     shutil.copytree(source, target)
     text = (target / xml_name).read_text(encoding="utf-8")
@@ -118,13 +120,16 @@ def remove_build(build: Build) -> None:
 
 
 def remove_orphans(folder: Path | None = None) -> list[Path]:
-    """Delete the build folders in ``folder`` (the temporary folder by default) whose
-    process no longer exists (``dnfsim-MODEL-PID-*``, PID the last number but one before
-    the random tail; a process of another user counts as alive); the folders deleted."""
+    """Delete the build folders in ``folder`` (the temporary folder by default) of this
+    host's processes that no longer exist (``dnfsim-MODEL@HOST-PID-RANDOM``; a process of
+    another user counts as alive); the folders deleted."""
     removed = []
-    for path in Path(folder or tempfile.gettempdir()).glob(f"{PREFIX}*-*-*"):
-        pid = path.name.rsplit("-", 2)[-2]
-        if not (pid.isdigit() and path.is_dir()) or _alive(int(pid)):
+    host = host_name()
+    for path in Path(folder or tempfile.gettempdir()).glob(f"{PREFIX}*@{host}-*-*"):
+        made_by, pid, _ = path.name.rsplit("-", 2)
+        if not (made_by.rsplit("@", 1)[1] == host and pid.isdigit() and path.is_dir()):
+            continue
+        if _alive(int(pid)):
             continue
         shutil.rmtree(path, ignore_errors=True)
         removed.append(path)
@@ -139,3 +144,8 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True  # another user's
     return True
+
+
+def host_name() -> str:
+    """This host's name as a build folder's name holds it."""
+    return socket.gethostname().replace("/", "_").replace("@", "_") or "host"

@@ -40,7 +40,8 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
         proc.wait(timeout=60)
     time.sleep(0.5)  # the writer drains what it was sent
     # its aircraft's build folder outlives it, until the next build removes it
-    orphans = list(Path(tempfile.gettempdir()).glob(f"{build.PREFIX}c172p-{proc.pid}-*"))
+    name = f"{build.PREFIX}c172p@{build.host_name()}-{proc.pid}-*"
+    orphans = list(Path(tempfile.gettempdir()).glob(name))
     assert orphans and set(orphans) <= set(build.remove_orphans())
     run = load_run(tmp_path / "run.mcap")
     assert not run.complete
