@@ -35,14 +35,16 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
     proc = start_run(tmp_path)
     try:
         seen = wait_for_logged_time(proc, tmp_path / "run.mcap", "/jsbsim/state", 60.0)
+        name = f"{build.PREFIX}c172p@{build.host_name()}-{proc.pid}-*"
+        built = list(Path(tempfile.gettempdir()).glob(name))  # its aircraft's, while it flies
     finally:
         os.kill(proc.pid, signal.SIGKILL)  # the run only: its log writer must cope
         proc.wait(timeout=60)
     time.sleep(0.5)  # the writer drains what it was sent
-    # its aircraft's build folder outlives it, until the next build removes it
-    name = f"{build.PREFIX}c172p@{build.host_name()}-{proc.pid}-*"
-    orphans = list(Path(tempfile.gettempdir()).glob(name))
-    assert orphans and set(orphans) <= set(build.remove_orphans())
+    # the folder outlives the run until a build removes it (another test's build may have
+    # come first)
+    build.remove_orphans()
+    assert built and not any(path.exists() for path in built)
     run = load_run(tmp_path / "run.mcap")
     assert not run.complete
     flight = run.results["jsbsim"]
