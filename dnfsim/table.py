@@ -94,7 +94,7 @@ def _safety(safety: dict) -> str:
     return (
         f"{safety['mode']}, margin {safety['margin']:.3g} units: overrode "
         f"{100.0 * safety['override_share']:.1f} % of the samples "
-        f"({safety['override_time_s']:.1f} s) in {safety['overrides']} take-overs; "
+        f"({safety['override_time_s']:.1f} s) in {safety['takeovers']} take-overs; "
         f"premise {held}"
     )
 

@@ -217,7 +217,7 @@ class FlightResult:
     def safety_summary(self, override_time_s: float) -> dict[str, Any] | None:
         """The safety layer's section (``None`` when ``control.safety`` is ``"none"``):
         its mode and margin (units), the share of guidance samples it overrode and their
-        time (s), how many times it took over (``overrides``), and the premise of its
+        time (s), how many times it took over (``takeovers``), and the premise of its
         proposition as measured on the flight (:meth:`nav.safe_law.SafeLaw.measured`:
         ``delta_step``, ``delta_step_excess``, ``delta_loiter``, ``sample_gap`` in units,
         ``premise_held``)."""
@@ -230,7 +230,7 @@ class FlightResult:
             "margin": self.setup.safety_margin,
             "override_share": float(flag.mean()) if flag.size else 0.0,
             "override_time_s": override_time_s,
-            "overrides": takeovers(flag),
+            "takeovers": takeovers(flag),
             **(self.safety_measured or {}),
         }
 

@@ -17,10 +17,10 @@ def test_a_flight_under_the_safety_layer_says_what_the_layer_did(tmp_path):
     rows = dict(flight_rows(flight, summary["comparison"]))
     assert rows["safety layer"] == (
         f"backup, margin 0.833 units: overrode {100 * safety['override_share']:.1f} % of the "
-        f"samples ({safety['override_time_s']:.1f} s) in {safety['overrides']} take-overs; "
+        f"samples ({safety['override_time_s']:.1f} s) in {safety['takeovers']} take-overs; "
         "premise held"
     )
-    assert safety["overrides"] >= 1 and safety["premise_held"] is True
+    assert safety["takeovers"] >= 1 and safety["premise_held"] is True
     plain = run_case(paper, "envelope:c172p", tmp_path / "off", log=False)
     assert "safety layer" not in dict(flight_rows(plain["envelope"], plain["comparison"]))
     table = result_table(flight_rows(flight, summary["comparison"]), "title")

@@ -65,7 +65,7 @@ def test_the_flag_column_is_the_layers_per_sample_override(paper):
     assert len(flag) == law.samples
     # the summary's take-overs: the runs of overridden samples
     runs = sum(f and (i == 0 or not flown[i - 1]) for i, f in enumerate(flown))
-    assert flight.safety_summary(0.0)["overrides"] == runs >= 1
+    assert flight.safety_summary(0.0)["takeovers"] == runs >= 1
 
 
 def test_without_the_layer_the_law_is_not_wrapped_and_the_flag_is_zero(paper):
