@@ -89,10 +89,14 @@ def flight_rows(flight: dict, comparison: dict) -> list[tuple[str, object]]:
 
 
 def _safety(safety: dict) -> str:
-    """The layer's share of the samples, its take-overs and whether its premise held."""
+    """The layer's margin (and its sensors' inflation), its share of the samples, its
+    take-overs and whether its premise held."""
     held = {True: "held", False: "not held", None: "not measured"}[safety.get("premise_held")]
+    margin = f"margin {safety['margin']:.3g} units"
+    if sensing := safety.get("sensing_inflation"):
+        margin += f" (+ {sensing:.3g} for the sensors)"
     return (
-        f"{safety['mode']}, margin {safety['margin']:.3g} units: overrode "
+        f"{safety['mode']}, {margin}: overrode "
         f"{100.0 * safety['override_share']:.1f} % of the samples "
         f"({safety['override_time_s']:.1f} s) in {safety['takeovers']} take-overs; "
         f"premise {held}"

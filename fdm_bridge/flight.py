@@ -141,8 +141,9 @@ def fly(
         vehicle = JSBSimVehicle(setup, ac, steps, store, observer, observer_period_s, law)
         monitor = FinishMonitor(setup.finish, scenario.target_ned, scenario.target_azimuth,
                                 scenario.workspace.chord_geometry(), setup.duration)  # fmt: skip
+        sensors = setup.sensors(period)
         try:
-            run(vehicle, law, monitor, setup.sensors(period), n_max)
+            run(vehicle, law, monitor, sensors, n_max)
         finally:
             vehicle.emit()  # the rest, also when the flight ends in an exception
     finally:
@@ -150,7 +151,9 @@ def fly(
             ac.close()
     result = _to_result(setup, monitor.status, monitor.detail, store, start_note, autopilot)
     return dataclasses.replace(
-        result, law_name=law_name(law, scenario.law), safety_measured=measured_premise(law)
+        result,
+        law_name=law_name(law, scenario.law),
+        safety_measured=measured_premise(law, result.n, result.sensed if sensors else None),
     )
 
 

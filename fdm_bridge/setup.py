@@ -24,7 +24,7 @@ from nav.finish import FinishLine, finish_line
 from nav.law import Law, VehicleLimits, make_law
 from nav.safe_law import safe_law
 from nav.scenario import DEFAULT_FLIGHT_DURATION_S
-from nav.sensors import Sensors
+from nav.sensors import PERFECT, ErrorBound, Sensors, error_bound
 
 DEFAULT_MARGIN = 2.0  # units: the safety margin of a profile without [safety] margin_m
 
@@ -117,6 +117,14 @@ class Setup:
         return Sensors(self.scenario.sensors, period_s, self.metres_per_unit, self.sensor_seed)
 
     @property
+    def sensing_bound(self) -> ErrorBound:
+        """The sensing error the safety layer allows for (:func:`nav.sensors.error_bound` of
+        ``[sensors]``; zero with perfect sensors: docs/safety.md)."""
+        if self.sensor_seed is None or not self.metres_per_unit:
+            return PERFECT
+        return error_bound(self.scenario.sensors, self.metres_per_unit)
+
+    @property
     def safety_margin(self) -> float:
         """The safety layer's margin, units: the scenario's ``[control] safety_margin``, else
         the profile's ``[safety] margin_m`` over the scale, else 2 units."""
@@ -140,9 +148,9 @@ class Setup:
         aircraft's models) flown under the runtime safety layer (:func:`nav.safe_law.safe_law`:
         the guidance period, the ground at sea level, the steady wind, the margin and the
         turn lag of :attr:`safety_margin` and :attr:`safety_turn_lag_s` -- no lag on the
-        ``envelope`` rung, which turns at once -- and the cruise's true
-        airspeed at the loiter's altitude). Without a vehicle (the kinematic model) the
-        layer does not apply."""
+        ``envelope`` rung, which turns at once --, the cruise's true airspeed at the
+        loiter's altitude and the sensors' :attr:`sensing_bound`). Without a vehicle (the
+        kinematic model) the layer does not apply."""
         s, vehicle, mpu = self.scenario, self.vehicle, self.metres_per_unit
         law = make_law(name or self.law, s, vehicle)
         if s.safety.mode != "backup" or vehicle is None or self.geo_reference is None:
@@ -156,6 +164,7 @@ class Setup:
             g_units=self.profile.envelope.turn_efficiency * G0_MPS2 / mpu,
             turn_lag=0.0 if kind == "envelope" else self.safety_turn_lag_s,
             true_per_calibrated=lambda down: tas_per_cas(h_ref - down * mpu),
+            sensing=self.sensing_bound,
         )  # fmt: skip
 
     def twin_start(self) -> tuple[float, ...] | None:

@@ -9,10 +9,12 @@ import math
 from typing import TYPE_CHECKING, NamedTuple
 
 from nav.control import clamp
+from nav.sensors import PERFECT, ErrorBound
 
 if TYPE_CHECKING:
     from nav.law import VehicleLimits
 
+SQRT2 = math.sqrt(2.0)  # two independent noises of one sigma differ by sqrt(2) sigma
 MAX_LEVEL_GAMMA = 1.2  # rad: tan(gamma) is evaluated at most here (a steeper state is bad)
 
 
@@ -64,7 +66,8 @@ def segment_distance(px: float, py: float, x0: float, y0: float, x1: float, y1: 
 
 
 def step_bound(vehicle: VehicleLimits, radius: float, airspeed_max: float, wind: float,
-               period: float, level_gain: float) -> float:  # fmt: skip
+               period: float, level_gain: float,
+               sensing: ErrorBound = PERFECT) -> float:  # fmt: skip
     """A bound (units) on how much of a backup's clearance from the state
     :meth:`nav.safety.BackupFilter.predict` predicts the state one ``period`` later can
     have lost (``radius``: the backup's lever arm, its circle centre's distance from the
@@ -78,7 +81,12 @@ def step_bound(vehicle: VehicleLimits, radius: float, airspeed_max: float, wind:
     omega_cap) h``, the prediction's cap ``max_turn_rate`` taken over ground in wind, a
     conservative rounding); both
     flight-path angles are within the limits (``V_g,max (tan climb + tan descent) /
-    level_gain``); no drift term (0 without a turn lag, the envelope model's case)."""
+    level_gain``); no drift term (0 without a turn lag, the envelope model's case). With
+    sensing errors (``sensing``, :func:`nav.sensors.error_bound`) both states are sensed,
+    each with its own noise: their difference, ``sqrt(2) (e_p + radius e_chi)`` at the same
+    sigmas, and ``V_g,max hold`` for the jump of a held position fix (a bias and a constant
+    latency move both states alike: nothing here; the inflation covers them,
+    :class:`nav.safety.BackupFilter`)."""
     v_lo = min(vehicle.floor_speed, vehicle.cruise_speed)
     v_g = airspeed_max + wind
     to_ground = v_lo / (v_lo - wind) if wind < v_lo else math.inf
@@ -86,4 +94,5 @@ def step_bound(vehicle: VehicleLimits, radius: float, airspeed_max: float, wind:
     omega_cap = vehicle.max_turn_rate * airspeed_max / max(airspeed_max - wind, 1e-9)
     g = MAX_LEVEL_GAMMA
     tans = math.tan(min(vehicle.max_climb, g)) + math.tan(min(vehicle.max_descent, g))
-    return period * (2.0 * v_g + radius * (omega_hi + omega_cap)) + v_g * tans / level_gain
+    noise = SQRT2 * (sensing.position_noise + radius * sensing.course_noise) + v_g * sensing.hold_s
+    return period * (2.0 * v_g + radius * (omega_hi + omega_cap)) + v_g * tans / level_gain + noise

@@ -9,6 +9,8 @@ import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from nav.backup import MAX_LEVEL_GAMMA, Loiter, segment_distance
 from nav.control import Command, clamp, wrap_angle
 from nav.law import Law, law_name
@@ -72,7 +74,8 @@ class SafeLaw:
     before (A6's ``delta_L``); ``delta_step_excess``, the largest excess of a one-step loss
     over the filter's step bound at that altitude (the proposition's ``delta_s'``), and
     ``v_ground_max``, the largest ground speed at the altitudes flown (``V_g,max``). The premise
-    check is :meth:`measured`.
+    check is :meth:`measured`. ``flown`` keeps, per overridden sample, its index and the
+    backup flown from it (what :meth:`measured` measures the true state against).
     """
 
     def __init__(self, law: Law, backup: BackupFilter, name: str):
@@ -86,6 +89,7 @@ class SafeLaw:
         self.delta_step_excess = 0.0
         self.delta_loiter = 0.0
         self.v_ground_max = 0.0
+        self.flown: list[tuple[int, Loiter]] = []
         self._last: tuple[Sequence[float], Command, Loiter | None] | None = None
 
     def __call__(self, n: Sequence[float]) -> Command:
@@ -110,32 +114,55 @@ class SafeLaw:
         self.v_ground_max = max(self.v_ground_max, self.filter.speeds_at(n[2])[1])
         cmd, overridden = self.filter(n, self.law(n))
         self._last = (n, cmd, self.filter.loiter)
+        if overridden:
+            self.flown.append((self.samples, self.filter.loiter))
         self.last_overridden = overridden
         self.samples += 1
         self.overrides += overridden
         return cmd
 
-    def measured(self) -> dict[str, float | bool]:
+    def measured(self, truth: np.ndarray | None = None,
+                 seen: np.ndarray | None = None) -> dict[str, float | bool]:  # fmt: skip
         """The premise A6 as measured on this flight (units): ``delta_step`` (the largest
         one-step loss), ``delta_step_excess`` (``delta_s'``), ``delta_loiter``
         (``delta_L``), ``sample_gap`` (``V_g,max h / 2``: how far the path strays between
-        samples), and ``premise_held``: ``margin > delta_s' + delta_L + V_g,max h / 2``,
-        the proposition's condition (docs/safety.md) -- where it held, the clearance it
-        promises is the margin less that sum."""
-        gap = self.v_ground_max * self.filter.period / 2.0
-        spent = self.delta_step_excess + self.delta_loiter + gap
+        samples), and ``premise_held``: ``margin + e_s > delta_s' + max(delta_L, e) + V_g,max
+        h / 2``, the proposition's condition (docs/safety.md) -- where it held, the
+        clearance it promises is the left side less the right.
+
+        ``truth`` and ``seen``: the flight's true states and the states the law was called
+        with, one row per call (``(N, >= 6)``, :mod:`nav.sensors` layout). Given, ``delta_L``
+        is the true state's distance from the backup flown (not the sensed one's) and
+        ``sensing_error`` ``e``, the largest distance of the true position from the sensed
+        one, which the filter's ``sensing_inflation`` ``e_s`` (0 without sensor errors)
+        must cover while the law flies. Without them (the law saw the truth) ``delta_L`` is
+        the one measured on the calls and ``e`` is 0."""
+        f = self.filter
+        gap = self.v_ground_max * f.period / 2.0
+        loiter, error = self.delta_loiter, 0.0
+        if truth is not None:
+            last = len(truth) - 1
+            loiter = max((loiter_offset(b, truth[k + 1]) for k, b in self.flown if k < last),
+                         default=0.0)  # fmt: skip
+            if seen is not None and len(seen):
+                error = float(np.max(np.linalg.norm(truth[:, :3] - seen[:, :3], axis=1)))
+        spent = self.delta_step_excess + max(loiter, error) + gap
         return {
             "delta_step": self.delta_step,
             "delta_step_excess": self.delta_step_excess,
-            "delta_loiter": self.delta_loiter,
+            "delta_loiter": loiter,
             "sample_gap": gap,
-            "premise_held": self.filter.margin > spent,
+            "sensing_error": error,
+            "sensing_inflation": f.sensing_inflation,
+            "premise_held": f.margin + f.sensing_inflation > spent,
         }
 
 
-def measured_premise(law: Law) -> dict[str, float | bool] | None:
-    """:meth:`SafeLaw.measured` of a law flown under the layer, ``None`` for any other."""
-    return law.measured() if isinstance(law, SafeLaw) else None
+def measured_premise(law: Law, truth: np.ndarray | None = None,
+                     seen: np.ndarray | None = None) -> dict[str, float | bool] | None:  # fmt: skip
+    """:meth:`SafeLaw.measured` of a law flown under the layer (on the flight's ``truth`` and
+    ``seen`` states), ``None`` for any other."""
+    return law.measured(truth, seen) if isinstance(law, SafeLaw) else None
 
 
 def safe_law(

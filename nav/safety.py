@@ -64,8 +64,17 @@ from dataclasses import dataclass
 from nav.backup import MAX_LEVEL_GAMMA, Loiter, loiter_radius, segment_distance, step_bound
 from nav.control import Command, clamp, wrap_angle
 from nav.law import VehicleLimits
+from nav.sensors import PERFECT, ErrorBound
 
 RADIAL_GAIN = 2.0  # course correction atan(RADIAL_GAIN (rho - R) / R) towards the loiter
+SENSED_COURSE_TAU_S = 1.0
+"""s: with sensing errors the backup's demanded course is low-passed at this time constant.
+Read from a noisy position and course it jumps by a degree or two per sample; the guidance
+adapter takes a jump faster than its turn-rate cap for a step, not a rate, and drops its
+feed-forward of the demanded course's rate, so that the loiter is flown on the
+proportional term alone: on a c172p loiter of the suite's ``sensors`` family (``train``
+case 0001), a course lag of ~25 deg and 2.4 units outside the circle; low-passed at 1 s, 1.4
+units (at 0.5 s, 1.5; docs/safety.md)."""
 _new = tuple.__new__  # a Command without NamedTuple's keyword handling (the hot path)
 SAFETY_MODES = ("none", "backup")
 LEADS = (0.0, 1.0, 2.0, 3.0)
@@ -130,6 +139,13 @@ class BackupFilter:
         (:meth:`speeds_at`; :func:`loiter_radius` grows with the speed). ``None``: 1.
     leads : the backups' straight lead-ins, loiter radii (:data:`LEADS`; ``(0.0,)``: the
         loiters from the state alone).
+    sensing : the bound on the sensing error of the states the filter is called with
+        (:func:`nav.sensors.error_bound`; default: the true state). Every obstacle, the
+        boundary and the floor are inflated by ``e_p + bias + V_g,max (latency + hold)``
+        more (how far the truth may be from the sensed position: ``sensing_inflation``),
+        every step bound grows by the difference of two sensed states' noises
+        (:func:`step_bound`), and a backup's demanded course is low-passed
+        (:data:`SENSED_COURSE_TAU_S`).
     """
 
     def __init__(
@@ -152,6 +168,7 @@ class BackupFilter:
         turn_lag: float = 0.0,
         true_per_calibrated: Callable[[float], float] | None = None,
         leads: Sequence[float] = LEADS,
+        sensing: ErrorBound = PERFECT,
     ):
         if turn_lag > 0.0 and g_units is None:
             raise ValueError("turn_lag > 0 needs g_units (the turn rate of the bank)")
@@ -169,23 +186,30 @@ class BackupFilter:
                                     radius_factor)  # fmt: skip
         self.radius_factor = radius_factor
         self.true_per_calibrated = true_per_calibrated
+        self._v_max = speed + self.wind_speed  # the largest ground speed (at the cruise)
+        self.sensing = sensing
+        stale = sensing.latency_s + sensing.hold_s  # the truth moves on at most V_g,max aloft
+        self.sensing_inflation = (sensing.position_noise + sensing.position_bias
+                                  + self.speeds_at(-boundary_radius)[1] * stale)  # fmt: skip
+        inflation = margin + self.sensing_inflation
         self.obstacles = tuple(
-            (float(c[0]), float(c[1]), float(c[2]), float(r) + margin)
+            (float(c[0]), float(c[1]), float(c[2]), float(r) + inflation)
             for c, r in zip(centers, radii, strict=True)
         )
         self.margin = margin
-        self.boundary = boundary_radius - margin
-        self.floor = math.inf if floor_down is None else floor_down - margin
+        self.boundary = boundary_radius - inflation
+        self.floor = math.inf if floor_down is None else floor_down - inflation
         self.period = period
         self.wind = (wx, wy, wz)
         self.k_phi = k_phi
         self.level_gain = k_phi[1] if level_gain is None else level_gain
         self.g_units = g_units
         self.turn_lag = turn_lag
-        self._v_max = speed + self.wind_speed  # the largest ground speed (at the cruise)
         self.hysteresis = margin if hysteresis is None else hysteresis
         self.dwell = max(1, round(dwell / period))  # samples
         self._flown = 0  # samples of the current backup
+        self._course: float | None = None  # the low-passed demanded course (sensing errors)
+        self._smooth = 0.0 if sensing == PERFECT else period / (SENSED_COURSE_TAU_S + period)
         self.leads = tuple(sorted(float(lead) for lead in leads))
         self.loiter: Loiter | None = None  # the backup being flown (None: the law flies)
 
@@ -240,7 +264,8 @@ class BackupFilter:
         the state's position)."""
         r, v_max = self.speeds_at(down)
         return step_bound(self.vehicle, r * math.hypot(lead, 1.0), v_max - self.wind_speed,
-                          self.wind_speed, self.period, self.level_gain)  # fmt: skip
+                          self.wind_speed, self.period, self.level_gain,
+                          self.sensing)  # fmt: skip
 
     def best_backup(self, n: Sequence[float]) -> Loiter:
         """The clearest of :meth:`backups` from ``n``, the shorter lead-in where two are as
@@ -348,7 +373,8 @@ class BackupFilter:
             if down is not None:  # step_bound is linear in the lever arm: its two terms
                 if bound_r is None:
                     r_b, v_b = self.speeds_at(down)
-                    args = (v_b - self.wind_speed, self.wind_speed, self.period, self.level_gain)
+                    args = (v_b - self.wind_speed, self.wind_speed, self.period, self.level_gain,
+                            self.sensing)  # fmt: skip
                     bound_0 = step_bound(self.vehicle, 0.0, *args)
                     bound_r = step_bound(self.vehicle, r_b, *args)
                 value -= bound_0 + (bound_r - bound_0) * math.hypot(lead, 1.0)
@@ -396,6 +422,7 @@ class BackupFilter:
                 return cmd, False
             self.loiter = self.best_backup(n)
             self._flown = 0
+            self._course = None
         elif self._flown >= self.dwell:  # within its dwell a backup is held unasked
             h = self.hysteresis
             if self.set_margin(self.predict(n, cmd), n[2], h) >= h:
@@ -429,6 +456,9 @@ class BackupFilter:
             dx, dy = x - cx, y - cy
             radial = math.atan(RADIAL_GAIN * (math.hypot(dx, dy) - r) / r)
             chi_d = wrap_angle(math.atan2(side * dx, -side * dy) + side * radial)
+        if self._smooth:  # sensing errors: a low-passed demand (SENSED_COURSE_TAU_S)
+            last = chi_d if self._course is None else self._course
+            chi_d = self._course = wrap_angle(last + self._smooth * wrap_angle(chi_d - last))
         v_g, air_to_ground = self.ground_speed(chi)
         cap = lim.max_turn_rate * air_to_ground  # the course rate of the heading-rate cap
         omega3 = clamp(turn * v_g / r + k3 * wrap_angle(chi_d - chi), -cap, cap)

@@ -19,10 +19,16 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 BLOCK = 1024  # noise samples drawn at once
+BOUND_SIGMAS = 5.0
+"""How many sigmas of noise :func:`error_bound` allows: the position error's norm (three
+axes) exceeds ``5 sigma`` in a sample with probability ``P(chi2_3 > 25) = 1.5e-5``, a
+course error with ``5.7e-7`` (about one position sample in a 600 s flight at 20 Hz in five
+flights; docs/safety.md)."""
 
 
 @dataclass(frozen=True)
@@ -44,6 +50,40 @@ class SensorParams:
     @property
     def enabled(self) -> bool:
         return self != SensorParams(seed=self.seed)
+
+
+class ErrorBound(NamedTuple):
+    """A bound on what the law sees minus the truth of the moment it was taken
+    (:func:`error_bound`): ``position_noise`` (units, the norm) and ``course_noise`` (rad)
+    of one sample's noise, ``position_bias`` (units, the norm of the constant error),
+    ``latency_s``, how late the sensed state is, and ``hold_s``, how long a position fix is
+    held (0: a fix every sample)."""
+
+    position_noise: float = 0.0
+    course_noise: float = 0.0
+    position_bias: float = 0.0
+    latency_s: float = 0.0
+    hold_s: float = 0.0
+
+
+PERFECT = ErrorBound()
+"""No sensing error: the law sees the true state."""
+
+
+def error_bound(params: SensorParams, metres_per_unit: float,
+                sigmas: float = BOUND_SIGMAS) -> ErrorBound:  # fmt: skip
+    """The sensing error the safety layer allows for (docs/safety.md): ``sigmas`` noise
+    sigmas of the position's norm and of the course, the position's bias, the latency and
+    the fix's hold (``1 / update_rate_hz``). The course's bias is left out: a constant
+    course error only disturbs how the backup is tracked, which each flight measures."""
+    hold = 0.0 if params.update_rate_hz is None else 1.0 / params.update_rate_hz
+    return ErrorBound(
+        sigmas * params.position_sigma_m / metres_per_unit,
+        math.radians(sigmas * params.course_sigma_deg),
+        math.hypot(*params.position_bias_m) / metres_per_unit,
+        params.latency_s,
+        hold,
+    )
 
 
 class Sensors:

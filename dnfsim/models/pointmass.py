@@ -161,10 +161,13 @@ def fly_point_mass(setup: Setup, mass: PointMass, kind: str, law: Law) -> Flight
     vehicle = PointMassVehicle(setup, mass, period, law)
     monitor = FinishMonitor(setup.finish, scenario.target_ned, scenario.target_azimuth,
                             scenario.workspace.chord_geometry(), setup.duration)  # fmt: skip
-    run(vehicle, law, monitor, setup.sensors(period), samples(setup.duration, vehicle.rate))
+    sensors = setup.sensors(period)
+    run(vehicle, law, monitor, sensors, samples(setup.duration, vehicle.rate))
     result = _to_result(setup, kind, monitor.status, monitor.detail, vehicle.rows)
     return dataclasses.replace(
-        result, law_name=law_name(law, scenario.law), safety_measured=measured_premise(law)
+        result,
+        law_name=law_name(law, scenario.law),
+        safety_measured=measured_premise(law, result.n, result.sensed if sensors else None),
     )
 
 

@@ -43,7 +43,9 @@ def test_the_measured_terms_are_the_largest_per_sample_values(paper):
     law = Recording(setup.make_law("pure-pursuit", "envelope"))
     flight = fly_envelope(setup, law)
     m = law.measured()
-    assert flight.safety_measured == m
+    # the flight measures delta_L on its true states: the states the law saw here
+    assert flight.safety_measured == m == law.measured(flight.n)
+    assert m["sensing_error"] == m["sensing_inflation"] == 0.0
     f = law.filter
     step = excess = loiter = 0.0
     for (n0, cmd, held), (n1, _, _) in zip(law.calls, law.calls[1:], strict=False):

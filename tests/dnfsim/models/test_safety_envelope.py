@@ -4,10 +4,12 @@ under the layer, never comes closer to an obstacle than the margin less the loit
 tracking bound and half a period's path, on seeded random fields and on cluttered.toml
 (where the layer used to collide: the turn lag's drift, evaluated at a bank the envelope
 leaves in one sample, and a prediction of the law's own course rate, which the adapter
-does not fly)."""
+does not fly); with sensor errors, the true clearance against what the premise measured on
+the truth promises."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import nav
@@ -15,6 +17,7 @@ from dnfsim.models.envelope import fly_envelope
 from fdm_bridge import load_profile
 from fdm_bridge.setup import Setup
 from nav.safe_law import SafeLaw
+from nav.sensors import PERFECT
 from tests.conftest import SCENARIOS
 from tests.nav.test_safety import random_field
 
@@ -67,3 +70,37 @@ def test_cluttered_is_flown_without_a_collision_by_every_law(aircraft):
     for law_name in ("pure-pursuit", "dnf", "dnf-fixedwing"):
         flight, law, margin = fly(s, aircraft, law_name)
         check(flight, law, margin)
+
+
+SENSORS = ["sensors.position_sigma_m=5.0", "sensors.attitude_sigma_deg=0.5",
+           "sensors.course_sigma_deg=1.0", "sensors.airspeed_sigma_mps=0.5",
+           "sensors.latency_s=0.2"]  # fmt: skip
+"""The suite's ``sensors`` family: what the law and the layer see."""
+
+
+def sensed_field(paper: nav.Scenario, seed: int) -> nav.Scenario:
+    return nav.with_settings(random_field(seed, paper, 30.0), ["flight.duration=150", *SENSORS])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_with_sensor_errors_the_truth_keeps_the_promised_clearance(paper, seed):
+    """The layer reads the sensed state: inflated by the sensors' bound, it keeps the true
+    clearance above what the premise measured on the truth promises (docs/safety.md, A8)."""
+    flight, law, margin = fly(sensed_field(paper, seed), "c172p", "pure-pursuit")
+    m = flight.safety_measured
+    assert m["sensing_inflation"] == law.filter.sensing_inflation > 0.5
+    error = np.linalg.norm(flight.n[:, :3] - flight.sensed[:, :3], axis=1).max()
+    assert m["sensing_error"] == pytest.approx(error, rel=1e-12) and error > 0.3
+    spent = m["delta_step_excess"] + max(m["delta_loiter"], m["sensing_error"]) + m["sample_gap"]
+    assert m["premise_held"] and margin + m["sensing_inflation"] > spent
+    assert flight.status not in ("collision", "boundary", "ground"), flight.detail
+    assert flight.clearance_obstacles.min() > margin + m["sensing_inflation"] - spent
+
+
+def test_without_the_sensing_allowance_the_same_field_collides(paper, monkeypatch):
+    """The same field and noise with the layer blind to its sensors (the layer of before):
+    blind pursuit hits an obstacle, and the premise measured on the truth says it failed."""
+    monkeypatch.setattr(Setup, "sensing_bound", property(lambda self: PERFECT))
+    flight, _, _ = fly(sensed_field(paper, 0), "c172p", "pure-pursuit")
+    assert flight.status == "collision"
+    assert flight.safety_measured["premise_held"] is False
