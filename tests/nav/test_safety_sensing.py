@@ -7,12 +7,16 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from nav.backup import step_bound
+from nav.safe_law import SafeLaw
 from nav.safety import SENSED_COURSE_TAU_S, BackupFilter
 from nav.sensors import PERFECT, ErrorBound
 from tests.nav.test_safety import C172P, K_PHI, PERIOD, command, fly_straight, straight_filter
+
+STILL = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 SENSED = ErrorBound(position_noise=0.7, course_noise=math.radians(5.0), position_bias=0.3,
                     latency_s=0.2, hold_s=0.25)  # fmt: skip
@@ -78,3 +82,30 @@ def test_the_backups_demanded_course_is_low_passed_only_with_sensing_errors():
         assert first == pytest.approx(0.0, abs=1e-12)  # on the circle, along its tangent
     assert moved["plain"] > 0.02
     assert moved["sensed"] == pytest.approx(share * moved["plain"], rel=1e-9)
+
+
+def test_a_new_backup_starts_from_its_own_demand_not_the_last_backups():
+    """The low-pass is reset when the filter takes over again: the first demanded course of
+    a new backup is that backup's own."""
+    filt = straight_filter([((60.0, 0.0, 0.0), 10.0)], sensing=SENSED)
+    filt.loiter = filt.loiters(STILL)[0]
+    filt.backup(STILL, command(0.0))
+    filt.backup((0.0, -3.0, 0.0, 0.0, 0.0, 0.0), command(0.0))  # the low-pass moves off 0
+    filt.loiter = None
+    n = (40.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # heading at the obstacle: the filter takes over
+    cmd, over = filt(n, command(0.0, 0.0, n))
+    fresh = straight_filter([((60.0, 0.0, 0.0), 10.0)], sensing=SENSED)
+    assert over and fresh(n, command(0.0, 0.0, n)) == (cmd, True)
+
+
+def test_the_premise_fails_where_the_truth_strays_beyond_the_inflation():
+    """No backup flown, a truth 5 units from what was seen: ``e`` exceeds ``m + e_s`` (1 +
+    1.44 units) and the premise cannot hold, whatever ``delta_L``; 1 unit away it holds."""
+    law = SafeLaw(lambda n: command(0.0), straight_filter([], sensing=SENSED), "still")
+    law(STILL)
+    seen = np.zeros((3, 7))
+    for offset, held in ((5.0, False), (1.0, True)):
+        truth = seen.copy()
+        truth[1, 1] = offset
+        m = law.measured(truth, seen)
+        assert (m["sensing_error"], m["delta_loiter"], m["premise_held"]) == (offset, 0.0, held)

@@ -16,7 +16,7 @@ import nav
 from dnfsim.models.envelope import fly_envelope
 from fdm_bridge import load_profile
 from fdm_bridge.setup import Setup
-from nav.safe_law import SafeLaw
+from nav.safe_law import SafeLaw, loiter_offset
 from nav.sensors import PERFECT
 from tests.conftest import SCENARIOS
 from tests.nav.test_safety import random_field
@@ -91,6 +91,8 @@ def test_with_sensor_errors_the_truth_keeps_the_promised_clearance(paper, seed):
     assert m["sensing_inflation"] == law.filter.sensing_inflation > 0.5
     error = np.linalg.norm(flight.n[:, :3] - flight.sensed[:, :3], axis=1).max()
     assert m["sensing_error"] == pytest.approx(error, rel=1e-12) and error > 0.3
+    truth = max(loiter_offset(b, flight.n[k + 1]) for k, b in law.flown if k + 1 < len(flight.n))
+    assert m["delta_loiter"] == pytest.approx(truth, rel=1e-12)  # the truth's, not the sensed
     spent = m["delta_step_excess"] + max(m["delta_loiter"], m["sensing_error"]) + m["sample_gap"]
     assert m["premise_held"] and margin + m["sensing_inflation"] > spent
     assert flight.status not in ("collision", "boundary", "ground"), flight.detail

@@ -13,10 +13,11 @@ from dnfsim.models.envelope import fly_envelope
 from dnfsim.runner import run_case
 from fdm_bridge import load_profile
 from fdm_bridge.errors import ProfileError
+from fdm_bridge.flight import fly
 from fdm_bridge.flight_result import FLIGHT_FLAGS
 from fdm_bridge.guidance import G0_MPS2
 from fdm_bridge.setup import Setup
-from nav.safe_law import SafeLaw
+from nav.safe_law import SafeLaw, loiter_offset
 from tests.conftest import SCENARIOS
 
 pytestmark = pytest.mark.jsbsim  # the last test flies JSBSim (`make test-fast` leaves it out)
@@ -88,6 +89,24 @@ def test_a_short_jsbsim_flight_under_the_layer_logs_the_flag(paper, tmp_path):
     assert logged.size > 0 and set(np.unique(logged)) <= {0, 1}
     share = summary["jsbsim"]["safety"]["override_share"]
     assert share > 0 and logged.mean() == pytest.approx(share, abs=1e-9)
+
+
+def test_a_jsbsim_flight_with_sensor_errors_measures_its_premise_on_the_truth(paper):
+    """40 s of blind pursuit under the layer, the suite's sensor errors: the flight measures
+    ``delta_L`` on its true states against the backups flown, and ``e`` from the truth and
+    what the law saw; the filter was inflated by the sensors' bound."""
+    sensors = ["sensors.position_sigma_m=5.0", "sensors.course_sigma_deg=1.0",
+               "sensors.latency_s=0.2"]  # fmt: skip
+    s = nav.with_settings(paper, [*BACKUP, "flight.duration=40", *sensors])
+    setup = Setup.of(s, load_profile("c172p"))
+    law = setup.make_law("pure-pursuit", "jsbsim")
+    flight = fly(s, setup.profile, law=law)
+    m = flight.safety_measured
+    assert law.flown and m["sensing_inflation"] == law.filter.sensing_inflation > 0.5
+    truth = max(loiter_offset(b, flight.n[k + 1]) for k, b in law.flown if k + 1 < len(flight.n))
+    assert m["delta_loiter"] == pytest.approx(truth, rel=1e-12)
+    error = np.linalg.norm(flight.n[:, :3] - flight.sensed[:, :3], axis=1).max()
+    assert m["sensing_error"] == pytest.approx(error, rel=1e-12) and error > 0.3
 
 
 def test_the_profiles_safety_table_is_the_default_a_scenario_key_overrides(paper):
