@@ -109,3 +109,17 @@ def test_the_premise_fails_where_the_truth_strays_beyond_the_inflation():
         truth[1, 1] = offset
         m = law.measured(truth, seen)
         assert (m["sensing_error"], m["delta_loiter"], m["premise_held"]) == (offset, 0.0, held)
+
+
+def test_delta_l_is_the_true_state_after_each_overridden_sample():
+    """A backup flown at sample 0 is measured against the truth at sample 1, the state its
+    command led to (not the one it was computed at)."""
+    filt = straight_filter([], sensing=SENSED)
+    law = SafeLaw(lambda n: command(0.0), filt, "still")
+    loiter = filt.loiters(STILL)[0]
+    law.flown = [(0, loiter)]
+    truth = np.zeros((2, 7))
+    truth[0, 1] = 4.0  # 4 units off the circle's tangent point: not counted
+    truth[1, 1] = -2.0  # 2 units outside the right circle (centre (0, R))
+    m = law.measured(truth, truth)
+    assert m["delta_loiter"] == pytest.approx(2.0, rel=1e-12)
