@@ -142,7 +142,8 @@ class BackupFilter:
     sensing : the bound on the sensing error of the states the filter is called with
         (:func:`nav.sensors.error_bound`; default: the true state). Every obstacle, the
         boundary and the floor are inflated by ``e_p + bias + V_g,max (latency + hold)``
-        more (how far the truth may be from the sensed position: ``sensing_inflation``),
+        more (how far the truth may be from the sensed position, ``V_g,max`` at the top of
+        the obstacle, of the world, at the floor; ``sensing_inflation``: the smallest),
         every step bound grows by the difference of two sensed states' noises
         (:func:`step_bound`), and a backup's demanded course is low-passed
         (:data:`SENSED_COURSE_TAU_S`).
@@ -188,17 +189,29 @@ class BackupFilter:
         self.true_per_calibrated = true_per_calibrated
         self._v_max = speed + self.wind_speed  # the largest ground speed (at the cruise)
         self.sensing = sensing
-        stale = sensing.latency_s + sensing.hold_s  # the truth moves on at most V_g,max aloft
-        self.sensing_inflation = (sensing.position_noise + sensing.position_bias
-                                  + self.speeds_at(-boundary_radius)[1] * stale)  # fmt: skip
-        inflation = margin + self.sensing_inflation
+        position = sensing.position_noise + sensing.position_bias
+        stale = sensing.latency_s + sensing.hold_s
+
+        def sensed(down: float) -> float:
+            """How far the truth may be from the sensed position at NED ``down``: the
+            position's bound and the path flown meanwhile at that altitude's ``V_g,max``."""
+            return position + self.speeds_at(down)[1] * stale if stale else position
+
+        # each obstacle's at its top (inflated by the margin and the position's bound)
+        extra = [sensed(float(c[2]) - float(r) - margin - position)
+                 for c, r in zip(centers, radii, strict=True)]  # fmt: skip
         self.obstacles = tuple(
-            (float(c[0]), float(c[1]), float(c[2]), float(r) + inflation)
-            for c, r in zip(centers, radii, strict=True)
+            (float(c[0]), float(c[1]), float(c[2]), float(r) + margin + e)
+            for c, r, e in zip(centers, radii, extra, strict=True)
         )
         self.margin = margin
-        self.boundary = boundary_radius - inflation
-        self.floor = math.inf if floor_down is None else floor_down - inflation
+        inflations = [*extra, sensed(-boundary_radius)]  # the boundary's at the world's top
+        self.boundary = boundary_radius - margin - inflations[-1]
+        self.floor = math.inf
+        if floor_down is not None:
+            inflations.append(sensed(floor_down))
+            self.floor = floor_down - margin - inflations[-1]
+        self.sensing_inflation = min(inflations)
         self.period = period
         self.wind = (wx, wy, wz)
         self.k_phi = k_phi

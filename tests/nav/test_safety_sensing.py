@@ -123,3 +123,24 @@ def test_delta_l_is_the_true_state_after_each_overridden_sample():
     truth[1, 1] = -2.0  # 2 units outside the right circle (centre (0, R))
     m = law.measured(truth, truth)
     assert m["delta_loiter"] == pytest.approx(2.0, rel=1e-12)
+
+
+def test_the_truths_path_meanwhile_is_at_the_obstacles_own_altitude():
+    """With the true airspeed growing aloft, an obstacle high up is inflated by the faster
+    path of its altitude (at its top), one low down by the slower, the floor by the
+    slowest; ``sensing_inflation`` is the smallest."""
+    ratio = lambda down: 1.0 - 0.01 * down  # noqa: E731 (10 % faster 10 units up)
+    obstacles = [((50.0, 0.0, -20.0), 5.0), ((0.0, 60.0, 10.0), 5.0)]
+    filt = BackupFilter([c for c, _ in obstacles], [r for _, r in obstacles], 1000.0, C172P,
+                        1.0, PERIOD, K_PHI, floor_down=40.0, true_per_calibrated=ratio,
+                        sensing=SENSED)  # fmt: skip
+    position, stale = 0.7 + 0.3, 0.2 + 0.25
+    tops = (-20.0 - 5.0 - 1.0 - position, 10.0 - 5.0 - 1.0 - position)
+    for (*_, rr), top in zip(filt.obstacles, tops, strict=True):
+        expected = 5.0 + 1.0 + position + filt.speeds_at(top)[1] * stale
+        assert rr == pytest.approx(expected, rel=1e-12)
+    high, low = (rr for *_, rr in filt.obstacles)
+    floor = position + filt.speeds_at(40.0)[1] * stale
+    assert high > low > 5.0 + 1.0 + floor
+    assert filt.sensing_inflation == pytest.approx(floor, rel=1e-12)
+    assert filt.floor == pytest.approx(40.0 - 1.0 - floor, rel=1e-12)
