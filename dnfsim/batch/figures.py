@@ -202,7 +202,8 @@ def arrival_rates(board: dict[str, Any]) -> Figure | None:
     if not aircraft:
         return None
     laws = board["laws"]
-    fig = Figure(figsize=(1.2 + 0.75 * len(laws) * len(aircraft), 3.6), layout="constrained")
+    panel_in = max(2.4, 0.75 * len(laws))  # a panel holds its tick labels with one law too
+    fig = Figure(figsize=(1.2 + panel_in * len(aircraft), 4.0), layout="constrained")
     axes = fig.subplots(1, len(aircraft), squeeze=False, sharey=True)[0]
     x = np.arange(len(laws))
     width = 0.5 / max(1, len(board["rungs"]))
@@ -220,8 +221,10 @@ def arrival_rates(board: dict[str, Any]) -> Figure | None:
         ax.set_xticks(x, [labels.law(law) for law in laws], rotation=35, ha="right")
         ax.set(title=ac, ylim=(-0.03, 1.03))
         ax.grid(alpha=0.3, axis="y")
-        ax.legend(fontsize="small", loc="best")
     axes[0].set_ylabel("arrived, pooled (95 % Wilson)")
+    handles, names = axes[0].get_legend_handles_labels()  # one legend for every panel
+    fig.legend(handles, names, loc="outside lower center", ncols=len(board["rungs"]),
+               fontsize="small")  # fmt: skip
     return fig
 
 

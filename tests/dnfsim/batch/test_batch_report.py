@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import html
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +15,7 @@ from matplotlib.figure import Figure
 
 import nav
 from dnfsim.batch import run_batch
-from dnfsim.batch.figures import top_view
+from dnfsim.batch.figures import arrival_rates, top_view
 from dnfsim.batch.report import build_report
 from tests.dnfsim.batch.batch_folder import batch_folder, short_paper
 
@@ -131,3 +132,20 @@ def test_top_view_shows_obstacles_at_the_paths_altitude():
     top_view(ax, scenario, {"jsbsim:c172p": above.tolist()}, "jsbsim:c172p")
     at = [p for p in ax.patches if hasattr(p, "radius") and np.allclose(p.center, (60.0, -60.0))]
     assert [p.get_fill() for p in at] == [False]
+
+
+def test_the_arrival_chart_of_one_law_on_two_aircraft_lays_out():
+    """A suite's pooled arrival chart with one law and two aircraft: every panel wide
+    enough for its tick label, one legend for all, no collapsed layout (it warned, and drew
+    the legend over the points, in a 2.7 in wide figure)."""
+    cell = {"runs": 20, "statuses": {"arrived": {"rate": 0.5, "low": 0.3, "high": 0.7}}}
+    aircraft, rungs = ["J3Cub", "t6texan2"], ["envelope", "jsbsim"]
+    board = {"laws": ["dnf-fixedwing+backup"], "aircraft": aircraft, "rungs": rungs,
+             "pooled": [{**cell, "law": "dnf-fixedwing+backup", "aircraft": a, "rung": r}
+                        for a in aircraft for r in rungs]}  # fmt: skip
+    fig = arrival_rates(board)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fig.canvas.draw()
+    assert fig.get_figwidth() >= 1.2 + 2 * 2.4
+    assert len(fig.legends) == 1 and not any(ax.get_legend() for ax in fig.axes)
