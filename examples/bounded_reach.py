@@ -6,14 +6,14 @@ however far, repels with 2 e_i / (k g_i), and a few distant ones cancel the targ
 :class:`nav.navfun.DipolarNavigationFunction`'s ``reach`` D replaces each g_i by
 g_i g_0i / (g_i + g_0i), the paper's term within about D of the obstacle's surface and a
 constant beyond it (its repulsion decays as |e_i|^-3). These laws fly ``dnf-fixedwing`` on
-that field, the capture sphere's guard keeping its unbounded term: :func:`reach1` (D = one
+that field, the capture sphere's guard keeping the law's own reach (``GUARD_REACH``, 3.5 R):
+:func:`reach1` (D = one
 minimum turn radius R), :func:`reach2` (D = 2 R) and :func:`reach1_ahead` (D = R, the field
 evaluated half a turn radius ahead of the aircraft along its velocity while it is more than
 4 R from the target). None is shipped as a law: on the suite's ``train`` seeds they reach the
 target far more often and collide more (the table in the docs). Under the safety layer
 (``reach1+backup``: its backups' lead-ins let it follow the law between obstacles) reach1
-collides only where the layer's premise fails (sensor errors). Score them on the train
-seeds:
+does not collide on the held-out fields. Score them on the train seeds:
 
     dnfsim suite dnf-fixedwing examples/bounded_reach.py:reach1 \
         examples/bounded_reach.py:reach1_ahead examples/bounded_reach.py:reach1+backup \

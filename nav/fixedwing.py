@@ -64,11 +64,14 @@ and changes how it is flown:
   past the gate's distance, let go beyond ``GUARD_EXIT``), ``V_g`` holds the target's
   capture sphere (the finish line's radius) as one more obstacle, so that its lines to the
   gate go round the target instead of through it: a vehicle that comes from beside or in
-  front of the target is not captured on its way to the gate, misaligned. Far from the
-  target the gate's field is the plain ``V_g``: one more obstacle term multiplies V's
-  obstacle product by ``|p - p_t|^2``, which flattens the field far away (gradients of
-  1e-7 where the vehicle then wanders). ``V`` itself (the final approach) is the
-  scenario's.
+  front of the target is not captured on its way to the gate, misaligned. The guard's term
+  has a bounded reach (``GUARD_REACH`` turn radii): the paper's obstacle term near the
+  sphere, nearly a constant beyond, where the unbounded one, growing as ``|p - p_t|^2``,
+  pushed the field away from the target at the guard's own entry (a limit cycle across its
+  hysteresis). Far from the target the gate's field is the plain ``V_g``: one more
+  obstacle term multiplies V's obstacle product, which flattens the field far away
+  (gradients of 1e-7 where the vehicle then wanders). ``V`` itself (the final approach) is
+  the scenario's.
 
 With ``vehicle = None`` (the paper's kinematic model) the law flies a vehicle with the
 defaults ``KINEMATIC_*`` (the c172p's numbers).
@@ -114,6 +117,13 @@ TURN_CHECK = math.radians(90.0)
 GUARD_ENTRY, GUARD_EXIT = 3.0, 4.0
 """The capture sphere's guard holds within ``D + GUARD_ENTRY R_min`` of the target and is let
 go beyond ``D + GUARD_EXIT R_min`` (hysteresis): turn radii past the gate."""
+GUARD_REACH = 3.5
+"""The guard's reach, in minimum turn radii (the gate's distance): its term is the capture
+sphere's obstacle term of bounded reach (:mod:`nav.navfun`), the paper's within about that
+distance of the sphere, beyond it nearly a constant. Unbounded, the term grows as ``|p -
+p_t|^2`` and its push away from the target with it: at the guard's entry, ``D + 3 R_min``
+out, it outweighed the gate's pull on ``paper.toml``'s field and the c172p circled there,
+guarded field outwards, unguarded inwards, for 600 s (docs/dnf-fixedwing.md, choice 11)."""
 
 KINEMATIC_SPEED = 1.5
 KINEMATIC_TURN_RATE = math.radians(10.0)
@@ -251,8 +261,9 @@ class FixedWingLaw:
         guard = Obstacle(tuple(float(c) for c in nf.target_ned), capture_radius)
         self.open_gate_nf = replace(nf, target_ned=tuple(float(c) for c in gate))
         # the obstacles keep the field's reach (nav.navfun: None, the paper's, by default);
-        # the guard's term is the paper's whatever the field's reach
-        self.gate_nf = replace(self.open_gate_nf, reach=(*nf.obstacle_reach, None),
+        # the guard's term reaches GUARD_REACH turn radii whatever the field's reach
+        guard_reach = GUARD_REACH * params.turn_radius
+        self.gate_nf = replace(self.open_gate_nf, reach=(*nf.obstacle_reach, guard_reach),
                                workspace=replace(ws, obstacles=(*ws.obstacles, guard)))  # fmt: skip
         self._field = nf.scalar_hessian()
         self._gate_field = self.gate_nf.scalar_hessian()

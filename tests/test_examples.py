@@ -13,7 +13,7 @@ import pytest
 from dnfsim.log.reader import load_channels
 from fdm_bridge import load_profile
 from fdm_bridge.setup import vehicle_limits
-from nav.fixedwing import fixedwing_law
+from nav.fixedwing import GUARD_REACH, fixedwing_law
 from nav.law import make_law
 from tests.conftest import ROOT
 
@@ -78,11 +78,11 @@ def test_the_sharper_field_flies_its_own_obstacles_field_inside_an_inflation(pap
     assert law(free) == fixedwing_law(inflated, vehicle)(free)
 
 
-def test_the_bounded_reach_laws_bound_the_obstacles_but_not_the_guard(paper):
+def test_the_bounded_reach_laws_bound_the_obstacles_the_guard_keeps_its_own(paper):
     """``reach1`` / ``reach2`` fly dnf-fixedwing on V with every obstacle's reach one / two
-    turn radii; the capture sphere's guard (the gate field's last obstacle) keeps the
-    paper's unbounded term. ``reach1_ahead`` sees the state half a turn radius ahead along
-    its velocity, but within four turn radii of the target."""
+    turn radii; the capture sphere's guard (the gate field's last obstacle) keeps the law's
+    ``GUARD_REACH`` turn radii. ``reach1_ahead`` sees the state half a turn radius ahead
+    along its velocity, but within four turn radii of the target."""
     profile = load_profile("c172p")
     vehicle = vehicle_limits(profile, profile.metres_per_unit)
     turn = vehicle.min_turn_radius
@@ -90,7 +90,8 @@ def test_the_bounded_reach_laws_bound_the_obstacles_but_not_the_guard(paper):
     for name, reach in (("reach1", turn), ("reach2", 2.0 * turn)):
         law = module[name](paper, vehicle)
         assert law.nf.reach == reach
-        assert law.gate_nf.reach == (reach,) * len(paper.workspace.obstacles) + (None,)
+        guard = GUARD_REACH * turn
+        assert law.gate_nf.reach == (reach,) * len(paper.workspace.obstacles) + (guard,)
     start = (*paper.start_ned, *paper.start_attitude)
     bounded = make_law(f"{REACH}:reach1", paper, vehicle)
     assert bounded(start) != fixedwing_law(paper, vehicle)(start)  # another field
