@@ -2,11 +2,13 @@
 helix -- where no path through the gate closes the altitude error at the flight-path limit,
 the law climbs or descends on a circle whose column is clear, with hysteresis between
 entering and leaving -- and the turn side: the long way round where the short way's turn
-circle is not clear and the long way's is."""
+circle is not clear and the long way's is; and the capture sphere's guard (choices 10 and
+11: its hysteresis, its bounded reach)."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -19,10 +21,12 @@ from nav.fixedwing import (
     ALTITUDE_BUDGET,
     GUARD_ENTRY,
     GUARD_EXIT,
+    GUARD_REACH,
     HELIX_ENTRY,
     HELIX_RADIUS,
     TURN_CHECK,
     FixedWingLaw,
+    unit_field,
 )
 from nav.law import make_law
 from tests.conftest import SCENARIOS
@@ -219,3 +223,35 @@ def test_field_for_names_the_field_a_new_law_flies_at_the_guards_entry(inside):
     assert law.guarded is (inside > 0.0)
     flown = law.gate_nf if law.guarded else law.open_gate_nf
     assert law.field_for(np.array(n[:3])) is flown
+
+
+def test_the_guards_reach_is_bounded_and_its_field_does_not_push_out_at_its_entry():
+    """In front of ``paper.toml``'s target, just inside the guard's entry (choice 11): with
+    the guard's term of bounded reach the gate's field leads back past the target (course
+    within 90 deg of the bearing to the gate); with the paper's unbounded term it led away
+    and up, and the c172p circled across the guard's hysteresis for 600 s."""
+    law = make_law("dnf-fixedwing", nav.load_scenario(SCENARIOS / "paper.toml"), _limits())
+    assert isinstance(law, FixedWingLaw)
+    r = law.params.turn_radius
+    assert law.gate_nf.obstacle_reach[-1] == pytest.approx(GUARD_REACH * r, rel=1e-15)
+    p = (40.0, -35.0, -5.0)  # 53.4 units out, the entry at 57.3
+    assert math.dist(p, law._target) < law.params.gate_distance + GUARD_ENTRY * r
+    gate = np.asarray(law._target) - law.params.gate_distance * np.asarray((*law._axis, 0.0))
+    to_gate = math.atan2(gate[1] - p[1], gate[0] - p[0])
+    unbounded = replace(law.gate_nf, reach=(*law.nf.obstacle_reach, None))
+    courses = {}
+    for name, nf in (("bounded", law.gate_nf), ("unbounded", unbounded)):
+        demand = unit_field(nf.scalar_hessian(), *p)
+        courses[name] = abs(math.remainder(demand[3] - to_gate, math.tau))
+    assert courses["bounded"] < math.pi / 2 < courses["unbounded"]
+
+
+def test_the_state_of_the_limit_cycle_now_arrives():
+    """The state the c172p circled from under the layer on ``paper.toml`` (in front of the
+    target, 5 units above it), flown by the law alone on the envelope rung."""
+    s = nav.with_settings(nav.load_scenario(SCENARIOS / "paper.toml"),
+                          ["start.position=[45.1, -47.7, -5.4]",
+                           "start.attitude_deg=[0.0, 0.0, -36.0]"])  # fmt: skip
+    setup = Setup.of(s, load_profile("c172p"), law="dnf-fixedwing")
+    flight = fly_envelope(setup, setup.make_law(None, "envelope"))
+    assert flight.status == "arrived" and flight.t[-1] < 200.0
